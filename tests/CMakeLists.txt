@@ -12,7 +12,7 @@ if(MERGEMU_BUILD_BENCHMARKS)
 endif()
 
 # One directory per layer, mirroring daemon/ and net/.
-foreach(layer model net coordinator config sumo runtime endpoint batch cli bench)
+foreach(layer model net coordinator config sumo runtime endpoint batch cli bench soak)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${layer}/CMakeLists.txt)
     add_subdirectory(${layer})
   endif()
