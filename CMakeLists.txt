@@ -25,6 +25,18 @@ if(MERGEMU_WERROR)
   target_compile_options(mergemu_warnings INTERFACE -Werror)
 endif()
 
+# libFuzzer targets (tests/fuzz), clang only: every library is compiled for coverage-guided
+# fuzzing with AddressSanitizer and UndefinedBehaviorSanitizer. Normal builds leave it off.
+option(MERGEMU_FUZZ "Build the libFuzzer targets of tests/fuzz (clang++ only)" OFF)
+if(MERGEMU_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "MERGEMU_FUZZ needs clang++ (-DCMAKE_CXX_COMPILER=clang++)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+    -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Boost 1.74 REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
@@ -54,6 +66,10 @@ target_compile_definitions(mergemu_cli PRIVATE MERGEMU_GIT_REVISION="${MERGEMU_G
 
 add_executable(mergemu daemon/main.cpp)
 target_link_libraries(mergemu PRIVATE mergemu_cli mergemu_warnings)
+
+if(MERGEMU_FUZZ)
+  add_subdirectory(tests/fuzz)
+endif()
 
 if(MERGEMU_BUILD_TESTS)
   enable_testing()

@@ -3,8 +3,18 @@
 # missing, then configures and builds (Release) into ./build.
 #   MERGEMU_BUILD_DIR   build directory (default: build)
 #   MERGEMU_CMAKE_ARGS  extra arguments for cmake's configure step
+#   --fuzz (or MERGEMU_FUZZ=1)  also installs clang and its libFuzzer runtime, for
+#                       tests/fuzz/run.sh (which builds the fuzz targets into build-fuzz)
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")"
+
+fuzz=${MERGEMU_FUZZ:-0}
+for arg in "$@"; do
+  case "$arg" in
+    --fuzz) fuzz=1 ;;
+    *) echo "setup: unknown argument $arg (known: --fuzz)" >&2; exit 2 ;;
+  esac
+done
 
 packages=(
   cmake g++ make pkg-config
@@ -13,6 +23,9 @@ packages=(
   sumo sumo-tools
   gnuplot-nox
 )
+if [ "$fuzz" = 1 ]; then
+  packages+=(clang-14 libclang-rt-14-dev)
+fi
 
 missing=()
 for p in "${packages[@]}"; do

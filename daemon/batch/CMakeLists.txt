@@ -2,7 +2,8 @@
 # deterministic slicing of a batch into shards. Pure: no JSON, no processes.
 add_library(mergemu_batch
   src/statistics.cpp
-  src/plan.cpp)
+  src/plan.cpp
+  src/report.cpp)
 target_include_directories(mergemu_batch PUBLIC include)
 target_link_libraries(mergemu_batch
   PUBLIC mergemu_model

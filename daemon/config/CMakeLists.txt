@@ -5,7 +5,8 @@ target_include_directories(mergemu_config PUBLIC include)
 target_link_libraries(mergemu_config
   PUBLIC mergemu_model nlohmann_json::nlohmann_json
   PRIVATE mergemu_warnings)
-foreach(lib mergemu_net mergemu_coordinator mergemu_sumo mergemu_runtime mergemu_batch)
+foreach(lib mergemu_net mergemu_coordinator mergemu_sumo mergemu_runtime mergemu_batch
+    mergemu_endpoint)
   if(TARGET ${lib})
     target_link_libraries(mergemu_config PUBLIC ${lib})
   endif()

@@ -105,6 +105,26 @@ TEST(PairedBootstrap, TwoPairsSpanBothDifferences) {
   EXPECT_NEAR(d.ci_high, 1.0, kTolerance);
 }
 
+TEST(PairedBootstrap, ThreePairsIntervalFromTheExactResamplingDistribution) {
+  // d = {0, 0, 3}: a resample's mean is k (3 / 3) = k, k ~ Binomial(3, 1/3) the times seed 3 is
+  // drawn. P(k = 0) = 8/27 = 0.296 and P(k = 3) = 1/27 = 0.037 both exceed the 2.5 % tails, so
+  // the interval is [0, 3]; with the baseline 1 everywhere the relative one is the same.
+  const PairedDifference d = PairedBootstrap({1.0, 1.0, 1.0}, {1.0, 1.0, 4.0}, {}, 5);
+  EXPECT_NEAR(d.mean_difference, 1.0, kTolerance);
+  EXPECT_NEAR(d.ci_low, 0.0, kTolerance);
+  EXPECT_NEAR(d.ci_high, 3.0, kTolerance);
+  EXPECT_NEAR(d.relative_difference, 1.0, kTolerance);
+  EXPECT_NEAR(d.relative_ci_low, 0.0, kTolerance);
+  EXPECT_NEAR(d.relative_ci_high, 3.0, kTolerance);
+  // At 90 % the tails are 5 %: still inside P(k = 0), but P(k = 3) = 3.7 % < 5 %, so the upper
+  // end is the k = 2 mean, 2.
+  BootstrapParams p;
+  p.confidence = 0.9;
+  const PairedDifference d90 = PairedBootstrap({1.0, 1.0, 1.0}, {1.0, 1.0, 4.0}, p, 5);
+  EXPECT_NEAR(d90.ci_low, 0.0, kTolerance);
+  EXPECT_NEAR(d90.ci_high, 2.0, kTolerance);
+}
+
 TEST(PairedBootstrap, SinglePairIntervalIsItsDifference) {
   const PairedDifference d = PairedBootstrap({2.0}, {1.25}, {}, 0);
   EXPECT_NEAR(d.ci_low, -0.75, kTolerance);

@@ -7,4 +7,6 @@ if(MERGEMU_BUILD_BENCHMARKS)
   add_executable(bench_coordinator coordinator_bench.cpp)
   target_link_libraries(bench_coordinator
     PRIVATE mergemu_coordinator benchmark::benchmark mergemu_warnings)
+  # The endpoint under a flood: runs the real daemon (docs/service.md).
+  add_subdirectory(endpoint_flood)
 endif()

@@ -1,10 +1,20 @@
 // `mergemu batch` end to end: real child processes of the mergemu executable against a real sumo
 // on the Bronx scenario, short runs; resume, a failing run, shards and bad flags.
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
+#include <thread>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -33,6 +43,75 @@ std::vector<std::vector<std::string>> ReadCsv(const fs::path& file) {
   return rows;
 }
 
+extern "C" char** environ;
+
+// `mergemu ARGS...` as a child process leading a process group of its own; returns its pid.
+pid_t SpawnMergemu(const std::vector<std::string>& args, const fs::path& log) {
+  std::vector<std::string> full = {MERGEMU_BINARY};
+  full.insert(full.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (std::string& a : full) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawnattr_t attributes;
+  posix_spawnattr_init(&attributes);
+  posix_spawnattr_setflags(&attributes, POSIX_SPAWN_SETPGROUP);
+  posix_spawnattr_setpgroup(&attributes, 0);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log.c_str(),
+                                   O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
+  pid_t pid = 0;
+  const int error = posix_spawn(&pid, argv[0], &actions, &attributes, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  posix_spawnattr_destroy(&attributes);
+  return error == 0 ? pid : -1;
+}
+
+// The pids whose parent is `parent`, from /proc/<pid>/stat (field 4).
+std::vector<pid_t> ChildrenOf(pid_t parent) {
+  std::vector<pid_t> children;
+  for (const auto& entry : fs::directory_iterator("/proc")) {
+    const std::string name = entry.path().filename();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::ifstream in(entry.path() / "stat");
+    std::string stat;
+    std::getline(in, stat);
+    const auto close = stat.rfind(')');
+    if (close == std::string::npos) continue;
+    std::istringstream rest(stat.substr(close + 2));
+    char state = 0;
+    pid_t ppid = 0;
+    rest >> state >> ppid;
+    if (ppid == parent) children.push_back(static_cast<pid_t>(std::stol(name)));
+  }
+  return children;
+}
+
+bool SummaryComplete(const fs::path& file) {
+  std::ifstream in(file);
+  if (!in) return false;
+  try {
+    return nlohmann::json::parse(in).value("complete", false);
+  } catch (const nlohmann::json::exception&) {
+    return false;
+  }
+}
+
+// The complete runs' summary.json files under DIR/runs, by run, with (inode, mtime).
+std::map<std::string, std::pair<ino_t, std::int64_t>> CompleteSummaries(const fs::path& dir) {
+  std::map<std::string, std::pair<ino_t, std::int64_t>> found;
+  if (!fs::exists(dir / "runs")) return found;
+  for (const auto& run : fs::directory_iterator(dir / "runs")) {
+    const fs::path file = run.path() / "summary.json";
+    struct stat st {};
+    if (!SummaryComplete(file) || ::stat(file.c_str(), &st) != 0) continue;
+    found[run.path().filename()] = {
+        st.st_ino, static_cast<std::int64_t>(st.st_mtim.tv_sec) * 1000000000 + st.st_mtim.tv_nsec};
+  }
+  return found;
+}
+
 class BatchTest : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -47,7 +126,8 @@ class BatchTest : public ::testing::Test {
   }
   void TearDown() override { fs::remove_all(dir_); }
 
-  std::vector<std::string> Batch(const std::string& seeds, const std::string& policies) const {
+  std::vector<std::string> Batch(const std::string& seeds, const std::string& policies,
+                                 const std::string& duration = "30") const {
     return {"batch",
             "--config",
             std::string(MERGEMU_SOURCE_DIR) + "/config/bronx_river_parkway.json",
@@ -56,7 +136,7 @@ class BatchTest : public ::testing::Test {
             "--policies",
             policies,
             "--duration",
-            "30",
+            duration,
             "--jobs",
             "2",
             "--resamples",
@@ -122,14 +202,21 @@ TEST_F(BatchTest, RunsPairsWritesOutputsAndResumesOnlyWhatIsMissing) {
     if (rows[i][1] == "fixed:0.5") sum += std::stod(rows[i][static_cast<std::size_t>(merges_col)]);
   EXPECT_DOUBLE_EQ(merges["per_policy"]["fixed:0.5"]["mean"].get<double>(), sum / 2.0);
 
-  // Resume: only the run whose summary is gone runs again; the others are not touched.
+  // Only the plot seed's (the first seed's) runs wrote trajectories.
   const fs::path runs = dir_ / "runs";
+  EXPECT_TRUE(fs::exists(runs / "fixed-1.0-1" / "trajectories.csv"));
+  EXPECT_FALSE(fs::exists(runs / "fixed-1.0-2" / "trajectories.csv"));
+
+  // Resume: only the run whose summary is gone and the plot-seed run whose trajectories are
+  // gone run again; the others are not touched.
   const auto kept_time = fs::last_write_time(runs / "fixed-0.5-1" / "summary.json");
   fs::remove(runs / "fixed-1.0-2" / "summary.json");
+  fs::remove(runs / "fixed-1.0-1" / "trajectories.csv");
   const Outcome second = RunWith(args);
   ASSERT_EQ(second.code, kExitOk) << second.out << second.err;
-  EXPECT_NE(second.out.find("3 already complete, 1 to run"), std::string::npos) << second.out;
+  EXPECT_NE(second.out.find("2 already complete, 2 to run"), std::string::npos) << second.out;
   EXPECT_TRUE(fs::exists(runs / "fixed-1.0-2" / "summary.json"));
+  EXPECT_TRUE(fs::exists(runs / "fixed-1.0-1" / "trajectories.csv"));
   EXPECT_EQ(fs::last_write_time(runs / "fixed-0.5-1" / "summary.json"), kept_time);
   // The rerun is the same seeded simulation, so the seeded statistics are unchanged.
   const nlohmann::json again = Comparison();
@@ -175,6 +262,97 @@ TEST_F(BatchTest, ShardRunsItsSliceOnly) {
   EXPECT_EQ(rows[2][1], "fixed:99");
   EXPECT_FALSE(fs::exists(dir_ / "runs" / "fixed-0.5-1"));
   EXPECT_EQ(Comparison()["meta"]["shard"], "2/2");
+}
+
+TEST_F(BatchTest, KilledMidwayResumesWithoutRepeatingCompleteRuns) {
+  // One run at a time: kill the batch (SIGKILL, with its runs and their sumo) once a run is
+  // complete and before all are.
+  std::vector<std::string> args = Batch("1-2", "fixed:0.5,fixed:1.0", "20");
+  *(std::find(args.begin(), args.end(), "--jobs") + 1) = "1";
+  const std::vector<std::string> child(args.begin(), args.end());
+  const pid_t batch = SpawnMergemu(child, dir_ / "killed.log");
+  ASSERT_GT(batch, 0);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::minutes(2);
+  while (CompleteSummaries(dir_).empty() && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  // Stopped first, so that it starts no run while its runs are found and killed.
+  ::kill(batch, SIGSTOP);
+  for (pid_t run : ChildrenOf(batch)) ::kill(-run, SIGKILL);
+  ::kill(-batch, SIGKILL);
+  int status = 0;
+  ASSERT_EQ(::waitpid(batch, &status, 0), batch);
+  ASSERT_TRUE(WIFSIGNALED(status));
+  const auto before = CompleteSummaries(dir_);
+  ASSERT_GE(before.size(), 1u);
+  ASSERT_LT(before.size(), 4u) << "the batch ended before it was killed";
+  EXPECT_FALSE(fs::exists(dir_ / "comparison.json"));
+
+  const Outcome rerun = RunWith(args);
+  ASSERT_EQ(rerun.code, kExitOk) << rerun.out << rerun.err;
+  const std::string expected = std::to_string(before.size()) + " already complete, " +
+                               std::to_string(4 - before.size()) + " to run";
+  EXPECT_NE(rerun.out.find(expected), std::string::npos) << rerun.out;
+  const auto after = CompleteSummaries(dir_);
+  EXPECT_EQ(after.size(), 4u);
+  for (const auto& [run, identity] : before) {
+    ASSERT_TRUE(after.count(run)) << run;
+    EXPECT_EQ(after.at(run), identity) << run << " was run again";
+  }
+  const nlohmann::json c = Comparison();
+  EXPECT_EQ(c["runs"]["complete"], 4);
+  EXPECT_EQ(c["runs"]["by_status"]["ok_resumed"], before.size());
+  EXPECT_FALSE(c["partial"].get<bool>());
+}
+
+// True when a file whose name starts with `prefix` in `dir` has more than `bytes` bytes.
+bool GrownPast(const fs::path& dir, const std::string& prefix, std::uintmax_t bytes) {
+  std::error_code error;
+  for (const auto& entry : fs::directory_iterator(dir, error)) {
+    const std::string name = entry.path().filename();
+    if (name.rfind(prefix, 0) == 0 && entry.file_size(error) > bytes) return true;
+  }
+  return false;
+}
+
+TEST_F(BatchTest, StopSignalIsPassedOnToTheRunsAndTheOutputsArePartial) {
+  // Seed 1 (the plot seed, so both runs write trajectories) under three policies, two at once,
+  // long runs. SIGTERM to the batch once both runs are stepping (their trajectories grow): each
+  // stops in order (complete: false), the third does not start, the outputs say partial, the
+  // exit is 128 + 15.
+  const pid_t batch =
+      SpawnMergemu(Batch("1", "fixed:0.5,fixed:1.0,fixed:2.0", "3600"), dir_ / "stopped.log");
+  ASSERT_GT(batch, 0);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::minutes(1);
+  constexpr std::uintmax_t kSomeRows = 4096;
+  const auto stepping = [&] {
+    return GrownPast(dir_ / "runs" / "fixed-0.5-1", "trajectories.csv", kSomeRows) &&
+           GrownPast(dir_ / "runs" / "fixed-1.0-1", "trajectories.csv", kSomeRows);
+  };
+  while (!stepping() && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  ASSERT_TRUE(stepping());
+  ::kill(batch, SIGTERM);
+  int status = 0;
+  ASSERT_EQ(::waitpid(batch, &status, 0), batch);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 128 + SIGTERM);
+  const nlohmann::json c = Comparison();
+  EXPECT_TRUE(c["partial"].get<bool>());
+  EXPECT_NE(c["partial_reason"].get<std::string>().find("signal 15"), std::string::npos);
+  EXPECT_EQ(c["runs"]["complete"], 0);
+  EXPECT_EQ(c["runs"]["by_status"]["not_run"], 1);
+  EXPECT_FALSE(fs::exists(dir_ / "runs" / "fixed-2.0-1"));
+  for (const char* run : {"fixed-0.5-1", "fixed-1.0-1"}) {
+    const auto summary = nlohmann::json::parse(std::ifstream(dir_ / "runs" / run / "summary.json"));
+    EXPECT_FALSE(summary["complete"].get<bool>()) << run;
+    // The run's signal handler restarts interrupted calls, so a SIGTERM that lands while
+    // libtraci waits in recv() is not taken for a lost SUMO.
+    EXPECT_EQ(summary.value("stop_reason", ""), "stopped by SIGTERM") << run;
+  }
+  std::stringstream report;
+  report << std::ifstream(dir_ / "report.md").rdbuf();
+  EXPECT_NE(report.str().find("**Partial:** stopped by signal 15"), std::string::npos)
+      << report.str();
 }
 
 }  // namespace

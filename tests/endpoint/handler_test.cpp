@@ -170,6 +170,41 @@ TEST(Handler, PolicySwitchReturnsTheAction) {
   }
 }
 
+TEST(Handler, LearnedPolicyWithoutANetworkIs409WithTheReason) {
+  DaemonState s = SampleState();
+  s.learned_unavailable = "no weights named";
+  const HandlerResult r =
+      HandleRequest(Make("POST", "/policy", R"({"policy": "learned"})"), s, HandlerOptions{});
+  EXPECT_EQ(r.response.status, 409);
+  EXPECT_FALSE(r.action.has_value());
+  EXPECT_NE(ErrorOf(r).find("no weights named"), std::string::npos) << ErrorOf(r);
+  EXPECT_FALSE(json::parse(HandleRequest(Make("GET", "/status"), s, {}).response.body)
+                   .at("learned_available")
+                   .get<bool>());
+  // The other policies stay available.
+  EXPECT_EQ(
+      HandleRequest(Make("POST", "/policy", R"({"policy": "optimal"})"), s, {}).response.status,
+      200);
+}
+
+TEST(Handler, FixedGainOutsideTheStatesRangeIs422) {
+  DaemonState s = SampleState();
+  s.fixed_mu_min = 0.05;
+  s.fixed_mu_max = 2.0;
+  for (const char* body :
+       {R"({"policy": "fixed", "mu": 0.01})", R"({"policy": "fixed", "mu": 2.5})"}) {
+    const HandlerResult r = HandleRequest(Make("POST", "/policy", body), s, HandlerOptions{});
+    EXPECT_EQ(r.response.status, 422) << body;
+    EXPECT_FALSE(r.action.has_value());
+    EXPECT_EQ(ErrorOf(r).rfind("mu = ", 0), 0u) << ErrorOf(r);
+  }
+  const HandlerResult edge =
+      HandleRequest(Make("POST", "/policy", R"({"policy": "fixed", "mu": 2.0})"), s, {});
+  EXPECT_EQ(edge.response.status, 200);
+  ASSERT_TRUE(edge.action.has_value());
+  EXPECT_NEAR(edge.action->fixed_mu, 2.0, kTolerance);
+}
+
 TEST(Handler, PauseResumeStopReturnTheirActionsWhateverTheBody) {
   for (const auto& [target, kind] :
        {std::pair{"/pause", ActionKind::kPause}, std::pair{"/resume", ActionKind::kResume},

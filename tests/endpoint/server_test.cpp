@@ -163,6 +163,9 @@ TEST(EndpointParams, RejectsWhatCannotBeServedSafely) {
   EXPECT_EQ(invalid([](EndpointParams& p) { p.max_connections = 0; }).rfind("max_conn", 0), 0u);
   EXPECT_EQ(invalid([](EndpointParams& p) { p.max_handlers_per_poll = 0; }).rfind("max_hand", 0),
             0u);
+  EXPECT_EQ(invalid([](EndpointParams& p) { p.poll_budget_s = 0.0; }).rfind("poll_budget", 0), 0u);
+  EXPECT_EQ(invalid([](EndpointParams& p) { p.poll_interval_s = -1.0; }).rfind("poll_interval", 0),
+            0u);
   // Valid: the defaults, IPv6 loopback, any address with a token.
   EXPECT_EQ(invalid([](EndpointParams&) {}), "");
   EXPECT_EQ(invalid([](EndpointParams& p) { p.host = "::1"; }), "");
@@ -365,7 +368,10 @@ TEST(Server, IdleConnectionIsClosedAfterTheReadTimeout) {
   Server server(p);
   Client idle(server.port(), "");
   Client half(server.port(), "GET /status HTTP/1.1\r\nHost: 127");
-  (void)Drive(server, SampleState(), {&idle, &half}, [&] { return idle.done() && half.done(); });
+  // The timer closes the socket before the read's completion (which counts the timeout) runs,
+  // and a poll runs only a few handlers: drive until the count is in or the test gives up.
+  (void)Drive(server, SampleState(), {&idle, &half},
+              [&] { return idle.done() && half.done() && server.stats().timeouts >= 2; });
   EXPECT_TRUE(idle.received().empty());
   EXPECT_TRUE(half.received().empty());
   EXPECT_EQ(server.stats().timeouts, 2u);

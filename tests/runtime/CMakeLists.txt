@@ -2,5 +2,6 @@
 # drive a real sumo).
 mergemu_test(runtime_tests
   road_test.cpp
-  control_loop_test.cpp)
+  control_loop_test.cpp
+  switchable_policy_test.cpp)
 target_link_libraries(runtime_tests PRIVATE mergemu_runtime)

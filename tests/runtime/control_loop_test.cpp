@@ -117,6 +117,76 @@ TEST(ControlLoop, VanishedVehicleIsSkippedAndCounted) {
   EXPECT_EQ(loop.CurrentGains().count("b"), 1u);
 }
 
+// The fake, with one vehicle taken out after the step's read and before its command (another
+// TraCI client removing it, SUMO dropping it): the command finds it gone.
+class VanishBeforeCommand final : public sumo::Simulation {
+ public:
+  VanishBeforeCommand(sumo::FakeSimulation& inner, std::string id, double time_s)
+      : inner_(inner), id_(std::move(id)), time_s_(time_s) {}
+  sumo::Backend backend() const override { return inner_.backend(); }
+  std::string Version() const override { return inner_.Version(); }
+  double StepLength() const override { return inner_.StepLength(); }
+  sumo::Status Step() override { return inner_.Step(); }
+  const sumo::StepData& Current() const override { return inner_.Current(); }
+  const sumo::Counters& counters() const override { return inner_.counters(); }
+  sumo::Status DescribeRoute(const std::vector<std::string>& edges,
+                             std::vector<sumo::PathSegment>* segments) override {
+    return inner_.DescribeRoute(edges, segments);
+  }
+  sumo::CommandStatus SetSpeedMode(const std::string& id, int mode) override {
+    MaybeRemove(id);
+    return inner_.SetSpeedMode(id, mode);
+  }
+  sumo::CommandStatus SetSpeed(const std::string& id, double speed_mps) override {
+    MaybeRemove(id);
+    return inner_.SetSpeed(id, speed_mps);
+  }
+  sumo::CommandStatus ReleaseSpeed(const std::string& id) override {
+    return inner_.ReleaseSpeed(id);
+  }
+  sumo::CommandStatus SetColor(const std::string& id, sumo::Color color) override {
+    return inner_.SetColor(id, color);
+  }
+  sumo::CommandStatus Remove(const std::string& id) override { return inner_.Remove(id); }
+  sumo::Status Close() override { return inner_.Close(); }
+  bool removed() const { return removed_; }
+
+ private:
+  void MaybeRemove(const std::string& id) {
+    if (removed_ || id != id_ || inner_.Current().time_s + 1e-9 < time_s_) return;
+    removed_ = inner_.Remove(id) == sumo::CommandStatus::kOk;
+  }
+  sumo::FakeSimulation& inner_;
+  std::string id_;
+  double time_s_;
+  bool removed_{false};
+};
+
+TEST(ControlLoop, VehicleGoneBetweenReadAndCommandIsSkippedAndCounted) {
+  sumo::FakeSimulation fake(Bronx(), kStep);
+  ASSERT_TRUE(fake.AddVehicle(Main("a", 300.0, 30.0)).Ok());
+  ASSERT_TRUE(fake.AddVehicle(Main("b", 250.0, 30.0)).Ok());
+  VanishBeforeCommand sim(fake, "a", 5.0);
+  const coordinator::FixedGainPolicy policy;
+  const RuntimeParams params;
+  Recorder recorder;
+  ControlLoop loop(params, sim, policy, &recorder);
+  ASSERT_TRUE(loop.Initialise().Ok());
+  const LoopOutcome outcome = loop.Run(10.0);
+  ASSERT_TRUE(sim.removed());
+  EXPECT_TRUE(outcome.complete) << outcome.stop_reason;
+  EXPECT_GE(loop.metrics().vanished_commands, 1);
+  // Reported as vanished by the next step's read, and not driven after that.
+  EXPECT_EQ(loop.metrics().vanished, 1);
+  double last_a = 0.0, last_b = 0.0;
+  for (const TrajectoryRow& row : recorder.all_rows) {
+    (row.vehicle == "a" ? last_a : last_b) = row.time_s;
+  }
+  EXPECT_LT(last_a, 5.0 + kStep + 1e-9);
+  EXPECT_NEAR(last_b, loop.time_s(), 1e-9);
+  EXPECT_EQ(loop.CurrentGains().count("a"), 0u);
+}
+
 TEST(ControlLoop, OrdersByRouteDistanceAndCommandsTheCruiseController) {
   // "lead" is on main_down 5 m past the merge point, "follow" on main_up 10 m before its end:
   // 15 m apart along the road (inside lambda), whatever their edges.

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Soak: one simulated hour (by default) of the Bronx River Parkway scenario under continuous
-# demand, learned mu, trajectories written, with the daemon's and SUMO's resident memory and open
-# files sampled from /proc while it runs, and every vehicle accounted for against SUMO's own
-# statistics and trip records (independent of the daemon's counters).
+# demand, learned mu, trajectories written, the endpoint on (GET /status at every sample gives
+# the simulation time), with the daemon's and SUMO's resident memory and open files sampled from
+# /proc while it runs, and every vehicle accounted for against SUMO's own statistics and trip
+# records (independent of the daemon's counters).
 #
 #   tests/soak/run.sh [--duration S] [--interval S] [--out DIR] [--build DIR] [--backend NAME]
 #                     [--max-growth-mib M]
@@ -51,21 +52,39 @@ json.dump(cfg, open(os.path.join(out, "soak-config.json"), "w"), indent=1)
 PY
 
 "$binary" run --config "$out/soak-config.json" --backend "$backend" --duration "$duration" \
-  --out "$out/run" --quiet 2> "$out/stderr.log" &
+  --out "$out/run" --quiet --listen 127.0.0.1:0 2> "$out/stderr.log" &
 pid=$!
 start=$(date +%s.%N)
-echo "wall_s,daemon_rss_kib,daemon_fds,sumo_rss_kib,sumo_fds" > "$out/samples.csv"
+port=""
+for _ in $(seq 200); do
+  port=$(sed -n 's|^mergemu run: listening on http://127.0.0.1:\([0-9]*\)$|\1|p' "$out/stderr.log")
+  [[ -n "$port" ]] && break
+  kill -0 "$pid" 2>/dev/null || break
+  sleep 0.05
+done
+# The simulation time from GET /status ("" when the daemon does not answer).
+sim_time() {
+  [[ -n "$port" ]] || return 0
+  {
+    exec 3<>"/dev/tcp/127.0.0.1/$port" &&
+      printf 'GET /status HTTP/1.1\r\nHost: soak\r\nConnection: close\r\n\r\n' >&3 &&
+      timeout 2 cat <&3 | grep -o '"time_s":[0-9.e+-]*' | head -n1 | cut -d: -f2
+    exec 3<&-
+  } 2>/dev/null || true
+}
+echo "wall_s,sim_s,daemon_rss_kib,daemon_fds,sumo_rss_kib,sumo_fds" > "$out/samples.csv"
 rss() { awk '/^VmRSS:/ {print $2}' "/proc/$1/status" 2>/dev/null || echo ""; }
-fds() { ls "/proc/$1/fd" 2>/dev/null | wc -l; }
+fds() { { ls "/proc/$1/fd" 2>/dev/null || true; } | wc -l; }
 while kill -0 "$pid" 2>/dev/null; do
   child=$(pgrep -P "$pid" -x sumo | head -n1 || true)
   now=$(date +%s.%N)
+  sim=$(sim_time)
   d_rss=$(rss "$pid"); d_fds=$(fds "$pid")
   s_rss=""; s_fds=""
-  if [[ -n "$child" ]]; then s_rss=$(rss "$child"); s_fds=$(fds "$child"); fi
+  if [[ -n "$child" ]]; then s_rss=$(rss "$child"); [[ -z "$s_rss" ]] || s_fds=$(fds "$child"); fi
   if [[ -n "$d_rss" ]]; then
     t=$(awk -v a="$now" -v b="$start" 'BEGIN{printf "%.1f", a-b}')
-    echo "$t,$d_rss,$d_fds,$s_rss,$s_fds" >> "$out/samples.csv"
+    echo "$t,$sim,$d_rss,$d_fds,$s_rss,$s_fds" >> "$out/samples.csv"
   fi
   sleep "$interval"
 done
@@ -82,7 +101,10 @@ max_growth_mib = float(sys.argv[4]) if sys.argv[4] else None
 rows = list(csv.DictReader(open(os.path.join(out, "samples.csv"))))
 def col(name):
     return [int(r[name]) for r in rows if r[name]]
-print(f"soak: exit code {rc}, wall {wall:.0f} s, {len(rows)} samples in {out}/samples.csv")
+sims = [float(r["sim_s"]) for r in rows if r["sim_s"]]
+print(f"soak: exit code {rc}, wall {wall:.0f} s, {len(rows)} samples in {out}/samples.csv; "
+      f"GET /status answered {len(sims)} of them (simulation time "
+      f"{min(sims, default=0):.0f}-{max(sims, default=0):.0f} s)")
 checks = {}
 for who in ("daemon", "sumo"):
     rss, fds = col(who + "_rss_kib"), col(who + "_fds")
@@ -116,6 +138,7 @@ print(f"  simulated {s['reached_time_s']:.0f} s, complete {s['complete']}; merge
 print(f"  daemon: seen {seen} = arrived {arrived} + vanished {vanished} + in the network at the end {left_in}")
 print(f"  SUMO:   inserted {stats['inserted']}, trips ended {trips}, running at the end {stats['running']}, "
       f"waiting to enter {stats['waiting']}")
+checks["the endpoint answered during the run"] = len(sims) > 0
 checks.update({
     "seen == SUMO inserted": seen == int(stats["inserted"]),
     "arrived == SUMO trips ended": arrived == trips,

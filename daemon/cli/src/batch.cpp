@@ -5,14 +5,13 @@
 
 #include <algorithm>
 #include <cerrno>
-#include <cmath>
+#include <chrono>
+#include <csignal>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <iomanip>
 #include <map>
 #include <ostream>
-#include <set>
 #include <sstream>
 #include <thread>
 
@@ -21,10 +20,9 @@
 #include "lines.hpp"
 #include "mergemu/batch/plan.hpp"
 #include "mergemu/batch/statistics.hpp"
-#include "mergemu/config/atomic_file.hpp"
-#include "mergemu/config/batch_json.hpp"
 #include "mergemu/config/config.hpp"
 #include "progress.hpp"
+#include "report_outputs.hpp"
 
 #ifndef MERGEMU_GIT_REVISION
 #define MERGEMU_GIT_REVISION "unknown"
@@ -46,32 +44,64 @@ const std::vector<FlagSpec> kFlags = {
     {"out", "DIR", "output directory (default: batch)"},
     {"duration", "SECONDS", "simulated time of each run (default: the config's)"},
     {"shard", "i/N", "run only shard i of N (1 <= i <= N) of the (seed, policy) pairs"},
+    {"plot-seed", "S", "the seed whose runs write trajectories for the plots (default: the first)"},
     {"resamples", "N", "bootstrap resamples (default 10000)"},
     {"bootstrap-seed", "S", "seed of the bootstrap resampling (default 20260613)"},
 };
 
 constexpr const char* kHelp =
     "usage: mergemu batch --config FILE --seeds 1-50 --policies fixed:0.5,learned[,optimal]\n"
-    "                     [--jobs N] [--out DIR] [--duration SECONDS] [--shard i/N]\n\n"
+    "                     [--jobs N] [--out DIR] [--duration SECONDS] [--shard i/N]\n"
+    "                     [--plot-seed S] [--resamples N] [--bootstrap-seed S]\n\n"
     "Runs `mergemu run` once per (seed, policy), each in its own process, up to N at once, into\n"
-    "DIR/runs/<policy>-<seed>/ (the run's stderr in stderr.log there). A failed run is recorded\n"
-    "and the batch goes on; rerunning the same command skips runs whose summary.json says\n"
-    "complete. Then writes DIR/runs.csv (one row per run, every numeric metric) and\n"
-    "DIR/comparison.json (per metric and policy: mean, median, sd, IQR; per policy against the\n"
-    "first: the paired mean difference over seeds with a seeded percentile-bootstrap 95 %\n"
-    "interval), both atomically. The runs are of the executable named by the environment\n"
-    "variable MERGEMU_BINARY when set, else of this one.\n"
+    "DIR/runs/<policy>-<seed>/ (the run's stderr in stderr.log there); only the plot seed's runs\n"
+    "write trajectories.csv. A failed run is recorded and the batch goes on; rerunning the same\n"
+    "command skips runs whose summary.json says complete (a plot-seed run without\n"
+    "trajectories.csv is run again). Then writes, atomically, DIR/runs.csv (one row per run,\n"
+    "every numeric metric), DIR/comparison.json (per metric and policy: mean, median, sd, IQR;\n"
+    "per policy against the first: the paired mean difference over seeds with a seeded\n"
+    "percentile-bootstrap 95 % interval), DIR/plots/ (gnuplot) and DIR/report.md + report.html\n"
+    "(see mergemu report, which merges shard directories the same way).\n"
+    "SIGINT or SIGTERM is passed on to the running runs, which stop in order (complete: false);\n"
+    "the outputs are written for what finished, marked partial; a rerun resumes.\n"
+    "The runs are of the executable named by the environment variable MERGEMU_BINARY when set,\n"
+    "else of this one.\n"
     "Exit codes: 0 every run complete, 1 some run failed (statistics cover the others),\n"
-    "2 bad flags or config.\n\nflags:\n";
+    "2 bad flags or config, 128+N stopped by signal N.\n\nflags:\n";
 
-constexpr std::size_t kTailLines = 3;
-constexpr std::size_t kTailChars = 600;
+constexpr auto kPollInterval = std::chrono::milliseconds(20);
 
-std::string HashText(std::uint64_t h) {
-  std::ostringstream out;
-  out << "fnv1a64:" << std::hex << std::setw(16) << std::setfill('0') << h;
-  return out.str();
+// The last SIGINT or SIGTERM and how many arrived; the pool passes each on to the runs.
+volatile std::sig_atomic_t g_signal = 0;
+volatile std::sig_atomic_t g_signal_count = 0;
+extern "C" void OnStopSignal(int signal) {
+  g_signal = signal;
+  g_signal_count = g_signal_count + 1;
 }
+
+// Installs OnStopSignal for SIGINT and SIGTERM for its lifetime, then restores what was there.
+class StopSignals {
+ public:
+  StopSignals() {
+    g_signal = 0;
+    g_signal_count = 0;
+    struct sigaction action {};
+    action.sa_handler = OnStopSignal;
+    sigemptyset(&action.sa_mask);
+    ::sigaction(SIGINT, &action, &old_int_);
+    ::sigaction(SIGTERM, &action, &old_term_);
+  }
+  ~StopSignals() {
+    ::sigaction(SIGINT, &old_int_, nullptr);
+    ::sigaction(SIGTERM, &old_term_, nullptr);
+  }
+  StopSignals(const StopSignals&) = delete;
+  StopSignals& operator=(const StopSignals&) = delete;
+
+ private:
+  struct sigaction old_int_ {};
+  struct sigaction old_term_ {};
+};
 
 fs::path RunsBinary() {
   if (const char* env = std::getenv("MERGEMU_BINARY"); env && *env) return env;
@@ -81,69 +111,14 @@ fs::path RunsBinary() {
   return exe;
 }
 
-// The last few non-empty lines of a file, for a failed run's reason.
-std::string Tail(const fs::path& file) {
-  std::ifstream in(file);
-  std::vector<std::string> lines;
-  for (std::string line; std::getline(in, line);) {
-    if (!line.empty()) lines.push_back(line);
-  }
-  std::string tail;
-  const std::size_t first = lines.size() > kTailLines ? lines.size() - kTailLines : 0;
-  for (std::size_t i = first; i < lines.size(); ++i) tail += (tail.empty() ? "" : "\n") + lines[i];
-  if (tail.size() > kTailChars) tail = tail.substr(tail.size() - kTailChars);
-  return tail;
-}
-
-std::optional<json> ReadSummary(const fs::path& file) {
-  std::ifstream in(file);
-  if (!in) return std::nullopt;
-  try {
-    json j = json::parse(in);
-    if (!j.is_object()) return std::nullopt;
-    return j;
-  } catch (const json::exception&) {
-    return std::nullopt;
-  }
-}
-
-bool IsComplete(const std::optional<json>& summary) {
-  return summary && summary->value("complete", false) && summary->contains("metrics") &&
-         (*summary)["metrics"].is_object();
-}
-
-enum class RunStatus { kOk, kSkipped, kIncomplete, kFailed };
-const char* ToString(RunStatus s) {
-  switch (s) {
-    case RunStatus::kOk:
-      return "ok";
-    case RunStatus::kSkipped:
-      return "ok_resumed";
-    case RunStatus::kIncomplete:
-      return "incomplete";
-    case RunStatus::kFailed:
-      return "failed";
-  }
-  return "unknown";
-}
-
-struct RunSlot {
-  batch::RunKey key;
-  fs::path dir;
-  RunStatus status{RunStatus::kFailed};
-  int exit_code{0};
-  std::string reason;
-  std::optional<json> summary;
-};
-
 std::vector<std::string> ChildArgs(const fs::path& binary, const std::string& config,
                                    const batch::PolicySpec& policy, std::uint64_t seed,
-                                   const fs::path& dir,
-                                   const std::optional<std::string>& duration) {
-  std::vector<std::string> a = {
-      binary.string(),     "run",    "--config",           config,  "--policy",
-      policy.kind,         "--seed", std::to_string(seed), "--out", dir.string(),
-      "--no-trajectories", "--quiet"};
+                                   const fs::path& dir, const std::optional<std::string>& duration,
+                                   bool trajectories) {
+  std::vector<std::string> a = {binary.string(), "run",        "--config", config,
+                                "--policy",      policy.kind,  "--seed",   std::to_string(seed),
+                                "--out",         dir.string(), "--quiet"};
+  if (!trajectories) a.push_back("--no-trajectories");
   if (policy.fixed_mu) {
     std::ostringstream mu;
     mu << std::setprecision(17) << *policy.fixed_mu;
@@ -153,8 +128,15 @@ std::vector<std::string> ChildArgs(const fs::path& binary, const std::string& co
   return a;
 }
 
-// Starts one run with stdout discarded and stderr into DIR/stderr.log; returns its pid.
+// Starts one run with stdout discarded and stderr into DIR/stderr.log; returns its pid. Each run
+// leads a process group of its own (with its sumo), so that a terminal's Ctrl-C reaches the batch
+// alone and the runs get the one stop signal the batch passes on: a second one would make a run
+// exit at once, without its outputs.
 pid_t Spawn(const std::vector<std::string>& args, const fs::path& stderr_file) {
+  posix_spawnattr_t attributes;
+  posix_spawnattr_init(&attributes);
+  posix_spawnattr_setflags(&attributes, POSIX_SPAWN_SETPGROUP);
+  posix_spawnattr_setpgroup(&attributes, 0);
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
   posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
@@ -165,25 +147,11 @@ pid_t Spawn(const std::vector<std::string>& args, const fs::path& stderr_file) {
   for (const std::string& s : args) argv.push_back(const_cast<char*>(s.c_str()));
   argv.push_back(nullptr);
   pid_t pid = 0;
-  const int error = posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ);
+  const int error = posix_spawn(&pid, argv[0], &actions, &attributes, argv.data(), environ);
   posix_spawn_file_actions_destroy(&actions);
+  posix_spawnattr_destroy(&attributes);
   if (error != 0) throw std::runtime_error("cannot start " + args[0] + ": " + std::strerror(error));
   return pid;
-}
-
-std::string CsvNumber(const json& v) {
-  if (v.is_number_integer() || v.is_number_unsigned()) return v.dump();
-  std::ostringstream out;
-  out << std::setprecision(12) << v.get<double>();
-  return out.str();
-}
-
-std::map<std::string, json> NumericMetrics(const json& summary) {
-  std::map<std::string, json> metrics;
-  for (const auto& [name, value] : summary["metrics"].items()) {
-    if (value.is_number()) metrics[name] = value;
-  }
-  return metrics;
 }
 
 }  // namespace
@@ -219,6 +187,13 @@ int RunBatch(const std::vector<std::string>& argv, Io io) {
     bootstrap.resamples = static_cast<std::size_t>(*r);
   if (const auto s = args.GetLong("bootstrap-seed", 0, 9223372036854775807L))
     bootstrap.seed = static_cast<std::uint64_t>(*s);
+  std::uint64_t plot_seed = seeds->front();
+  if (const auto s = args.GetLong("plot-seed", 0, 9223372036854775807L)) {
+    plot_seed = static_cast<std::uint64_t>(*s);
+    if (std::find(seeds->begin(), seeds->end(), plot_seed) == seeds->end())
+      throw UsageError("--plot-seed = " + std::to_string(plot_seed) +
+                       ": expected one of the batch's seeds");
+  }
 
   // The config is loaded here too, so a bad one stops the batch before any run starts.
   const config::Config cfg = ConfigFromArgs(args);
@@ -228,162 +203,162 @@ int RunBatch(const std::vector<std::string>& argv, Io io) {
   const fs::path out_dir = args.Get("out").value_or("batch");
   fs::create_directories(out_dir / "runs");
 
-  std::vector<RunSlot> slots;
+  BatchOutputs outputs;
+  outputs.policies = *policies;
+  outputs.seeds = *seeds;
+  outputs.bootstrap = bootstrap;
+  outputs.plot_seed = plot_seed;
   for (const batch::RunKey& key : batch::ShardSlice(*seeds, policies->size(), shard)) {
-    RunSlot slot;
-    slot.key = key;
-    slot.dir =
-        out_dir / "runs" / ((*policies)[key.policy].dir_name() + "-" + std::to_string(key.seed));
-    slot.summary = ReadSummary(slot.dir / "summary.json");
-    if (IsComplete(slot.summary)) {
-      slot.status = RunStatus::kSkipped;
+    BatchRun run;
+    run.seed = key.seed;
+    run.policy = key.policy;
+    run.dir = out_dir / "runs" / RunDirName((*policies)[key.policy], key.seed);
+    run.summary = ReadSummary(run.dir / "summary.json");
+    const bool wants_trajectories = key.seed == plot_seed;
+    if (IsComplete(run.summary) &&
+        (!wants_trajectories || fs::exists(run.dir / "trajectories.csv"))) {
+      run.status = "ok_resumed";
     } else {
-      slot.summary.reset();
+      run.status = "not_run";
+      run.summary.reset();
     }
-    slots.push_back(std::move(slot));
+    outputs.runs.push_back(std::move(run));
   }
   std::vector<std::size_t> pending;
-  for (std::size_t i = 0; i < slots.size(); ++i) {
-    if (slots[i].status != RunStatus::kSkipped) pending.push_back(i);
+  for (std::size_t i = 0; i < outputs.runs.size(); ++i) {
+    if (outputs.runs[i].status != "ok_resumed") pending.push_back(i);
   }
-  io.out << "mergemu batch: " << slots.size() << " runs in shard " << shard.index << "/"
-         << shard.count << ": " << slots.size() - pending.size() << " already complete, "
+  io.out << "mergemu batch: " << outputs.runs.size() << " runs in shard " << shard.index << "/"
+         << shard.count << ": " << outputs.runs.size() - pending.size() << " already complete, "
          << pending.size() << " to run, "
          << std::min(jobs, std::max<std::size_t>(1, pending.size())) << " at once\n"
          << std::flush;
 
-  // A pool of child processes: start up to `jobs`, reap whichever ends, start the next.
+  // A pool of child processes: start up to `jobs`, reap whichever ends, start the next. A stop
+  // signal is passed on to every running run; no new run starts after one.
+  const StopSignals stop_signals;
   const auto start = std::chrono::steady_clock::now();
   Progress progress(io.err, "batch", pending.size(), StderrIsTerminal());
   progress.Update(0);
   std::map<pid_t, std::size_t> running;
   std::size_t next = 0;
   std::size_t done = 0;
-  while (next < pending.size() || !running.empty()) {
-    while (running.size() < jobs && next < pending.size()) {
-      RunSlot& slot = slots[pending[next++]];
-      fs::create_directories(slot.dir);
-      const batch::PolicySpec& policy = (*policies)[slot.key.policy];
-      running[Spawn(ChildArgs(binary, config_path, policy, slot.key.seed, slot.dir, duration),
-                    slot.dir / "stderr.log")] = static_cast<std::size_t>(&slot - slots.data());
+  std::sig_atomic_t signals_passed = 0;
+  while ((g_signal_count == 0 && next < pending.size()) || !running.empty()) {
+    while (g_signal_count == 0 && running.size() < jobs && next < pending.size()) {
+      BatchRun& run = outputs.runs[pending[next++]];
+      fs::create_directories(run.dir);
+      fs::remove(run.dir / "summary.json");
+      const batch::PolicySpec& policy = (*policies)[run.policy];
+      running[Spawn(ChildArgs(binary, config_path, policy, run.seed, run.dir, duration,
+                              run.seed == plot_seed),
+                    run.dir / "stderr.log")] = pending[next - 1];
     }
-    int wait_status = 0;
-    const pid_t pid = ::waitpid(-1, &wait_status, 0);
-    if (pid < 0) {
-      if (errno == EINTR) continue;
-      throw std::runtime_error(std::string("waiting for runs: ") + std::strerror(errno));
+    if (g_signal_count != signals_passed) {
+      signals_passed = g_signal_count;
+      for (const auto& [pid, index] : running) ::kill(pid, g_signal);
     }
-    const auto it = running.find(pid);
-    if (it == running.end()) continue;
-    RunSlot& slot = slots[it->second];
-    running.erase(it);
+    std::optional<std::pair<pid_t, int>> ended;
+    for (const auto& [pid, index] : running) {
+      int wait_status = 0;
+      const pid_t r = ::waitpid(pid, &wait_status, WNOHANG);
+      if (r == pid) {
+        ended = {pid, wait_status};
+        break;
+      }
+      if (r < 0 && errno != EINTR)
+        throw std::runtime_error(std::string("waiting for runs: ") + std::strerror(errno));
+    }
+    if (!ended) {
+      std::this_thread::sleep_for(kPollInterval);
+      continue;
+    }
+    const auto [pid, wait_status] = *ended;
+    BatchRun& run = outputs.runs[running[pid]];
+    running.erase(pid);
     if (WIFEXITED(wait_status)) {
-      slot.exit_code = WEXITSTATUS(wait_status);
+      run.exit_code = WEXITSTATUS(wait_status);
     } else {
-      slot.exit_code = 128 + (WIFSIGNALED(wait_status) ? WTERMSIG(wait_status) : 0);
+      run.exit_code = 128 + (WIFSIGNALED(wait_status) ? WTERMSIG(wait_status) : 0);
     }
-    slot.summary = ReadSummary(slot.dir / "summary.json");
-    if (slot.exit_code == 0 && IsComplete(slot.summary)) {
-      slot.status = RunStatus::kOk;
+    run.summary = ReadSummary(run.dir / "summary.json");
+    if (run.exit_code == 0 && IsComplete(run.summary)) {
+      run.status = "ok";
     } else {
-      slot.status = slot.exit_code == 0 ? RunStatus::kIncomplete : RunStatus::kFailed;
-      slot.reason = Tail(slot.dir / "stderr.log");
-      if (slot.reason.empty())
-        slot.reason = WIFSIGNALED(wait_status)
-                          ? "killed by signal " + std::to_string(WTERMSIG(wait_status))
-                          : "summary.json missing or incomplete";
-      if (!IsComplete(slot.summary)) slot.summary.reset();
+      run.status = run.exit_code == 0 ? "incomplete" : "failed";
+      run.reason = Tail(run.dir / "stderr.log");
+      if (run.reason.empty())
+        run.reason = WIFSIGNALED(wait_status)
+                         ? "killed by signal " + std::to_string(WTERMSIG(wait_status))
+                         : "summary.json missing or incomplete";
+      run.summary.reset();
       progress.Finish();
-      io.err << "mergemu batch: " << (*policies)[slot.key.policy].label << " seed " << slot.key.seed
-             << " " << ToString(slot.status) << " (exit " << slot.exit_code
-             << "): " << slot.reason.substr(slot.reason.rfind('\n') + 1) << "\n";
+      io.err << "mergemu batch: " << (*policies)[run.policy].label << " seed " << run.seed << " "
+             << run.status << " (exit " << run.exit_code
+             << "): " << run.reason.substr(run.reason.rfind('\n') + 1) << "\n";
     }
     progress.Update(++done);
   }
   progress.Finish();
   const double wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const int stop_signal = g_signal_count != 0 ? static_cast<int>(g_signal) : 0;
+  for (BatchRun& run : outputs.runs) {
+    if (run.status == "not_run") run.reason = "not started: the batch was stopped first";
+  }
 
-  // runs.csv and the comparison, over every run of the shard (resumed ones included).
-  std::set<std::string> metric_names;
-  std::vector<batch::RunResult> results;
-  std::vector<std::string> labels;
-  for (const batch::PolicySpec& p : *policies) labels.push_back(p.label);
   json weights = nullptr;
   json weights_hash = nullptr;
   json sumo_version = nullptr;
-  json failures = json::array();
-  std::size_t failed = 0;
-  for (const RunSlot& slot : slots) {
-    batch::RunResult r;
-    r.seed = slot.key.seed;
-    r.policy = labels[slot.key.policy];
-    r.complete = slot.summary.has_value();
-    if (slot.summary) {
-      for (const auto& [name, value] : NumericMetrics(*slot.summary)) {
-        metric_names.insert(name);
-        r.metrics[name] = value.get<double>();
-      }
-      const json& meta = (*slot.summary)["meta"];
-      if (meta.is_object()) {
-        if (weights_hash.is_null() && meta.contains("weights_hash"))
-          weights_hash = meta["weights_hash"];
-        if (weights.is_null() && meta.contains("weights")) weights = meta["weights"];
-        if (sumo_version.is_null() && meta.contains("sumo_version"))
-          sumo_version = meta["sumo_version"];
-      }
-    } else {
-      ++failed;
-      failures.push_back({{"seed", slot.key.seed},
-                          {"policy", r.policy},
-                          {"status", ToString(slot.status)},
-                          {"exit_code", slot.exit_code},
-                          {"stderr_tail", slot.reason}});
+  double runs_wall_s = 0.0;
+  for (const BatchRun& run : outputs.runs) {
+    if (!run.summary) continue;
+    const json& meta = (*run.summary)["meta"];
+    if (meta.is_object()) {
+      if (weights_hash.is_null() && meta.contains("weights_hash"))
+        weights_hash = meta["weights_hash"];
+      if (weights.is_null() && meta.contains("weights")) weights = meta["weights"];
+      if (sumo_version.is_null() && meta.contains("sumo_version"))
+        sumo_version = meta["sumo_version"];
     }
-    results.push_back(std::move(r));
+    const json& metrics = (*run.summary)["metrics"];
+    if (metrics.contains("wall_s") && metrics["wall_s"].is_number())
+      runs_wall_s += metrics["wall_s"].get<double>();
   }
-
-  std::ostringstream csv;
-  csv << "seed,policy,status,exit_code";
-  for (const std::string& name : metric_names) csv << "," << name;
-  csv << "\n";
-  for (const RunSlot& slot : slots) {
-    csv << slot.key.seed << "," << labels[slot.key.policy] << "," << ToString(slot.status) << ","
-        << slot.exit_code;
-    const std::map<std::string, json> metrics =
-        slot.summary ? NumericMetrics(*slot.summary) : std::map<std::string, json>{};
-    for (const std::string& name : metric_names) {
-      const auto it = metrics.find(name);
-      csv << "," << (it == metrics.end() ? "" : CsvNumber(it->second));
-    }
-    csv << "\n";
+  std::vector<std::string> labels;
+  for (const batch::PolicySpec& p : *policies) labels.push_back(p.label);
+  const std::string shard_text = std::to_string(shard.index) + "/" + std::to_string(shard.count);
+  outputs.meta = {{"mergemu_git_revision", MERGEMU_GIT_REVISION},
+                  {"sumo_version", sumo_version},
+                  {"config", config_path},
+                  {"config_hash", config_hash},
+                  {"weights", weights},
+                  {"weights_hash", weights_hash},
+                  {"seeds", *seeds},
+                  {"policies", labels},
+                  {"shard", shard_text},
+                  {"shards", json::array({shard_text})},
+                  {"duration_s", duration ? json(std::stod(*duration)) : json(cfg.run.duration_s)},
+                  {"plot_seed", plot_seed},
+                  {"wall_s", wall_s},
+                  {"runs_wall_s", runs_wall_s}};
+  if (stop_signal != 0) {
+    outputs.partial_reason = "stopped by signal " + std::to_string(stop_signal) +
+                             " before every run finished; rerun the same command to resume";
   }
-  config::WriteFileAtomically((out_dir / "runs.csv").string(), csv.str());
+  const OutputsWritten written = WriteBatchOutputs(outputs, out_dir, io.err);
 
-  json comparison = config::ToJson(batch::Compare(results, labels, bootstrap));
-  comparison["bootstrap"] = config::ToJson(bootstrap);
-  comparison["meta"] = {
-      {"mergemu_git_revision", MERGEMU_GIT_REVISION},
-      {"sumo_version", sumo_version},
-      {"config", config_path},
-      {"config_hash", config_hash},
-      {"weights", weights},
-      {"weights_hash", weights_hash},
-      {"seeds", *seeds},
-      {"policies", labels},
-      {"shard", std::to_string(shard.index) + "/" + std::to_string(shard.count)},
-      {"duration_s", duration ? json(std::stod(*duration)) : json(cfg.run.duration_s)}};
-  comparison["runs"] = {
-      {"total", slots.size()}, {"complete", slots.size() - failed}, {"failed", failed}};
-  comparison["failures"] = failures;
-  config::WriteFileAtomically((out_dir / "comparison.json").string(), comparison.dump(1) + "\n");
-
-  io.out << "mergemu batch: " << slots.size() - failed << " of " << slots.size()
-         << " runs complete (" << pending.size() << " run now in " << std::fixed
-         << std::setprecision(1) << wall_s << " s); " << (out_dir / "runs.csv").string() << ", "
+  io.out << "mergemu batch: " << written.complete << " of " << outputs.runs.size()
+         << " runs complete (" << pending.size() << " to run now, in " << std::fixed
+         << std::setprecision(1) << wall_s << " s); " << (out_dir / "report.md").string() << ", "
          << (out_dir / "comparison.json").string() << "\n";
-  if (failed > 0) {
-    io.err << "mergemu batch: " << failed << " of " << slots.size()
+  if (stop_signal != 0) {
+    io.err << "mergemu batch: stopped by signal " << stop_signal
+           << "; the outputs cover what finished (partial); rerun the same command to resume\n";
+    return 128 + stop_signal;
+  }
+  if (written.not_complete > 0) {
+    io.err << "mergemu batch: " << written.not_complete << " of " << outputs.runs.size()
            << " runs failed (listed under \"failures\" in "
            << (out_dir / "comparison.json").string()
            << "); the statistics cover the others; rerun the same command to retry them\n";

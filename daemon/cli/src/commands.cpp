@@ -27,6 +27,7 @@ constexpr Command kCommands[] = {
     {"predict", "the mu network's gain for each initial condition read as JSON lines", RunPredict},
     {"eval-net", "compare the mu network with the optimiser on a data set", RunEvaluateNet},
     {"batch", "seeded runs of each policy, one process each, compared pair by pair", RunBatch},
+    {"report", "merge batch (shard) directories into one comparison, plots and report", RunReport},
 };
 
 void PrintUsage(std::ostream& out) {

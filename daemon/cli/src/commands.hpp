@@ -18,5 +18,6 @@ namespace mergemu::cli {
 [[nodiscard]] int RunPredict(const std::vector<std::string>& args, Io io);
 [[nodiscard]] int RunEvaluateNet(const std::vector<std::string>& args, Io io);
 [[nodiscard]] int RunBatch(const std::vector<std::string>& args, Io io);
+[[nodiscard]] int RunReport(const std::vector<std::string>& args, Io io);
 
 }  // namespace mergemu::cli

@@ -1,6 +1,3 @@
-#include <signal.h>
-
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -10,8 +7,7 @@
 #include <ostream>
 #include <sstream>
 
-#include <boost/asio/io_context.hpp>
-#include <boost/asio/signal_set.hpp>
+#include <boost/system/system_error.hpp>
 
 #include "args.hpp"
 #include "commands.hpp"
@@ -24,7 +20,9 @@
 #include "mergemu/coordinator/gain_policy.hpp"
 #include "mergemu/runtime/control_loop.hpp"
 #include "mergemu/runtime/network_policy.hpp"
+#include "mergemu/runtime/switchable_policy.hpp"
 #include "progress.hpp"
+#include "run_service.hpp"
 
 #ifndef MERGEMU_GIT_REVISION
 #define MERGEMU_GIT_REVISION "unknown"
@@ -46,17 +44,23 @@ const std::vector<FlagSpec> kFlags = {
     {"weights", "FILE", "the mu network's weights (learned policy)"},
     {"no-trajectories", "", "do not write trajectories.csv"},
     {"quiet", "", "no progress bar and no closing summary"},
+    {"listen", "HOST:PORT",
+     "serve the status and control endpoint there (port 0: an ephemeral one; docs/service.md)"},
 };
 
 constexpr const char* kHelp =
     "usage: mergemu run [--config FILE] [--backend libtraci|libsumo]\n"
     "                   [--policy fixed|learned|optimal] [--mu M] [--seed S]\n"
-    "                   [--duration SECONDS] [--out DIR] [--weights FILE]\n\n"
+    "                   [--duration SECONDS] [--out DIR] [--weights FILE]\n"
+    "                   [--listen HOST:PORT]\n\n"
     "Co-simulates with SUMO headless: main-road vehicles driven by the bidirectional cruise\n"
     "controller, ramp vehicles merged on cubic plans, gains reassigned at every merge by the\n"
     "policy. Flags override the config. Writes DIR/trajectories.csv, DIR/merges.jsonl and\n"
     "DIR/summary.json atomically; a run that stops early is kept and marked complete: false.\n"
-    "SIGINT or SIGTERM finish the current step and stop in order.\n"
+    "SIGINT or SIGTERM finish the current step and stop in order; a second one exits at once\n"
+    "(files already complete stay intact). --listen (or the config's endpoint section) serves\n"
+    "GET /status, GET /metrics, POST /policy, /pause, /resume, /stop between steps and prints\n"
+    "'mergemu run: listening on http://HOST:PORT' to stderr.\n"
     "Exit codes: 0 complete, 1 failure, 2 bad config or flags, 3 SUMO lost mid-run.\n\nflags:\n";
 
 constexpr int kExitSimulationLost = 3;
@@ -186,6 +190,11 @@ int RunRun(const std::vector<std::string>& argv, Io io) {
   if (const auto w = args.Get("weights")) gain.weights_file = *w;
   if (args.Has("no-trajectories")) cfg.run.write_trajectories = false;
   const bool quiet = args.Has("quiet");
+  if (const auto listen = args.Get("listen")) {
+    std::string why;
+    if (!endpoint::ParseListen(*listen, &cfg.endpoint.params, &why)) throw UsageError("--" + why);
+    cfg.endpoint.enabled = true;
+  }
 
   // One seed for every draw of the run: SUMO's demand and the terminal speeds.
   cfg.sumo.launch.seed = cfg.run.seed;
@@ -198,26 +207,56 @@ int RunRun(const std::vector<std::string>& argv, Io io) {
   if (gain.kind == coordinator::GainPolicyKind::kFixed) {
     config::CheckMu(gain.fixed_mu, "coordinator.gain.fixed_mu", cfg.optimizer);
   }
+  // A non-loopback address without a token names endpoint.token (exit 2).
+  config::ThrowIfInvalid(cfg.endpoint.params.IsValid(&message), "endpoint", message);
 
   // The policy: the network's weights are checked against the run's parameters before SUMO
-  // starts, so a wrong file costs nothing.
+  // starts, so a wrong file costs nothing. With the endpoint, the network is loaded whatever
+  // the first policy, so that POST /policy can switch to it; if it cannot be, the learned
+  // choice is answered 409 with the reason, and the run goes on.
+  const bool learned_first = gain.kind == coordinator::GainPolicyKind::kLearned;
   std::unique_ptr<net::MuNetwork> network;
-  std::unique_ptr<coordinator::GainPolicy> policy = coordinator::MakeGainPolicy(
-      gain, cfg.controller, cfg.horizon, cfg.acceleration_bounds, cfg.optimizer);
+  std::unique_ptr<coordinator::GainPolicy> learned;
+  std::string learned_unavailable = "the network is loaded only for --policy learned or --listen";
   std::string weights_hash;
-  if (gain.kind == coordinator::GainPolicyKind::kLearned) {
+  if (learned_first || cfg.endpoint.enabled) {
     gain.weights_file = Resolve(gain.weights_file, config_dir);
-    const config::NetFile file = config::LoadNetFile(gain.weights_file);
-    config::CheckTrainedFor(file.trained_for, cfg.controller, cfg.horizon, cfg.acceleration_bounds,
-                            cfg.optimizer);
-    weights_hash = file.content_hash;
-    network = std::make_unique<net::MuNetwork>(file.weights);
-    policy = std::make_unique<runtime::NetworkGainPolicy>(*network);
+    try {
+      const config::NetFile file = config::LoadNetFile(gain.weights_file);
+      config::CheckTrainedFor(file.trained_for, cfg.controller, cfg.horizon,
+                              cfg.acceleration_bounds, cfg.optimizer);
+      weights_hash = file.content_hash;
+      network = std::make_unique<net::MuNetwork>(file.weights);
+      learned = std::make_unique<runtime::NetworkGainPolicy>(*network);
+    } catch (const config::ConfigError& e) {
+      if (learned_first) throw;
+      learned_unavailable = e.what();
+    }
   }
+  runtime::SwitchableGainPolicy policy(
+      gain.kind, gain.fixed_mu, cfg.optimizer.mu_min, cfg.optimizer.mu_max, std::move(learned),
+      learned_unavailable,
+      std::make_unique<coordinator::OptimizerGainPolicy>(cfg.controller, cfg.horizon,
+                                                         cfg.acceleration_bounds, cfg.optimizer));
+  const std::string first_policy = policy.Name();
+  const std::string first_label = policy.label();
 
   const fs::path out_dir = cfg.run.out_dir;
   fs::create_directories(out_dir);
   OutputWriter writer(out_dir, cfg.run.write_trajectories);
+  // Signals and the endpoint, bound before SUMO starts so a taken port costs nothing.
+  std::optional<RunService> service;
+  try {
+    service.emplace(cfg.endpoint, policy, writer);
+  } catch (const boost::system::system_error& e) {
+    io.err << "mergemu run: cannot listen on " << cfg.endpoint.params.host << ":"
+           << cfg.endpoint.params.port << ": " << e.code().message() << "\n";
+    return kExitFailure;
+  }
+  if (cfg.endpoint.enabled) {
+    io.err << "mergemu run: listening on " << service->address() << "\n";
+    io.err.flush();
+  }
 
   sumo::OpenResult opened = cfg.sumo.attach ? sumo::Attach(cfg.sumo.attach_options)
                                             : sumo::Launch(cfg.sumo.backend, cfg.sumo.launch);
@@ -226,25 +265,17 @@ int RunRun(const std::vector<std::string>& argv, Io io) {
     return opened.status.code == sumo::StatusCode::kInvalidArgument ? kExitBadInput : kExitFailure;
   }
   sumo::Simulation& sim = *opened.simulation;
-  runtime::ControlLoop loop(params, sim, *policy, &writer);
+  runtime::ControlLoop loop(params, sim, policy, &*service);
   if (const sumo::Status s = loop.Initialise(); !s.Ok()) {
     io.err << "mergemu run: " << s.message << "\n";
     (void)sim.Close();
     return s.code == sumo::StatusCode::kInvalidArgument ? kExitBadInput : kExitFailure;
   }
 
-  // SIGINT / SIGTERM: the loop finishes its step, then stops in order; the io_context is polled
-  // between steps, so no handler runs concurrently with the simulation state.
-  boost::asio::io_context signals_io;
-  boost::asio::signal_set signals(signals_io, SIGINT, SIGTERM);
-  std::atomic<bool> stop{false};
-  std::string stop_signal;
-  signals.async_wait([&](const boost::system::error_code& error, int number) {
-    if (!error) {
-      stop = true;
-      stop_signal = number == SIGINT ? "SIGINT" : "SIGTERM";
-    }
-  });
+  // SIGINT / SIGTERM and the endpoint's requests: handled between steps on this thread (the
+  // loop finishes its step, then stops in order), so nothing runs concurrently with the
+  // simulation state.
+  service->Attach(loop, sim);
 
   const double start_s = loop.time_s();
   const double end_s = start_s + cfg.run.duration_s;
@@ -252,40 +283,56 @@ int RunRun(const std::vector<std::string>& argv, Io io) {
   Progress progress(io.err, "run", steps, !quiet && StderrIsTerminal());
   std::size_t done = 0;
   const runtime::LoopOutcome outcome = loop.Run(end_s, [&] {
-    signals_io.poll();
     if (++done % 50 == 0) progress.Update(done);
-    return !stop.load();
+    return service->BetweenSteps();
   });
   progress.Finish();
+  service->Shutdown();
+  const bool stopped = service->stopped();
   const std::string version = sim.Version();
   const double step_length = sim.StepLength();
   (void)sim.Close();
 
   const runtime::RunMetrics& m = loop.metrics();
-  const bool complete = outcome.complete && !stop.load();
+  const bool complete = outcome.complete && !stopped;
   nlohmann::json summary;
   summary["complete"] = complete;
-  summary["stop_reason"] = stop.load() ? "stopped by " + stop_signal : outcome.stop_reason;
+  summary["stop_reason"] = stopped ? service->stop_reason() : outcome.stop_reason;
   summary["reached_time_s"] = loop.time_s();
   const nlohmann::json config_json = config::ToJson(cfg);
-  summary["meta"] = {{"mergemu_git_revision", MERGEMU_GIT_REVISION},
-                     {"sumo_version", version},
-                     {"backend", sumo::ToString(cfg.sumo.backend)},
-                     {"attached", cfg.sumo.attach},
-                     {"scenario", cfg.scenario.name},
-                     {"sumocfg", cfg.sumo.launch.config_file},
-                     {"config_hash", Fnv1a(config_json.dump())},
-                     {"weights", gain.kind == coordinator::GainPolicyKind::kLearned
-                                     ? nlohmann::json(gain.weights_file)
-                                     : nlohmann::json(nullptr)},
-                     {"weights_hash", weights_hash.empty() ? nlohmann::json(nullptr)
-                                                           : nlohmann::json(weights_hash)},
-                     {"policy", policy->Name()},
-                     {"seed", cfg.run.seed},
-                     {"step_length_s", step_length},
-                     {"duration_s", cfg.run.duration_s},
-                     {"config", config_json}};
+  summary["meta"] = {
+      {"mergemu_git_revision", MERGEMU_GIT_REVISION},
+      {"sumo_version", version},
+      {"backend", sumo::ToString(cfg.sumo.backend)},
+      {"attached", cfg.sumo.attach},
+      {"scenario", cfg.scenario.name},
+      {"sumocfg", cfg.sumo.launch.config_file},
+      {"config_hash", Fnv1a(config_json.dump())},
+      {"weights", network ? nlohmann::json(gain.weights_file) : nlohmann::json(nullptr)},
+      {"weights_hash",
+       weights_hash.empty() ? nlohmann::json(nullptr) : nlohmann::json(weights_hash)},
+      {"policy", first_policy},
+      {"policy_label", first_label},
+      {"seed", cfg.run.seed},
+      {"step_length_s", step_length},
+      {"duration_s", cfg.run.duration_s},
+      {"config", config_json}};
   summary["metrics"] = config::ToJson(m);
+  // Every POST /policy that changed the policy, so the merges' gains can be told apart.
+  nlohmann::json switches = nlohmann::json::array();
+  for (const runtime::PolicySwitch& w : policy.switches()) {
+    switches.push_back({{"time_s", w.time_s}, {"from", w.from}, {"to", w.to}});
+  }
+  summary["policy_switches"] = switches;
+  if (const endpoint::ServerStats* st = service->server_stats()) {
+    summary["endpoint"] = {{"address", service->address()},
+                           {"accepted", st->accepted},
+                           {"rejected", st->rejected},
+                           {"requests", st->requests},
+                           {"bad_requests", st->bad_requests},
+                           {"timeouts", st->timeouts},
+                           {"serving_wall_s", service->serving_wall_s()}};
+  }
   nlohmann::json vehicles = nlohmann::json::array();
   for (const runtime::VehicleMetrics& v : loop.vehicle_metrics()) {
     vehicles.push_back(config::ToJson(v));
@@ -299,7 +346,7 @@ int RunRun(const std::vector<std::string>& argv, Io io) {
     o << "mergemu run: " << (complete ? "complete" : "INCOMPLETE") << " ("
       << summary["stop_reason"].get<std::string>() << ")\n"
       << "  scenario " << cfg.scenario.name << ", " << sumo::ToString(cfg.sumo.backend) << ", "
-      << version << ", policy " << policy->Name() << ", seed " << cfg.run.seed << "\n"
+      << version << ", policy " << policy.label() << ", seed " << cfg.run.seed << "\n"
       << "  simulated " << Fixed(m.simulated_s, 1) << " s in " << Fixed(m.wall_s, 1) << " s ("
       << Fixed(m.wall_s > 0 ? m.steps / m.wall_s : 0.0, 0) << " steps/s; controller "
       << Fixed(1e6 * m.controller_wall_s / std::max<std::int64_t>(1, m.steps), 0) << " us/step)\n"
@@ -320,7 +367,7 @@ int RunRun(const std::vector<std::string>& argv, Io io) {
            << "; partial outputs kept, summary marked incomplete\n";
     return kExitSimulationLost;
   }
-  return complete || stop.load() ? kExitOk : kExitFailure;
+  return complete || stopped ? kExitOk : kExitFailure;
 }
 
 }  // namespace mergemu::cli

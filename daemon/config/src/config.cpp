@@ -22,6 +22,7 @@ void ApplyJson(const nlohmann::json& j, Config& config) {
   if (const auto* v = r.Find("sumo")) FromJson(*v, "sumo", config.sumo);
   if (const auto* v = r.Find("loop")) FromJson(*v, "loop", config.loop);
   if (const auto* v = r.Find("run")) FromJson(*v, "run", config.run);
+  if (const auto* v = r.Find("endpoint")) FromJson(*v, "endpoint", config.endpoint);
   r.Finish();
 }
 
@@ -30,10 +31,15 @@ Config LoadConfig(const std::string& file) {
   if (!in) throw ConfigError("config file", file, "a readable file");
   std::ostringstream text;
   text << in.rdbuf();
+  return ParseConfig(text.str(), file);
+}
+
+Config ParseConfig(const std::string& text, const std::string& file) {
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(text.str());
-  } catch (const nlohmann::json::parse_error& e) {
+    j = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::exception& e) {
+    // parse_error, and out_of_range for numbers beyond double (1e999).
     throw ConfigError("config file", file, std::string("valid JSON (") + e.what() + ")");
   }
   Config config;
@@ -50,7 +56,8 @@ nlohmann::json ToJson(const Config& config) {
           {"scenario", ToJson(config.scenario)},
           {"sumo", ToJson(config.sumo)},
           {"loop", ToJson(config.loop)},
-          {"run", ToJson(config.run)}};
+          {"run", ToJson(config.run)},
+          {"endpoint", ToJson(config.endpoint)}};
 }
 
 }  // namespace mergemu::config

@@ -120,6 +120,10 @@ void FromJson(const json& j, const std::string& path, coordinator::GainPolicyPar
   r.Read("fixed_mu", out.fixed_mu);
   r.Read("weights", out.weights_file);
   r.Finish();
+  // The struct's message names its field (weights_file); the config's key is "weights".
+  if (out.kind == coordinator::GainPolicyKind::kLearned && out.weights_file.empty()) {
+    throw ConfigError(r.PathOf("weights"), "\"\"", "the network's weights file (policy learned)");
+  }
   ValidateSection(out, path);
 }
 

@@ -1,6 +1,7 @@
 #include "mergemu/config/json_reader.hpp"
 
 #include <cmath>
+#include <cstdint>
 #include <limits>
 
 namespace mergemu::config {
@@ -47,7 +48,10 @@ void ObjectReader::Read(const char* key, double& field) {
 void ObjectReader::Read(const char* key, long& field) {
   const nlohmann::json* v = Find(key);
   if (v == nullptr) return;
-  if (v->is_number_integer()) {
+  // An unsigned value beyond long (18446744073709551615) would wrap to a negative one.
+  if (v->is_number_integer() &&
+      !(v->is_number_unsigned() &&
+        v->get<std::uint64_t>() > static_cast<std::uint64_t>(std::numeric_limits<long>::max()))) {
     field = v->get<long>();
     return;
   }

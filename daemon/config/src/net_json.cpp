@@ -216,7 +216,7 @@ std::map<std::string, net::ZoneDistribution> LoadDistributions(const std::string
   json j;
   try {
     j = json::parse(in);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
     throw ConfigError("distributions file", file, std::string("valid JSON (") + e.what() + ")");
   }
   ObjectReader r(j, "");
@@ -393,10 +393,17 @@ NetFile NetFileFromJson(const json& j) {
 NetFile LoadNetFile(const std::string& file) {
   std::ifstream in(file);
   if (!in) throw ConfigError("weights file", file, "a readable file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return ParseNetFile(text.str(), file);
+}
+
+NetFile ParseNetFile(const std::string& text, const std::string& file) {
   json j;
   try {
-    j = json::parse(in);
-  } catch (const json::parse_error& e) {
+    j = json::parse(text);
+  } catch (const json::exception& e) {
+    // parse_error, and out_of_range for numbers beyond double (1e999).
     throw ConfigError("weights file", file, std::string("valid JSON (") + e.what() + ")");
   }
   try {
@@ -539,7 +546,7 @@ DataSet ReadDataSet(const std::string& file) {
       json j;
       try {
         j = json::parse(line);
-      } catch (const json::parse_error& e) {
+      } catch (const json::exception& e) {
         throw ConfigError(where(), "(line)", std::string("valid JSON (") + e.what() + ")");
       }
       if (number == 1 && j.is_object() && j.contains("recipe")) {
@@ -559,7 +566,7 @@ DataSet ReadDataSet(const std::string& file) {
     if (line.rfind("# ", 0) == 0) {
       try {
         data.recipe = json::parse(line.substr(2));
-      } catch (const json::parse_error& e) {
+      } catch (const json::exception& e) {
         throw ConfigError(where(), "(recipe comment)",
                           std::string("valid JSON (") + e.what() + ")");
       }

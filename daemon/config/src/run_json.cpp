@@ -5,6 +5,7 @@
 #include <ostream>
 
 #include "mergemu/config/json_reader.hpp"
+#include "mergemu/model/field_error.hpp"
 
 namespace mergemu::config {
 
@@ -38,18 +39,15 @@ json Optional(const std::optional<double>& v) { return v ? Finite(*v) : json(nul
 }  // namespace
 
 bool RunOptions::IsValid(std::string* message) const {
-  std::string m;
+  // FailField writes the value as given (-5, not std::to_string's -5.000000).
   if (!std::isfinite(duration_s) || duration_s <= 0.0 || duration_s > 1e7) {
-    m = "duration_s = " + std::to_string(duration_s) + ": expected a value in (0, 1e7] s";
-  } else if (seed > 2147483647ULL) {
-    m = "seed = " + std::to_string(seed) + ": expected an integer in [0, 2147483647] (SUMO's)";
-  } else if (out_dir.empty()) {
-    m = "out_dir = \"\": expected a directory";
-  } else {
-    return true;
+    return model::FailField(message, "duration_s", duration_s, "a value in (0, 1e7] s");
   }
-  if (message) *message = m;
-  return false;
+  if (seed > 2147483647ULL) {
+    return model::FailField(message, "seed", seed, "an integer in [0, 2147483647] (SUMO's)");
+  }
+  if (out_dir.empty()) return model::FailField(message, "out_dir", "\"\"", "a directory");
+  return true;
 }
 
 void FromJson(const json& j, const std::string& path, ScenarioConfig& out) {
@@ -101,6 +99,11 @@ void FromJson(const json& j, const std::string& path, SumoConfig& out) {
   }
   out.attach_options.client_order = out.launch.client_order;
   r.Finish();
+  // LaunchOptions::IsValid runs once the scenario is known and names the struct's field
+  // (sumo_binary); the config's key is "binary".
+  if (out.launch.sumo_binary.empty()) {
+    throw ConfigError(r.PathOf("binary"), "\"\"", "a program name or path");
+  }
   if (out.attach && out.backend != sumo::Backend::kLibtraci) {
     throw ConfigError(r.PathOf("attach"), "true", "the libtraci backend (libsumo cannot attach)");
   }

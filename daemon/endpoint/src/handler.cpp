@@ -35,7 +35,8 @@ json StatusJson(const DaemonState& s) {
               {"mu_by_vehicle", mu},
               {"policy", s.policy},
               {"last_errors", s.last_errors},
-              {"paused", s.paused}};
+              {"paused", s.paused},
+              {"learned_available", s.learned_unavailable.empty()}};
 }
 
 // Prometheus label values escape backslash, double quote and line feed.
@@ -113,9 +114,9 @@ std::optional<HandlerResult> CheckToken(const Request& request, const HandlerOpt
   return std::nullopt;
 }
 
-// The body of POST /policy: exactly {"policy": "fixed", "mu": M} with M finite and positive,
-// or {"policy": "learned"} / {"policy": "optimal"}.
-HandlerResult SetPolicy(const std::string& body) {
+// The body of POST /policy: exactly {"policy": "fixed", "mu": M} with M finite and positive and
+// in the state's range, or {"policy": "learned"} (when available) / {"policy": "optimal"}.
+HandlerResult SetPolicy(const std::string& body, const DaemonState& state) {
   const json doc = json::parse(body, nullptr, false);
   if (doc.is_discarded()) return Error(400, "body: expected a JSON object");
   if (!doc.is_object()) return Error(422, "body = " + doc.dump() + ": expected a JSON object");
@@ -134,12 +135,18 @@ HandlerResult SetPolicy(const std::string& body) {
     if (mu == doc.end()) return Error(422, "mu: missing (the fixed policy's gain)");
     if (!mu->is_number() || !std::isfinite(mu->get<double>()) || mu->get<double>() <= 0.0)
       return Error(422, "mu = " + mu->dump() + ": expected a finite number > 0");
+    if (mu->get<double>() < state.fixed_mu_min || mu->get<double>() > state.fixed_mu_max) {
+      return Error(422, "mu = " + mu->dump() + ": expected a gain in [" +
+                            Sample(state.fixed_mu_min) + ", " + Sample(state.fixed_mu_max) + "]");
+    }
     action.policy = PolicyKind::kFixed;
     action.fixed_mu = mu->get<double>();
   } else if (name == "learned" || name == "optimal") {
     if (mu != doc.end())
       return Error(422, "mu = " + mu->dump() + ": expected no mu with policy " + name);
     action.policy = name == "learned" ? PolicyKind::kLearned : PolicyKind::kOptimal;
+    if (action.policy == PolicyKind::kLearned && !state.learned_unavailable.empty())
+      return Error(409, "policy = \"learned\": unavailable (" + state.learned_unavailable + ")");
   } else {
     return Error(422, "policy = " + policy->dump() + ": expected fixed, learned or optimal");
   }
@@ -211,7 +218,7 @@ HandlerResult HandleRequest(const Request& request, const DaemonState& state,
   if (path == "/metrics") return {Response{200, kPrometheusType, MetricsText(state), ""}, {}};
 
   if (auto denied = CheckToken(request, options)) return *denied;
-  if (path == "/policy") return SetPolicy(request.body);
+  if (path == "/policy") return SetPolicy(request.body, state);
   const ActionKind kind = path == "/pause"    ? ActionKind::kPause
                           : path == "/resume" ? ActionKind::kResume
                                               : ActionKind::kStop;

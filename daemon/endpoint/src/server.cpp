@@ -48,6 +48,10 @@ bool EndpointParams::IsValid(std::string* message) const {
     return FailField(message, "read_timeout_s", read_timeout_s, "a finite number > 0");
   if (max_connections == 0) return FailField(message, "max_connections", 0, ">= 1");
   if (max_handlers_per_poll == 0) return FailField(message, "max_handlers_per_poll", 0, ">= 1");
+  if (!std::isfinite(poll_budget_s) || poll_budget_s <= 0.0)
+    return FailField(message, "poll_budget_s", poll_budget_s, "a finite number > 0");
+  if (!std::isfinite(poll_interval_s) || poll_interval_s < 0.0 || poll_interval_s > 1.0)
+    return FailField(message, "poll_interval_s", poll_interval_s, "a value in [0, 1] s");
   return true;
 }
 
@@ -98,13 +102,23 @@ class Server::Impl {
 
   std::vector<ControlAction> Poll(const std::function<DaemonState()>& state,
                                   std::optional<std::chrono::milliseconds> wait) {
+    const auto start = std::chrono::steady_clock::now();
+    if (!wait && start - last_poll_ < std::chrono::duration<double>(params_.poll_interval_s)) {
+      return {};
+    }
+    last_poll_ = start;
     state_fn_ = &state;
     state_.reset();
     actions_.clear();
     if (io_.stopped()) io_.restart();
     std::size_t ran = 0;
     if (wait && io_.run_one_for(*wait) > 0) ++ran;
-    while (ran < params_.max_handlers_per_poll && io_.poll_one() > 0) ++ran;
+    const auto served = std::chrono::steady_clock::now();
+    const auto budget = std::chrono::duration<double>(params_.poll_budget_s);
+    while (ran < params_.max_handlers_per_poll &&
+           (ran == 0 || std::chrono::steady_clock::now() - served < budget) && io_.poll_one() > 0) {
+      ++ran;
+    }
     state_fn_ = nullptr;
     state_.reset();
     return std::move(actions_);
@@ -143,6 +157,7 @@ class Server::Impl {
   std::unordered_set<Connection*> connections_;
   ServerStats stats_;
   int writes_in_flight_{0};
+  std::chrono::steady_clock::time_point last_poll_{};
   const std::function<DaemonState()>* state_fn_{nullptr};
   std::optional<DaemonState> state_;  // Built at most once per Poll.
   std::vector<ControlAction> actions_;

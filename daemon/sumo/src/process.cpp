@@ -4,7 +4,7 @@
 #include <fcntl.h>
 #include <netinet/in.h>
 #include <signal.h>
-#include <spawn.h>
+#include <sys/prctl.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
@@ -102,20 +102,43 @@ bool ChildProcess::Start(const std::vector<std::string>& argv, const std::string
   for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
   args.push_back(nullptr);
 
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
+  // Opened before the fork, so that a failure is reported here and the child only dup2()s and
+  // execs (nothing but async-signal-safe calls between fork and exec).
   const std::string out = output_file.empty() ? std::string("/dev/null") : output_file;
-  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, out.c_str(),
-                                   O_WRONLY | O_CREAT | O_APPEND, 0644);
-  posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
-  const int rc = ::posix_spawn(&pid_, binary.c_str(), &actions, nullptr, args.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  if (rc != 0) {
-    pid_ = -1;
-    *message = "posix_spawn(" + binary + "): " + std::strerror(rc);
+  const int in_fd = ::open("/dev/null", O_RDONLY | O_CLOEXEC);
+  const int out_fd = ::open(out.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+  if (in_fd < 0 || out_fd < 0) {
+    *message =
+        "cannot open " + std::string(in_fd < 0 ? "/dev/null" : out) + ": " + std::strerror(errno);
+    if (in_fd >= 0) ::close(in_fd);
+    if (out_fd >= 0) ::close(out_fd);
     return false;
   }
+  const pid_t parent = ::getpid();
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    // Its own process group: a terminal's Ctrl-C reaches the daemon only, which stops in order
+    // and closes SUMO itself. PDEATHSIG: SUMO dies with the daemon even when the daemon is
+    // killed outright (SIGKILL, a second signal), instead of waiting on a dead socket.
+    ::setpgid(0, 0);
+    ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+    if (::getppid() != parent) ::_exit(127);
+    if (::dup2(in_fd, STDIN_FILENO) < 0 || ::dup2(out_fd, STDOUT_FILENO) < 0 ||
+        ::dup2(out_fd, STDERR_FILENO) < 0) {
+      ::_exit(127);
+    }
+    ::execve(binary.c_str(), args.data(), environ);
+    ::_exit(127);
+  }
+  const int fork_error = errno;
+  ::close(in_fd);
+  ::close(out_fd);
+  if (pid < 0) {
+    pid_ = -1;
+    *message = "fork(" + binary + "): " + std::strerror(fork_error);
+    return false;
+  }
+  pid_ = pid;
   exited_ = false;
   return true;
 }

@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "mergemu/config/endpoint_json.hpp"
 #include "mergemu/config/run_json.hpp"
 #include "mergemu/coordinator/params.hpp"
 #include "mergemu/model/params.hpp"
@@ -25,6 +26,7 @@ struct Config {
   SumoConfig sumo;
   runtime::LoopParams loop;
   RunOptions run;
+  EndpointConfig endpoint;  // The status and control endpoint (docs/service.md).
 };
 
 // Applies the sections present in `j` over `config`.
@@ -33,6 +35,8 @@ void ApplyJson(const nlohmann::json& j, Config& config);
 // Reads and parses FILE (ConfigError with path "FILE" when it is missing or malformed) and
 // applies it over the defaults.
 [[nodiscard]] Config LoadConfig(const std::string& file);
+// As LoadConfig, from the file's text; `file` names it in errors.
+[[nodiscard]] Config ParseConfig(const std::string& text, const std::string& file);
 
 // The whole config as JSON (every section, every value), for output metadata.
 [[nodiscard]] nlohmann::json ToJson(const Config& config);

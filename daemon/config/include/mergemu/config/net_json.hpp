@@ -62,6 +62,8 @@ struct NetFile {
 [[nodiscard]] NetFile NetFileFromJson(const nlohmann::json& j);
 // Reads FILE (ConfigError "weights file" when unreadable or malformed, errors prefixed by FILE).
 [[nodiscard]] NetFile LoadNetFile(const std::string& file);
+// As LoadNetFile, from the file's text; `file` names it in errors.
+[[nodiscard]] NetFile ParseNetFile(const std::string& text, const std::string& file);
 void SaveNetFile(const std::string& file, const NetFile& net_file);
 
 // ConfigError naming the first field where the run's parameters differ from those trained for.

@@ -8,8 +8,10 @@
 //   POST /policy   {"policy": "fixed", "mu": 0.5} | {"policy": "learned"} | {"policy": "optimal"}
 //   POST /pause, POST /resume, POST /stop   (empty body, or any body: it is ignored)
 // Errors: 400 malformed target or JSON, 401 missing token, 403 wrong token, 404 unknown path,
-// 405 wrong method (with Allow), 422 well-formed JSON that is not a valid policy request. The
-// server adds 400 for malformed HTTP, 408 for a read timeout and 413 for bodies over the limit.
+// 405 wrong method (with Allow), 409 a policy the daemon cannot offer now (the learned one
+// without a network), 422 well-formed JSON that is not a valid policy request. The
+// server adds 400 for malformed HTTP, 413 for bodies and 431 for headers over the limit, and
+// closes a connection whose request is not complete within the read timeout (no 408).
 #pragma once
 
 #include <cstdint>
@@ -31,6 +33,11 @@ struct DaemonState {
   std::string policy;                                    // e.g. "fixed:0.5", "learned".
   std::vector<std::string> last_errors;                  // Most recent last.
   bool paused{false};
+  // What POST /policy may choose: a fixed gain in [fixed_mu_min, fixed_mu_max] (else 422), the
+  // learned network unless learned_unavailable says why not (then 409).
+  double fixed_mu_min{0.0};
+  double fixed_mu_max{std::numeric_limits<double>::infinity()};
+  std::string learned_unavailable;
 };
 
 enum class PolicyKind { kFixed, kLearned, kOptimal };

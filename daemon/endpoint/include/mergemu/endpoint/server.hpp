@@ -37,8 +37,17 @@ struct EndpointParams {
   double read_timeout_s{5.0};
   // Connections beyond this many are accepted and closed at once.
   std::size_t max_connections{64};
-  // Completion handlers one Poll() runs at most, bounding the time a flood takes from a step.
+  // Completion handlers one Poll() runs at most, and the wall time after which it runs no
+  // further one: together they bound what a flood of clients takes from a step (at least one
+  // handler runs per Poll, so clients are still served, more slowly). Measured under a flood in
+  // docs/service.md.
   std::size_t max_handlers_per_poll{64};
+  double poll_budget_s{5e-5};
+  // Poll() runs nothing when called sooner than this (wall time) after the last Poll that did:
+  // a loop faster than this (libsumo, ~40 us a step) serves the endpoint every few steps rather
+  // than every step, so an idle endpoint costs it nothing and a flood at most about
+  // (poll_budget_s + one handler) / poll_interval_s. 0: every call polls. PollFor always polls.
+  double poll_interval_s{1e-3};
 
   [[nodiscard]] bool IsValid(std::string* message) const;
 };
@@ -66,9 +75,10 @@ class Server {
   Server(const Server&) = delete;
   Server& operator=(const Server&) = delete;
 
-  // Runs the ready completion handlers (at most max_handlers_per_poll) without waiting and
-  // returns the control actions the requests asked for, in arrival order. `state` is called at
-  // most once, and only when a request needs the daemon's state.
+  // Runs the ready completion handlers (at most max_handlers_per_poll, poll_budget_s; none
+  // within poll_interval_s of the last poll) without waiting and returns the control actions the
+  // requests asked for, in arrival order. `state` is called at most once, and only when a request
+  // needs the daemon's state.
   [[nodiscard]] std::vector<ControlAction> Poll(const std::function<DaemonState()>& state);
   [[nodiscard]] std::vector<ControlAction> Poll(const DaemonState& state);
 
