@@ -317,5 +317,21 @@ TEST(Handler, ErrorResponseIsJson) {
   EXPECT_EQ(json::parse(r.body).at("error").get<std::string>(), "too \"big\"");
 }
 
+// Found by tests/fuzz/fuzz_request (regressions/request/invalid_utf8_target): a target that is
+// not UTF-8 made json::dump() throw out of HandleRequest, and so out of Server::Poll.
+TEST(Handler, TargetThatIsNotUtf8IsAnswered404) {
+  const HandlerResult r = Handle(Make("GET", "/met\xf2ics"));
+  EXPECT_EQ(r.response.status, 404);
+  EXPECT_NE(ErrorOf(r).find("/met\xef\xbf\xbdics"), std::string::npos);  // U+FFFD.
+}
+
+TEST(Handler, StatusWithAVehicleIdThatIsNotUtf8IsStillJson) {
+  DaemonState s = SampleState();
+  s.mu_by_vehicle["ramp.\xff"] = 0.25;
+  const HandlerResult r = HandleRequest(Make("GET", "/status"), s, HandlerOptions{});
+  EXPECT_EQ(r.response.status, 200);
+  EXPECT_EQ(json::parse(r.response.body).at("mu_by_vehicle").size(), s.mu_by_vehicle.size());
+}
+
 }  // namespace
 }  // namespace mergemu::endpoint

@@ -4,7 +4,9 @@
 // A ConfigError is the expected answer to bad input; any other exception, a sanitizer report or
 // a broken property is a finding. Properties of an accepted file: CheckTrainedFor answers with
 // a ConfigError or not at all, net::MuNetwork accepts the weights, one inference gives a gain in
-// [mu_min, mu_max], and ToJson's output is accepted again.
+// [mu_min, mu_max] or NaN (finite weights can overflow to inf - inf; runtime::NetworkGainPolicy
+// refuses that gain, tests/runtime/network_policy_test.cpp), and ToJson's output is accepted
+// again.
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -40,7 +42,7 @@ void Use(const NetFile& file) {
     zone.speed_mps = Eigen::VectorXd::Constant(n, 28.0);
     const double mu = network.PredictMu(zone);
     const auto& norm = file.weights.normalisation;
-    if (!(mu >= norm.mu_min && mu <= norm.mu_max)) std::abort();
+    if (!std::isnan(mu) && !(mu >= norm.mu_min && mu <= norm.mu_max)) std::abort();
   }
   try {
     (void)mergemu::config::NetFileFromJson(mergemu::config::ToJson(file));

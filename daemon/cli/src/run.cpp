@@ -242,7 +242,14 @@ int RunRun(const std::vector<std::string>& argv, Io io) {
   const std::string first_label = policy.label();
 
   const fs::path out_dir = cfg.run.out_dir;
-  fs::create_directories(out_dir);
+  std::error_code dir_error;
+  fs::create_directories(out_dir, dir_error);
+  if (dir_error || !fs::is_directory(out_dir)) {
+    throw config::ConfigError(
+        "run.out_dir", "\"" + out_dir.string() + "\"",
+        "a directory that can be created (" +
+            (dir_error ? dir_error.message() : std::string("a file is in the way")) + ")");
+  }
   OutputWriter writer(out_dir, cfg.run.write_trajectories);
   // Signals and the endpoint, bound before SUMO starts so a taken port costs nothing.
   std::optional<RunService> service;

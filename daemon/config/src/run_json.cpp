@@ -240,8 +240,11 @@ json ToJson(const runtime::RunMetrics& m) {
           {"min_merge_time_gap_s", Finite(m.min_merge_time_gap_s)},
           {"peak_abs_accel", m.peak_abs_accel_mps2},
           {"integral_sq_accel", m.integral_sq_accel},
-          {"merged_peak_abs_accel_max", m.merged_peak_abs_accel_max_mps2},
-          {"merged_peak_abs_accel_mean", m.merged_peak_abs_accel_mean_mps2},
+          // Undefined, not zero, for a run without a merge: a 0 would pull a batch's means down.
+          {"merged_peak_abs_accel_max",
+           m.merges > 0 ? json(m.merged_peak_abs_accel_max_mps2) : json(nullptr)},
+          {"merged_peak_abs_accel_mean",
+           m.merges > 0 ? json(m.merged_peak_abs_accel_mean_mps2) : json(nullptr)},
           {"max_command_error", m.max_command_error_mps2},
           {"wall_s", m.wall_s},
           {"steps_per_second", m.wall_s > 0 ? static_cast<double>(m.steps) / m.wall_s : 0.0},

@@ -87,7 +87,7 @@ bool GainPolicyParams::IsValid(std::string* message) const {
     return Fail(message, "fixed_mu", fixed_mu, "a finite value > 0");
   }
   if (kind == GainPolicyKind::kLearned && weights_file.empty()) {
-    if (message != nullptr) *message = "weights_file = \"\": expected the network's weights file";
+    if (message != nullptr) *message = "weights = \"\": expected the network's weights file";
     return false;
   }
   return true;

@@ -14,6 +14,10 @@ using nlohmann::json;
 
 constexpr const char* kPrometheusType = "text/plain; version=0.0.4; charset=utf-8";
 
+// Request targets and SUMO's vehicle ids need not be UTF-8; dump() would throw on them, so bytes
+// that are not UTF-8 are written as U+FFFD.
+std::string Dump(const json& j) { return j.dump(-1, ' ', false, json::error_handler_t::replace); }
+
 // JSON has no NaN or infinity; a gain or rate that is not a number is reported as null.
 json Number(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 
@@ -22,7 +26,7 @@ HandlerResult Error(int status, const std::string& message) {
 }
 
 HandlerResult Ok(const json& body, std::optional<ControlAction> action = std::nullopt) {
-  return {Response{200, "application/json", body.dump() + "\n", ""}, action};
+  return {Response{200, "application/json", Dump(body) + "\n", ""}, action};
 }
 
 json StatusJson(const DaemonState& s) {
@@ -192,7 +196,7 @@ const char* ToString(PolicyKind kind) {
 }
 
 Response ErrorResponse(int status, const std::string& message) {
-  return Response{status, "application/json", json{{"error", message}}.dump() + "\n", ""};
+  return Response{status, "application/json", Dump(json{{"error", message}}) + "\n", ""};
 }
 
 HandlerResult HandleRequest(const Request& request, const DaemonState& state,

@@ -1,6 +1,8 @@
 #include "mergemu/runtime/network_policy.hpp"
 
 #include <chrono>
+#include <cmath>
+#include <string>
 
 namespace mergemu::runtime {
 
@@ -15,6 +17,14 @@ coordinator::GainDecision NetworkGainPolicy::Assign(const model::PlatoonState& z
   const double mu = network_.PredictMu(zone);
   d.compute_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  // Weights that pass every check (finite, right shapes) can still overflow to inf - inf on
+  // some input; a NaN gain would make every force of the zone NaN. The zone keeps its gains
+  // instead (a vehicle without one drives with loop.initial_mu) and the merge record says why.
+  if (!std::isfinite(mu)) {
+    d.message = "the network's output is not a number for this zone (mu = " + std::to_string(mu) +
+                "); the zone keeps its gains";
+    return d;
+  }
   d.status = coordinator::GainStatus::kAssigned;
   d.mu = Eigen::VectorXd::Constant(n, mu);
   return d;
