@@ -56,13 +56,16 @@ add_subdirectory(daemon/cli)
 # The SUMO scenarios: netconvert builds each network into ${CMAKE_BINARY_DIR}/scenarios/<name>/.
 add_subdirectory(scenarios)
 
-# The revision is recorded in run outputs; a tree that is not a git checkout says "unknown".
-execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-  OUTPUT_VARIABLE MERGEMU_GIT_REVISION OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT MERGEMU_GIT_REVISION)
-  set(MERGEMU_GIT_REVISION unknown)
-endif()
-target_compile_definitions(mergemu_cli PRIVATE MERGEMU_GIT_REVISION="${MERGEMU_GIT_REVISION}")
+# The revision is recorded in run outputs: generated at every build (not at configure time, which
+# would go stale), "-dirty" for a modified tree, "unknown" outside a git checkout.
+set(mergemu_revision_header ${PROJECT_BINARY_DIR}/generated/mergemu/git_revision.hpp)
+add_custom_target(mergemu_git_revision ALL
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUTPUT=${mergemu_revision_header}
+          -P ${PROJECT_SOURCE_DIR}/cmake/git_revision.cmake
+  BYPRODUCTS ${mergemu_revision_header}
+  COMMENT "Recording the git revision")
+add_dependencies(mergemu_cli mergemu_git_revision)
+target_include_directories(mergemu_cli PRIVATE ${PROJECT_BINARY_DIR}/generated)
 
 add_executable(mergemu daemon/main.cpp)
 target_link_libraries(mergemu PRIVATE mergemu_cli mergemu_warnings)

@@ -21,12 +21,9 @@
 #include "mergemu/batch/plan.hpp"
 #include "mergemu/batch/statistics.hpp"
 #include "mergemu/config/config.hpp"
+#include "mergemu/git_revision.hpp"
 #include "progress.hpp"
 #include "report_outputs.hpp"
-
-#ifndef MERGEMU_GIT_REVISION
-#define MERGEMU_GIT_REVISION "unknown"
-#endif
 
 extern char** environ;
 
@@ -328,7 +325,7 @@ int RunBatch(const std::vector<std::string>& argv, Io io) {
   std::vector<std::string> labels;
   for (const batch::PolicySpec& p : *policies) labels.push_back(p.label);
   const std::string shard_text = std::to_string(shard.index) + "/" + std::to_string(shard.count);
-  outputs.meta = {{"mergemu_git_revision", MERGEMU_GIT_REVISION},
+  outputs.meta = {{"mergemu_git_revision", kGitRevision},
                   {"sumo_version", sumo_version},
                   {"config", config_path},
                   {"config_hash", config_hash},

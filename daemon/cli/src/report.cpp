@@ -12,11 +12,8 @@
 #include "commands.hpp"
 #include "mergemu/batch/plan.hpp"
 #include "mergemu/batch/report.hpp"
+#include "mergemu/git_revision.hpp"
 #include "report_outputs.hpp"
-
-#ifndef MERGEMU_GIT_REVISION
-#define MERGEMU_GIT_REVISION "unknown"
-#endif
 
 namespace mergemu::cli {
 namespace {
@@ -266,7 +263,7 @@ int RunReport(const std::vector<std::string>& argv, Io io) {
                   {"plot_seed", outputs.plot_seed},
                   {"wall_s", wall_s},
                   {"runs_wall_s", runs_wall_s},
-                  {"merged_by", std::string("mergemu report ") + MERGEMU_GIT_REVISION}};
+                  {"merged_by", std::string("mergemu report ") + kGitRevision}};
   for (std::size_t k = 1; k < comparisons.size(); ++k) {
     const json w = MetaOf(comparisons[k], "weights_hash");
     if (outputs.meta["weights_hash"].is_null() && !w.is_null()) {

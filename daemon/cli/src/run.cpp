@@ -18,15 +18,12 @@
 #include "mergemu/config/net_json.hpp"
 #include "mergemu/config/run_json.hpp"
 #include "mergemu/coordinator/gain_policy.hpp"
+#include "mergemu/git_revision.hpp"
 #include "mergemu/runtime/control_loop.hpp"
 #include "mergemu/runtime/network_policy.hpp"
 #include "mergemu/runtime/switchable_policy.hpp"
 #include "progress.hpp"
 #include "run_service.hpp"
-
-#ifndef MERGEMU_GIT_REVISION
-#define MERGEMU_GIT_REVISION "unknown"
-#endif
 
 namespace mergemu::cli {
 namespace {
@@ -308,7 +305,7 @@ int RunRun(const std::vector<std::string>& argv, Io io) {
   summary["reached_time_s"] = loop.time_s();
   const nlohmann::json config_json = config::ToJson(cfg);
   summary["meta"] = {
-      {"mergemu_git_revision", MERGEMU_GIT_REVISION},
+      {"mergemu_git_revision", kGitRevision},
       {"sumo_version", version},
       {"backend", sumo::ToString(cfg.sumo.backend)},
       {"attached", cfg.sumo.attach},
