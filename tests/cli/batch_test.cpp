@@ -26,22 +26,10 @@ namespace mergemu::cli {
 namespace {
 
 using testing::Outcome;
+using testing::ReadCsv;
 using testing::RunWith;
 
 namespace fs = std::filesystem;
-
-std::vector<std::vector<std::string>> ReadCsv(const fs::path& file) {
-  std::vector<std::vector<std::string>> rows;
-  std::ifstream in(file);
-  for (std::string line; std::getline(in, line);) {
-    std::vector<std::string> cells;
-    std::string cell;
-    std::istringstream fields(line);
-    while (std::getline(fields, cell, ',')) cells.push_back(cell);
-    rows.push_back(cells);
-  }
-  return rows;
-}
 
 extern "C" char** environ;
 

@@ -1,7 +1,9 @@
 // What the CLI tests share: running `mergemu ARGS...` in process on string streams, and reading
-// JSON-lines output.
+// JSON-lines and CSV output.
 #pragma once
 
+#include <filesystem>
+#include <fstream>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -32,6 +34,22 @@ inline std::vector<nlohmann::json> Lines(const std::string& text) {
   std::istringstream in(text);
   for (std::string line; std::getline(in, line);) lines.push_back(nlohmann::json::parse(line));
   return lines;
+}
+
+// The cells of each line of a CSV file without quoting (as runs.csv is written); a trailing comma
+// is an empty last cell.
+inline std::vector<std::vector<std::string>> ReadCsv(const std::filesystem::path& file) {
+  std::vector<std::vector<std::string>> rows;
+  std::ifstream in(file);
+  for (std::string line; std::getline(in, line);) {
+    std::vector<std::string> cells;
+    std::string cell;
+    std::istringstream fields(line);
+    while (std::getline(fields, cell, ',')) cells.push_back(cell);
+    if (!line.empty() && line.back() == ',') cells.emplace_back();
+    rows.push_back(cells);
+  }
+  return rows;
 }
 
 }  // namespace mergemu::cli::testing

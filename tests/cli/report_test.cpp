@@ -21,24 +21,11 @@ namespace mergemu::cli {
 namespace {
 
 using testing::Outcome;
+using testing::ReadCsv;
 using testing::RunWith;
 
 namespace fs = std::filesystem;
 using nlohmann::json;
-
-std::vector<std::vector<std::string>> ReadCsvRows(const fs::path& file) {
-  std::vector<std::vector<std::string>> rows;
-  std::ifstream in(file);
-  for (std::string line; std::getline(in, line);) {
-    std::vector<std::string> cells;
-    std::string cell;
-    std::istringstream fields(line);
-    while (std::getline(fields, cell, ',')) cells.push_back(cell);
-    if (!line.empty() && line.back() == ',') cells.emplace_back();
-    rows.push_back(cells);
-  }
-  return rows;
-}
 
 std::string ReadText(const fs::path& file) {
   std::ifstream in(file);
@@ -136,8 +123,8 @@ TEST_F(ReportTest, ShardsMergedEqualTheUnshardedBatchAndDisagreeingOnesAreRefuse
   EXPECT_NE(report.out.find("4 of 4 runs complete"), std::string::npos) << report.out;
 
   // runs.csv: the same header and rows, but for the columns that time the machine.
-  const auto a = ReadCsvRows(dir_ / "full" / "runs.csv");
-  const auto b = ReadCsvRows(merged / "runs.csv");
+  const auto a = ReadCsv(dir_ / "full" / "runs.csv");
+  const auto b = ReadCsv(merged / "runs.csv");
   ASSERT_EQ(a.size(), 5u);
   ASSERT_EQ(b.size(), a.size());
   ASSERT_EQ(b[0], a[0]);
@@ -270,7 +257,7 @@ TEST_F(ReportTest, FailingRunsAreReportedTheBatchGoesOnAndTheReportHasItsPlots) 
   EXPECT_EQ(o.code, kExitFailure) << o.out << o.err;
   EXPECT_NE(o.err.find("2 of 4 runs failed"), std::string::npos) << o.err;
 
-  const auto rows = ReadCsvRows(out / "runs.csv");
+  const auto rows = ReadCsv(out / "runs.csv");
   ASSERT_EQ(rows.size(), 5u);
   // Seed-major: (1, 0.5), (1, 1.0), (2, 0.5), (2, 1.0).
   EXPECT_EQ(rows[1][2], "ok");
