@@ -42,15 +42,17 @@ find_package(Boost 1.74 REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
 find_package(Threads REQUIRED)
 
-# Layers, each one library; dependencies point one way:
-# model <- net <- coordinator <- config / sumo adapters <- cli <- main.
+# Layers, each one library, in an order where every library follows the ones it links
+# (README.md draws the graph): model at the root; net, coordinator, sumo, batch and endpoint
+# beside each other on it; runtime wires coordinator, net and sumo; config maps them all to
+# JSON; cli builds the commands on config.
 add_subdirectory(daemon/model)
-# Layers added as they land; each directory owns its CMakeLists.txt.
-foreach(layer net daemon/coordinator daemon/sumo daemon/runtime daemon/endpoint daemon/batch)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${layer}/CMakeLists.txt)
-    add_subdirectory(${layer})
-  endif()
-endforeach()
+add_subdirectory(net)
+add_subdirectory(daemon/coordinator)
+add_subdirectory(daemon/sumo)
+add_subdirectory(daemon/batch)
+add_subdirectory(daemon/endpoint)
+add_subdirectory(daemon/runtime)
 add_subdirectory(daemon/config)
 add_subdirectory(daemon/cli)
 # The SUMO scenarios: netconvert builds each network into ${CMAKE_BINARY_DIR}/scenarios/<name>/.

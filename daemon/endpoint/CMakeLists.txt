@@ -1,4 +1,4 @@
-# The status and control endpoint (issue 7): a pure request handler over a DaemonState snapshot,
+# The status and control endpoint: a pure request handler over a DaemonState snapshot,
 # and an HTTP server (Boost.Beast on Boost.Asio, header-only) polled from the control loop's
 # thread. Its own wire format (JSON bodies, Prometheus text) is written here with nlohmann-json.
 add_library(mergemu_endpoint

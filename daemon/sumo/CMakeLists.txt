@@ -1,4 +1,4 @@
-# The SUMO adapter: the boundary (interface, RoadPath, fake) and two backends, libtraci
+# The SUMO adapter: the boundary (interface, RoadPath) and two backends, libtraci
 # (socket) and libsumo (in-process). Only src/libtraci_simulation.cpp and
 # src/libsumo_simulation.cpp include SUMO headers; each flavour needs its own translation unit
 # (libtraci.h is libsumo.h with LIBTRACI defined, behind #pragma once). The two shared libraries
@@ -18,7 +18,6 @@ add_library(mergemu_sumo
   src/road_path.cpp
   src/factory.cpp
   src/process.cpp
-  src/fake_simulation.cpp
   src/libtraci_simulation.cpp
   src/libsumo_simulation.cpp)
 target_include_directories(mergemu_sumo PUBLIC include PRIVATE src)
@@ -26,3 +25,7 @@ target_include_directories(mergemu_sumo SYSTEM PRIVATE ${MERGEMU_LIBSUMO_INCLUDE
 target_link_libraries(mergemu_sumo
   PRIVATE ${MERGEMU_TRACICPP_LIBRARY} ${MERGEMU_SUMOCPP_LIBRARY} mergemu_model mergemu_warnings)
 
+# A scripted stand-in for SUMO, for unit tests of the loop's logic only; not part of the daemon.
+add_library(mergemu_sumo_testing testing/src/fake_simulation.cpp)
+target_include_directories(mergemu_sumo_testing PUBLIC testing/include)
+target_link_libraries(mergemu_sumo_testing PUBLIC mergemu_sumo PRIVATE mergemu_warnings)

@@ -8,7 +8,7 @@
   <!-- The on-ramp starts 250 m before the merge, joining from the right (east) at 15 degrees:
        (250 sin 15, -250 cos 15) = (64.70, -241.48) (assumed, within 150-300 m and <= 20 deg). -->
   <node id="ramp_start" x="64.70" y="-241.48" type="priority"/>
-  <!-- A zipper node keeps the uncontrolled baseline moving (model-notes section 5). -->
+  <!-- A zipper node keeps the uncontrolled baseline moving (docs/sumo.md, "Merge node type"). -->
   <node id="merge" x="0.00" y="0.00" type="zipper"/>
   <!-- 1000 m after the merge for the platoon to settle (assumed). -->
   <node id="north" x="0.00" y="1000.00" type="priority"/>

@@ -1,13 +1,17 @@
-# In-process tests of the subcommands through mergemu::cli::Run with string streams; run_test.cpp
-# drives a real sumo on the scenarios the build made.
-file(GLOB cli_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+# Tests of the subcommands. cli_tests run in process through mergemu::cli::Run with string
+# streams and start no sumo; cli_sumo_tests drive a real sumo on the scenarios the build made,
+# in process or through the real executable (batch and service runs are its child processes).
+# A new file joins cli_tests unless it is listed here.
+set(cli_sumo_test_sources run_test.cpp batch_test.cpp report_test.cpp service_test.cpp)
+file(GLOB cli_test_sources RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} CONFIGURE_DEPENDS
+  ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+list(REMOVE_ITEM cli_test_sources ${cli_sumo_test_sources})
+
 mergemu_test(cli_tests ${cli_test_sources})
-target_link_libraries(cli_tests PRIVATE mergemu_cli)
-target_compile_definitions(cli_tests PRIVATE MERGEMU_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  MERGEMU_SCENARIO_DIR="${MERGEMU_SCENARIO_DIR}")
-# batch_test.cpp's runs are child processes of the real executable, not of the test binary.
-target_compile_definitions(cli_tests PRIVATE MERGEMU_BINARY="$<TARGET_FILE:mergemu>")
-add_dependencies(cli_tests mergemu)
-if(TARGET mergemu_scenarios)
-  add_dependencies(cli_tests mergemu_scenarios)
-endif()
+mergemu_sumo_test(cli_sumo_tests ${cli_sumo_test_sources})
+foreach(target cli_tests cli_sumo_tests)
+  target_link_libraries(${target} PRIVATE mergemu_cli)
+  target_compile_definitions(${target} PRIVATE MERGEMU_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    MERGEMU_SCENARIO_DIR="${MERGEMU_SCENARIO_DIR}" MERGEMU_BINARY="$<TARGET_FILE:mergemu>")
+  add_dependencies(${target} mergemu mergemu_scenarios)
+endforeach()

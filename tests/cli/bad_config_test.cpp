@@ -1,4 +1,4 @@
-// Bad input, tried (issue 7): a table of wrong configs given to `mergemu run --config FILE` in
+// Bad input, tried: a table of wrong configs given to `mergemu run --config FILE` in
 // process. Each starts from the shipped config/bronx_river_parkway.json and sets or erases JSON
 // pointers (or replaces the whole text, or points the learned policy at a damaged weights file);
 // each must end the run before SUMO starts, with exit code 2 and one stderr line naming the

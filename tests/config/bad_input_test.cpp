@@ -1,4 +1,4 @@
-// Bad input at the config layer (issue 7): text that is not a usable config or weights file is
+// Bad input at the config layer: text that is not a usable config or weights file is
 // a ConfigError naming where and what, never another exception. The cases here are those the
 // fuzz targets (tests/fuzz) and the bad-config table (tests/cli/bad_config_test.cpp) found.
 #include <cstdint>

@@ -1,4 +1,4 @@
-# libFuzzer targets (issue 7), built only with -DMERGEMU_FUZZ=ON and clang++; the top-level
+# libFuzzer targets, built only with -DMERGEMU_FUZZ=ON and clang++; the top-level
 # CMakeLists.txt compiles every library with -fsanitize=fuzzer-no-link,address,undefined.
 # run.sh builds them and runs each for a bounded time on a copy of its seed corpus in corpus/.
 #   fuzz_config   bytes -> config text -> config::ParseConfig, the run's checks, a round trip

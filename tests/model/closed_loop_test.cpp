@@ -103,7 +103,7 @@ TEST(SimulateClosedLoop, SpeedsConvergeToDesiredSpeed) {
 
 TEST(SimulateClosedLoop, SparseTrafficMatchesClosedFormCost) {
   // One speed, every spacing >= lambda: F_i = -k (v - v*) with k = mu + g(0), and
-  // J = n k (v0 - v*)^2 (1 - exp(-2 k T)) / 2 (model-notes section 2).
+  // J = n k (v0 - v*)^2 (1 - exp(-2 k T)) / 2 (docs/model.md, reading of the seed, item 7).
   const ControllerParams p;
   const HorizonOptions h;
   constexpr double kRelativeTolerance = 1e-4;
@@ -181,7 +181,7 @@ TEST(SimulateClosedLoop, TrapezoidCostIsTrapezoidOfRecordedAccelerations) {
 }
 
 TEST(SimulateClosedLoop, Rk4CostAgreesWithTheTrapezoidReference) {
-  // model-notes section 2: another quadrature is welcome if it agrees with the trapezoid
+  // docs/model.md, reading of the seed, item 6: another quadrature is welcome if it agrees with the trapezoid
   // reference to well under 0.1 % in J.
   const ControllerParams p;
   HorizonOptions rk4, trapezoid;

@@ -5,4 +5,4 @@ mergemu_test(runtime_tests
   control_loop_test.cpp
   switchable_policy_test.cpp
   network_policy_test.cpp)
-target_link_libraries(runtime_tests PRIVATE mergemu_runtime)
+target_link_libraries(runtime_tests PRIVATE mergemu_runtime mergemu_sumo_testing)

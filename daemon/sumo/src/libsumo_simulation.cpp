@@ -1,5 +1,5 @@
 // The libsumo backend: SUMO inside this process. Calls cost no round trip, and plain getters
-// are faster than subscriptions here (model-notes section 5: 1.13 against 1.54 times plain
+// are faster than subscriptions here (docs/sumo.md: 1.13 against 1.54 times plain
 // sumo), so every step is read with getters. libsumo holds one simulation per process. The
 // only file besides backend_common.hpp that sees libsumo's headers.
 #include <libsumo/libsumo.h>

@@ -190,7 +190,7 @@ def main():
                       LABELS[name], m["vehicle_steps"] / x["steps"], x["merges"],
                       x["collisions"], x["teleports"]))
     print()
-    print("Aims (issue 5, item 7):")
+    print("Aims:")
 
     def aim(text, ratio, limit, larger, unit="x"):
         if ratio is None:

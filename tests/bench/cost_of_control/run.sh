@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The cost of control (issue 5, item 7): the same scenario, seed and duration under plain `sumo`,
+# The cost of control: the same scenario, seed and duration under plain `sumo`,
 # the daemon on libsumo, the daemon on libtraci and a Python TraCI client doing the daemon's I/O
 # (traci_client.py), each REPEATS times, interleaved so that a change of machine load hits every
 # case alike; the libtraci daemon and the Python client also pinned to one core (`taskset -c 0`,

@@ -11,7 +11,7 @@ backend and control loop send and read:
     length and route id, and all of them read every step;
   - speed mode 32 once per vehicle, then setSpeed(v + a dt) for every vehicle every step.
 
-The acceleration is the cruise controller for a lone vehicle (model-notes section 1 with no
+The acceleration is the cruise controller for a lone vehicle (docs/model.md, reading of the seed, item 2, with no
 neighbour within lambda): a = -(mu + g(0)) (v - v*), g(0) = v_max f(0) / (v* (v_max - v*)),
 f(0) = eps / 2. The point is equal I/O, not identical control: ramp vehicles get the same law.
 
@@ -33,7 +33,7 @@ sys.path.insert(0, os.path.join(SUMO_HOME, "tools"))
 import traci  # noqa: E402  (after the path set-up above)
 import traci.constants as tc  # noqa: E402
 
-# Seed Section 4 (model-notes section 1): v* = 30 m/s, v_max = 35 m/s, eps = 0.2; mu = 0.5.
+# Seed Section 4: v* = 30 m/s, v_max = 35 m/s, eps = 0.2; mu = 0.5.
 DESIRED_SPEED_MPS = 30.0
 MAX_SPEED_MPS = 35.0
 SMOOTHING_MPS2 = 0.2

@@ -1,4 +1,4 @@
-# The endpoint under a flood (issue 7, item 4): not a pass/fail test but a bench printing the
+# The endpoint under a flood: not a pass/fail test but a bench printing the
 # control loop's steps per second quiet, under 200 connections hammering GET /status, and with
 # an idle client connected. Runs the real `mergemu run` on the Bronx scenario.
 add_executable(bench_endpoint_flood flood_bench.cpp)

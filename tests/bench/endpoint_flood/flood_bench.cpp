@@ -1,4 +1,4 @@
-// The endpoint's cost to the control loop (issue 7, item 4; docs/service.md). Runs `mergemu run`
+// The endpoint's cost to the control loop (docs/service.md). Runs `mergemu run`
 // on the Bronx scenario with the endpoint on 127.0.0.1, three ways, interleaved over repeats:
 //   quiet  nobody connects;
 //   flood  --connections clients (200) on one client thread, each sending GET /status over and

@@ -1,7 +1,7 @@
 // The mu network of seed Section 3.2: a map from a control zone's initial condition to the gain
 // mu of seed eq. (8), learned offline from the optimiser and evaluated in microseconds online.
 //
-// Architecture (seed Fig. "Neural network architecture"; model-notes section 3): the n = 7
+// Architecture (seed Fig. "Neural network architecture"; docs/network.md): the n = 7
 // speeds and the n = 7 positions (relative to the leader, x_i - x_1) are normalised,
 // z = (u - mean) / scale, and processed by two branches that do not see each other,
 //   speeds    -> ReLU(W_s1 z_v + b_s1) -> ReLU(W_s2 . + b_s2)   (widths branch_widths)

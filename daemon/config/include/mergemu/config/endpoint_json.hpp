@@ -1,4 +1,4 @@
-// JSON mapping of the status and control endpoint's section (issue 7; docs/service.md):
+// JSON mapping of the status and control endpoint's section (docs/service.md):
 //   "endpoint": {"enabled": false, "host": "127.0.0.1", "port": 0, "token": "",
 //                "body_limit_bytes": 65536, "header_limit_bytes": 8192, "read_timeout_s": 5,
 //                "max_connections": 64, "max_handlers_per_poll": 64, "poll_budget_s": 5e-5,

@@ -2,7 +2,7 @@
 // headers) and a snapshot of the daemon's state in, a response and at most one control action
 // out. No socket and no clock here; server.hpp carries requests to it from HTTP connections.
 //
-// Routes (issue 7):
+// Routes:
 //   GET  /status   JSON snapshot of DaemonState
 //   GET  /metrics  Prometheus text exposition format 0.0.4
 //   POST /policy   {"policy": "fixed", "mu": 0.5} | {"policy": "learned"} | {"policy": "optimal"}

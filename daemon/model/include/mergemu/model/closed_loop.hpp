@@ -1,5 +1,5 @@
 // The closed loop of seed eq. (1) with the controller of seed eq. (2), integrated over
-// [0, T] by fixed-step RK4 (model-notes section 2: dt = 0.01 s; J by RK4 quadrature by default,
+// [0, T] by fixed-step RK4 (docs/model.md, reading of the seed, item 6: dt = 0.01 s; J by RK4 quadrature by default,
 // or by the trapezoid rule over the RK4 grid, see CostRule). The continuous solution stays in the
 // state space Omega of seed eq. (7) (all s_i > L, 0 <= v_i <= v_max); a step whose RK4 result would
 // leave it is split in halves (up to HorizonOptions::max_step_halvings deep), so a completed run

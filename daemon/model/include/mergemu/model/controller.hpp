@@ -1,5 +1,5 @@
 // The bidirectional Control-Lyapunov cruise controller (seed eqs. (2)-(5), (11); Karafyllis,
-// Theodosis, Papageorgiou 2022), in the uniform form of docs/model-notes.md section 1:
+// Theodosis, Papageorgiou 2022), in the uniform form of docs/model.md (reading of the seed, item 2):
 //
 //   x_i = V'(s_i) - V'(s_{i+1}),   k_i = mu_i + g(x_i),   F_i = -k_i (v_i - v*) + x_i,
 //
@@ -20,7 +20,7 @@ namespace mergemu::model {
 inline constexpr double kNoNeighbour = std::numeric_limits<double>::infinity();
 
 // V(s) = (lambda - s)^3 / (s - L) on (L, lambda), 0 for s >= lambda, +inf for s <= L.
-// (The seed prints the second case as "lambda >= s"; it is s >= lambda, see model-notes.)
+// (The seed prints the second case as "lambda >= s"; it is s >= lambda: docs/model.md.)
 [[nodiscard]] double Potential(const ControllerParams& p, double spacing_m);
 
 // V'(s) = -(lambda - s)^2 (2 s + lambda - 3 L) / (s - L)^2 on (L, lambda), 0 for s >= lambda,

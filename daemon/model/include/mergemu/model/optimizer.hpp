@@ -1,4 +1,4 @@
-// The optimisation of the gain (seed eq. (8); model-notes section 2):
+// The optimisation of the gain (seed eq. (8); docs/model.md, reading of the seed, item 5):
 //
 //   min over mu in [mu_min, mu_max] of J(mu) = integral_0^T sum_i F_i(t)^2 dt
 //   subject to a_min <= F_i(t) <= a_max for every vehicle i and every t in [0, T],

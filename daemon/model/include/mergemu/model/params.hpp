@@ -30,7 +30,7 @@ enum class CostRule {
   // so J matches the sparse-traffic closed form to ~1e-9 where the trapezoid rule errs by
   // (2 k dt)^2 / 12 (1.4e-4 relative at mu = 2, dt = 0.01 s).
   kRk4,
-  // The reference numerics of model-notes section 2: trapezoid over the grid points.
+  // The reference numerics (docs/model.md, reading of the seed, item 6): trapezoid over the grid.
   kTrapezoid,
 };
 

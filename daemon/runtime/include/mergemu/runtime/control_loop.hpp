@@ -1,4 +1,4 @@
-// The co-simulation loop (the heart of the design card). Each step:
+// The co-simulation loop, the heart of the daemon. Each step:
 //   1. Simulation::Step(), then read every vehicle (one round trip on libtraci);
 //   2. place each vehicle on the main road or the ramp by its distance along that road from the
 //      merge point (road.hpp), order the main road leader first;

@@ -1,7 +1,7 @@
 // How a SUMO simulation is started or joined: the backend, the launch options and the attach
 // options. Plain structs with SI units in the names and defaults in one place; no SUMO headers.
 //
-// The launch options always add the flags the co-simulation relies on (model-notes section 5):
+// The launch options always add the flags the co-simulation relies on (docs/sumo.md):
 //   --step-method.ballistic true       a position update is the exact double integrator, so
 //                                      setSpeed(v + a dt) realises the acceleration a;
 //   --collision.mingap-factor 0        only real overlaps count as collisions;

@@ -4,7 +4,7 @@
 // lane position is the front bumper, accel is the acceleration realised over the step just
 // done), and sends its commands for the next move. An acceleration a is commanded as
 // SetSpeed(id, v + a dt) under speed mode 32 (all checks off) and the ballistic update, which
-// SUMO 1.15 realises exactly; its setAcceleration realises a d / (d + dt) (model-notes section 5,
+// SUMO 1.15 realises exactly; its setAcceleration realises a d / (d + dt) (docs/sumo.md,
 // SUMO issue 7361), so this boundary does not offer it.
 //
 // Errors: a vehicle that is gone (SUMO's TraCIException "not known") is a per-vehicle value,
