@@ -151,67 +151,63 @@ pid_t Spawn(const std::vector<std::string>& args, const fs::path& stderr_file) {
   return pid;
 }
 
-}  // namespace
+// The batch's flags, parsed and checked.
+struct BatchFlags {
+  std::vector<std::uint64_t> seeds;
+  std::vector<batch::PolicySpec> policies;
+  batch::Shard shard;
+  std::size_t jobs{1};
+  std::optional<std::string> duration;  // As given, passed on to the runs verbatim.
+  batch::BootstrapParams bootstrap;
+  std::uint64_t plot_seed{0};
+};
 
-int RunBatch(const std::vector<std::string>& argv, Io io) {
-  const Args args(argv, kFlags);
-  if (args.help()) {
-    io.out << kHelp << FlagHelp(kFlags);
-    return kExitOk;
-  }
-  const auto config_file = args.Get("config");
-  if (!config_file) throw UsageError("--config is required");
+BatchFlags ParseBatchFlags(const Args& args) {
+  BatchFlags f;
+  if (!args.Get("config")) throw UsageError("--config is required");
   const auto seeds_text = args.Get("seeds");
   if (!seeds_text) throw UsageError("--seeds is required");
   std::string message;
   const auto seeds = batch::ParseSeeds(*seeds_text, &message);
   if (!seeds) throw UsageError(message);
+  f.seeds = *seeds;
   const auto policies =
       batch::ParsePolicies(args.Get("policies").value_or("fixed:0.5,learned"), &message);
   if (!policies) throw UsageError(message);
-  batch::Shard shard;
+  f.policies = *policies;
   if (const auto text = args.Get("shard")) {
     const auto parsed = batch::ParseShard(*text, &message);
     if (!parsed) throw UsageError(message);
-    shard = *parsed;
+    f.shard = *parsed;
   }
   const auto hardware = static_cast<long>(std::max(1u, std::thread::hardware_concurrency()));
-  const auto jobs = static_cast<std::size_t>(args.GetLong("jobs", 1, 4096).value_or(hardware));
-  std::optional<std::string> duration;
-  if (const auto d = args.GetDouble("duration", 1e-3, 1e7)) duration = *args.Get("duration");
-  batch::BootstrapParams bootstrap;
+  f.jobs = static_cast<std::size_t>(args.GetLong("jobs", 1, 4096).value_or(hardware));
+  if (const auto d = args.GetDouble("duration", 1e-3, 1e7)) f.duration = *args.Get("duration");
   if (const auto r = args.GetLong("resamples", 1, 10000000))
-    bootstrap.resamples = static_cast<std::size_t>(*r);
+    f.bootstrap.resamples = static_cast<std::size_t>(*r);
   if (const auto s = args.GetLong("bootstrap-seed", 0, 9223372036854775807L))
-    bootstrap.seed = static_cast<std::uint64_t>(*s);
-  std::uint64_t plot_seed = seeds->front();
+    f.bootstrap.seed = static_cast<std::uint64_t>(*s);
+  f.plot_seed = f.seeds.front();
   if (const auto s = args.GetLong("plot-seed", 0, 9223372036854775807L)) {
-    plot_seed = static_cast<std::uint64_t>(*s);
-    if (std::find(seeds->begin(), seeds->end(), plot_seed) == seeds->end())
-      throw UsageError("--plot-seed = " + std::to_string(plot_seed) +
+    f.plot_seed = static_cast<std::uint64_t>(*s);
+    if (std::find(f.seeds.begin(), f.seeds.end(), f.plot_seed) == f.seeds.end())
+      throw UsageError("--plot-seed = " + std::to_string(f.plot_seed) +
                        ": expected one of the batch's seeds");
   }
+  return f;
+}
 
-  // The config is loaded here too, so a bad one stops the batch before any run starts.
-  const config::Config cfg = ConfigFromArgs(args);
-  const std::string config_path = fs::absolute(*config_file).lexically_normal().string();
-  const std::string config_hash = HashText(batch::Fnv1a64(config::ToJson(cfg).dump()));
-  const fs::path binary = RunsBinary();
-  const fs::path out_dir = args.Get("out").value_or("batch");
-  fs::create_directories(out_dir / "runs");
-
-  BatchOutputs outputs;
-  outputs.policies = *policies;
-  outputs.seeds = *seeds;
-  outputs.bootstrap = bootstrap;
-  outputs.plot_seed = plot_seed;
-  for (const batch::RunKey& key : batch::ShardSlice(*seeds, policies->size(), shard)) {
+// The shard's runs, those complete from an earlier invocation marked ok_resumed (a plot-seed
+// run also needs its trajectories.csv); returns the indices of the others, to run.
+std::vector<std::size_t> PlanRuns(const BatchFlags& f, const fs::path& out_dir,
+                                  BatchOutputs& outputs) {
+  for (const batch::RunKey& key : batch::ShardSlice(f.seeds, f.policies.size(), f.shard)) {
     BatchRun run;
     run.seed = key.seed;
     run.policy = key.policy;
-    run.dir = out_dir / "runs" / RunDirName((*policies)[key.policy], key.seed);
+    run.dir = out_dir / "runs" / RunDirName(f.policies[key.policy], key.seed);
     run.summary = ReadSummary(run.dir / "summary.json");
-    const bool wants_trajectories = key.seed == plot_seed;
+    const bool wants_trajectories = key.seed == f.plot_seed;
     if (IsComplete(run.summary) &&
         (!wants_trajectories || fs::exists(run.dir / "trajectories.csv"))) {
       run.status = "ok_resumed";
@@ -225,85 +221,100 @@ int RunBatch(const std::vector<std::string>& argv, Io io) {
   for (std::size_t i = 0; i < outputs.runs.size(); ++i) {
     if (outputs.runs[i].status != "ok_resumed") pending.push_back(i);
   }
-  io.out << "mergemu batch: " << outputs.runs.size() << " runs in shard " << shard.index << "/"
-         << shard.count << ": " << outputs.runs.size() - pending.size() << " already complete, "
-         << pending.size() << " to run, "
-         << std::min(jobs, std::max<std::size_t>(1, pending.size())) << " at once\n"
-         << std::flush;
+  return pending;
+}
 
-  // A pool of child processes: start up to `jobs`, reap whichever ends, start the next. A stop
-  // signal is passed on to every running run; no new run starts after one.
+// Records how a run's process ended: ok with a complete summary, else incomplete or failed
+// with its stderr's tail (said on `err` at once).
+void RecordEnded(BatchRun& run, int wait_status, const std::vector<batch::PolicySpec>& policies,
+                 Progress& progress, std::ostream& err) {
+  if (WIFEXITED(wait_status)) {
+    run.exit_code = WEXITSTATUS(wait_status);
+  } else {
+    run.exit_code = 128 + (WIFSIGNALED(wait_status) ? WTERMSIG(wait_status) : 0);
+  }
+  run.summary = ReadSummary(run.dir / "summary.json");
+  if (run.exit_code == 0 && IsComplete(run.summary)) {
+    run.status = "ok";
+    return;
+  }
+  run.status = run.exit_code == 0 ? "incomplete" : "failed";
+  run.reason = Tail(run.dir / "stderr.log");
+  if (run.reason.empty())
+    run.reason = WIFSIGNALED(wait_status)
+                     ? "killed by signal " + std::to_string(WTERMSIG(wait_status))
+                     : "summary.json missing or incomplete";
+  run.summary.reset();
+  progress.Finish();
+  err << "mergemu batch: " << policies[run.policy].label << " seed " << run.seed << " "
+      << run.status << " (exit " << run.exit_code
+      << "): " << run.reason.substr(run.reason.rfind('\n') + 1) << "\n";
+}
+
+// The first run of `running` that has ended: (pid, wait status).
+std::optional<std::pair<pid_t, int>> ReapOne(const std::map<pid_t, std::size_t>& running) {
+  for (const auto& [pid, index] : running) {
+    int wait_status = 0;
+    const pid_t r = ::waitpid(pid, &wait_status, WNOHANG);
+    if (r == pid) return std::pair{pid, wait_status};
+    if (r < 0 && errno != EINTR)
+      throw std::runtime_error(std::string("waiting for runs: ") + std::strerror(errno));
+  }
+  return std::nullopt;
+}
+
+struct PoolOutcome {
+  double wall_s{0.0};
+  int stop_signal{0};  // The signal that stopped the batch; 0 when none did.
+};
+
+// A pool of child processes: start up to `jobs`, reap whichever ends, start the next. A stop
+// signal is passed on to every running run; no new run starts after one.
+PoolOutcome RunPool(const BatchFlags& f, const fs::path& binary, const std::string& config_path,
+                    const std::vector<std::size_t>& pending, BatchOutputs& outputs,
+                    std::ostream& err) {
   const StopSignals stop_signals;
   const auto start = std::chrono::steady_clock::now();
-  Progress progress(io.err, "batch", pending.size(), StderrIsTerminal());
+  Progress progress(err, "batch", pending.size(), StderrIsTerminal());
   progress.Update(0);
   std::map<pid_t, std::size_t> running;
   std::size_t next = 0;
   std::size_t done = 0;
   std::sig_atomic_t signals_passed = 0;
   while ((g_signal_count == 0 && next < pending.size()) || !running.empty()) {
-    while (g_signal_count == 0 && running.size() < jobs && next < pending.size()) {
+    while (g_signal_count == 0 && running.size() < f.jobs && next < pending.size()) {
       BatchRun& run = outputs.runs[pending[next++]];
       fs::create_directories(run.dir);
       fs::remove(run.dir / "summary.json");
-      const batch::PolicySpec& policy = (*policies)[run.policy];
-      running[Spawn(ChildArgs(binary, config_path, policy, run.seed, run.dir, duration,
-                              run.seed == plot_seed),
+      running[Spawn(ChildArgs(binary, config_path, f.policies[run.policy], run.seed, run.dir,
+                              f.duration, run.seed == f.plot_seed),
                     run.dir / "stderr.log")] = pending[next - 1];
     }
     if (g_signal_count != signals_passed) {
       signals_passed = g_signal_count;
       for (const auto& [pid, index] : running) ::kill(pid, g_signal);
     }
-    std::optional<std::pair<pid_t, int>> ended;
-    for (const auto& [pid, index] : running) {
-      int wait_status = 0;
-      const pid_t r = ::waitpid(pid, &wait_status, WNOHANG);
-      if (r == pid) {
-        ended = {pid, wait_status};
-        break;
-      }
-      if (r < 0 && errno != EINTR)
-        throw std::runtime_error(std::string("waiting for runs: ") + std::strerror(errno));
-    }
+    const auto ended = ReapOne(running);
     if (!ended) {
       std::this_thread::sleep_for(kPollInterval);
       continue;
     }
     const auto [pid, wait_status] = *ended;
-    BatchRun& run = outputs.runs[running[pid]];
+    RecordEnded(outputs.runs[running[pid]], wait_status, f.policies, progress, err);
     running.erase(pid);
-    if (WIFEXITED(wait_status)) {
-      run.exit_code = WEXITSTATUS(wait_status);
-    } else {
-      run.exit_code = 128 + (WIFSIGNALED(wait_status) ? WTERMSIG(wait_status) : 0);
-    }
-    run.summary = ReadSummary(run.dir / "summary.json");
-    if (run.exit_code == 0 && IsComplete(run.summary)) {
-      run.status = "ok";
-    } else {
-      run.status = run.exit_code == 0 ? "incomplete" : "failed";
-      run.reason = Tail(run.dir / "stderr.log");
-      if (run.reason.empty())
-        run.reason = WIFSIGNALED(wait_status)
-                         ? "killed by signal " + std::to_string(WTERMSIG(wait_status))
-                         : "summary.json missing or incomplete";
-      run.summary.reset();
-      progress.Finish();
-      io.err << "mergemu batch: " << (*policies)[run.policy].label << " seed " << run.seed << " "
-             << run.status << " (exit " << run.exit_code
-             << "): " << run.reason.substr(run.reason.rfind('\n') + 1) << "\n";
-    }
     progress.Update(++done);
   }
   progress.Finish();
-  const double wall_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  const int stop_signal = g_signal_count != 0 ? static_cast<int>(g_signal) : 0;
-  for (BatchRun& run : outputs.runs) {
-    if (run.status == "not_run") run.reason = "not started: the batch was stopped first";
-  }
+  PoolOutcome outcome;
+  outcome.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  outcome.stop_signal = g_signal_count != 0 ? static_cast<int>(g_signal) : 0;
+  return outcome;
+}
 
+// comparison.json's meta: the batch's inputs, and what its runs' summaries say of the weights
+// and SUMO (the first run that knows).
+json BatchMeta(const BatchFlags& f, const BatchOutputs& outputs, const std::string& config_path,
+               const std::string& config_hash, double config_duration_s, double wall_s) {
   json weights = nullptr;
   json weights_hash = nullptr;
   json sumo_version = nullptr;
@@ -323,36 +334,36 @@ int RunBatch(const std::vector<std::string>& argv, Io io) {
       runs_wall_s += metrics["wall_s"].get<double>();
   }
   std::vector<std::string> labels;
-  for (const batch::PolicySpec& p : *policies) labels.push_back(p.label);
-  const std::string shard_text = std::to_string(shard.index) + "/" + std::to_string(shard.count);
-  outputs.meta = {{"mergemu_git_revision", kGitRevision},
-                  {"sumo_version", sumo_version},
-                  {"config", config_path},
-                  {"config_hash", config_hash},
-                  {"weights", weights},
-                  {"weights_hash", weights_hash},
-                  {"seeds", *seeds},
-                  {"policies", labels},
-                  {"shard", shard_text},
-                  {"shards", json::array({shard_text})},
-                  {"duration_s", duration ? json(std::stod(*duration)) : json(cfg.run.duration_s)},
-                  {"plot_seed", plot_seed},
-                  {"wall_s", wall_s},
-                  {"runs_wall_s", runs_wall_s}};
-  if (stop_signal != 0) {
-    outputs.partial_reason = "stopped by signal " + std::to_string(stop_signal) +
-                             " before every run finished; rerun the same command to resume";
-  }
-  const OutputsWritten written = WriteBatchOutputs(outputs, out_dir, io.err);
+  for (const batch::PolicySpec& p : f.policies) labels.push_back(p.label);
+  const std::string shard_text =
+      std::to_string(f.shard.index) + "/" + std::to_string(f.shard.count);
+  return {{"mergemu_git_revision", kGitRevision},
+          {"sumo_version", sumo_version},
+          {"config", config_path},
+          {"config_hash", config_hash},
+          {"weights", weights},
+          {"weights_hash", weights_hash},
+          {"seeds", f.seeds},
+          {"policies", labels},
+          {"shard", shard_text},
+          {"shards", json::array({shard_text})},
+          {"duration_s", f.duration ? json(std::stod(*f.duration)) : json(config_duration_s)},
+          {"plot_seed", f.plot_seed},
+          {"wall_s", wall_s},
+          {"runs_wall_s", runs_wall_s}};
+}
 
+// The closing lines and the exit code.
+int FinishBatch(const BatchOutputs& outputs, const OutputsWritten& written, std::size_t ran,
+                const PoolOutcome& pool, const fs::path& out_dir, Io io) {
   io.out << "mergemu batch: " << written.complete << " of " << outputs.runs.size()
-         << " runs complete (" << pending.size() << " to run now, in " << std::fixed
-         << std::setprecision(1) << wall_s << " s); " << (out_dir / "report.md").string() << ", "
+         << " runs complete (" << ran << " to run now, in " << std::fixed << std::setprecision(1)
+         << pool.wall_s << " s); " << (out_dir / "report.md").string() << ", "
          << (out_dir / "comparison.json").string() << "\n";
-  if (stop_signal != 0) {
-    io.err << "mergemu batch: stopped by signal " << stop_signal
+  if (pool.stop_signal != 0) {
+    io.err << "mergemu batch: stopped by signal " << pool.stop_signal
            << "; the outputs cover what finished (partial); rerun the same command to resume\n";
-    return 128 + stop_signal;
+    return 128 + pool.stop_signal;
   }
   if (written.not_complete > 0) {
     io.err << "mergemu batch: " << written.not_complete << " of " << outputs.runs.size()
@@ -362,6 +373,48 @@ int RunBatch(const std::vector<std::string>& argv, Io io) {
     return kExitFailure;
   }
   return kExitOk;
+}
+
+}  // namespace
+
+int RunBatch(const std::vector<std::string>& argv, Io io) {
+  const Args args(argv, kFlags);
+  if (args.help()) {
+    io.out << kHelp << FlagHelp(kFlags);
+    return kExitOk;
+  }
+  const BatchFlags f = ParseBatchFlags(args);
+  // The config is loaded here too, so a bad one stops the batch before any run starts.
+  const config::Config cfg = ConfigFromArgs(args);
+  const std::string config_path = fs::absolute(*args.Get("config")).lexically_normal().string();
+  const std::string config_hash = HashText(batch::Fnv1a64(config::ToJson(cfg).dump()));
+  const fs::path binary = RunsBinary();
+  const fs::path out_dir = args.Get("out").value_or("batch");
+  fs::create_directories(out_dir / "runs");
+
+  BatchOutputs outputs;
+  outputs.policies = f.policies;
+  outputs.seeds = f.seeds;
+  outputs.bootstrap = f.bootstrap;
+  outputs.plot_seed = f.plot_seed;
+  const std::vector<std::size_t> pending = PlanRuns(f, out_dir, outputs);
+  io.out << "mergemu batch: " << outputs.runs.size() << " runs in shard " << f.shard.index << "/"
+         << f.shard.count << ": " << outputs.runs.size() - pending.size() << " already complete, "
+         << pending.size() << " to run, "
+         << std::min(f.jobs, std::max<std::size_t>(1, pending.size())) << " at once\n"
+         << std::flush;
+
+  const PoolOutcome pool = RunPool(f, binary, config_path, pending, outputs, io.err);
+  for (BatchRun& run : outputs.runs) {
+    if (run.status == "not_run") run.reason = "not started: the batch was stopped first";
+  }
+  outputs.meta = BatchMeta(f, outputs, config_path, config_hash, cfg.run.duration_s, pool.wall_s);
+  if (pool.stop_signal != 0) {
+    outputs.partial_reason = "stopped by signal " + std::to_string(pool.stop_signal) +
+                             " before every run finished; rerun the same command to resume";
+  }
+  const OutputsWritten written = WriteBatchOutputs(outputs, out_dir, io.err);
+  return FinishBatch(outputs, written, pending.size(), pool, out_dir, io);
 }
 
 }  // namespace mergemu::cli

@@ -83,6 +83,215 @@ std::string Join(const std::set<std::string>& values) {
   return text;
 }
 
+// What the directories hold together: every copy of every run of each one's shard, with the
+// metadata the merged comparison.json reports.
+struct Collected {
+  std::vector<BatchRun> copies;
+  std::vector<batch::RunResult> results;  // copies[i]'s outcome, for Deduplicate.
+  std::vector<std::string> sources;       // copies[i]'s directory.
+  std::set<std::uint64_t> all_seeds;
+  std::vector<std::string> partial_shards;
+  std::set<std::string> revisions, sumo_versions;
+  json shards = json::array();
+  double wall_s = 0.0;
+  double runs_wall_s = 0.0;
+};
+
+batch::Shard ShardOf(const json& comparison, const fs::path& dir, json* shard_text) {
+  batch::Shard shard;
+  *shard_text = MetaOf(comparison, "shard").is_string() ? MetaOf(comparison, "shard") : json("1/1");
+  std::string message;
+  const auto parsed = batch::ParseShard(shard_text->get<std::string>(), &message);
+  if (!parsed) throw UsageError(dir.string() + "/comparison.json: meta.shard: " + message);
+  return *parsed;
+}
+
+// The failures a comparison.json lists, by (seed, policy label).
+std::map<std::pair<std::uint64_t, std::string>, json> FailuresOf(const json& c) {
+  std::map<std::pair<std::uint64_t, std::string>, json> failures;
+  if (c.contains("failures") && c["failures"].is_array())
+    for (const json& f : c["failures"])
+      if (f.is_object() && f.contains("seed") && f.contains("policy"))
+        failures[{f["seed"].get<std::uint64_t>(), f["policy"].get<std::string>()}] = f;
+  return failures;
+}
+
+// One run of a directory as its files say: complete from its summary.json, else as the
+// directory's failures list it, else incomplete or not run.
+BatchRun ReadRun(const fs::path& dir, const batch::RunKey& key,
+                 const std::vector<batch::PolicySpec>& policies,
+                 const std::map<std::pair<std::uint64_t, std::string>, json>& failures) {
+  BatchRun run;
+  run.seed = key.seed;
+  run.policy = key.policy;
+  run.dir = dir / "runs" / RunDirName(policies[key.policy], key.seed);
+  run.summary = ReadSummary(run.dir / "summary.json");
+  if (IsComplete(run.summary)) {
+    run.status = "ok";
+    return run;
+  }
+  run.summary.reset();
+  const auto f = failures.find({key.seed, policies[key.policy].label});
+  if (f != failures.end()) {
+    run.status = f->second.value("status", "failed");
+    run.exit_code = f->second.value("exit_code", 0);
+    run.reason = f->second.value("stderr_tail", "");
+  } else {
+    run.status = fs::exists(run.dir) ? "incomplete" : "not_run";
+    run.reason = Tail(run.dir / "stderr.log");
+  }
+  return run;
+}
+
+void CollectDir(const fs::path& dir, const json& c, const std::vector<batch::PolicySpec>& policies,
+                Collected& out) {
+  std::vector<std::uint64_t> seeds;
+  for (const json& s : MetaOf(c, "seeds")) seeds.push_back(s.get<std::uint64_t>());
+  out.all_seeds.insert(seeds.begin(), seeds.end());
+  json shard_text;
+  const batch::Shard shard = ShardOf(c, dir, &shard_text);
+  if (c.value("partial", false)) out.partial_shards.push_back(dir.string());
+  for (const char* key : {"mergemu_git_revision", "sumo_version"}) {
+    const json v = MetaOf(c, key);
+    if (v.is_string())
+      (std::string(key) == "sumo_version" ? out.sumo_versions : out.revisions)
+          .insert(v.get<std::string>());
+  }
+  const json w = MetaOf(c, "wall_s");
+  const json rw = MetaOf(c, "runs_wall_s");
+  if (w.is_number()) out.wall_s += w.get<double>();
+  if (rw.is_number()) out.runs_wall_s += rw.get<double>();
+  out.shards.push_back({{"dir", fs::absolute(dir).lexically_normal().string()},
+                        {"shard", shard_text},
+                        {"wall_s", w}});
+  const auto failures = FailuresOf(c);
+  for (const batch::RunKey& key : batch::ShardSlice(seeds, policies.size(), shard)) {
+    BatchRun run = ReadRun(dir, key, policies, failures);
+    batch::RunResult r;
+    r.seed = run.seed;
+    r.policy = policies[run.policy].label;
+    r.complete = run.summary.has_value();
+    if (run.summary)
+      for (const auto& [name, value] : (*run.summary)["metrics"].items())
+        if (value.is_number()) r.metrics[name] = value.get<double>();
+    out.results.push_back(std::move(r));
+    out.sources.push_back(dir.string());
+    out.copies.push_back(std::move(run));
+  }
+}
+
+// Seeds x policies from the chosen copies; a pair no directory holds is a missing run. Returns
+// the number missing.
+std::size_t MergeRuns(const Collected& c, const std::vector<std::size_t>& chosen,
+                      BatchOutputs& outputs) {
+  std::map<std::pair<std::uint64_t, std::size_t>, BatchRun> by_key;
+  for (std::size_t k : chosen) by_key[{c.copies[k].seed, c.copies[k].policy}] = c.copies[k];
+  std::size_t missing = 0;
+  for (std::uint64_t seed : outputs.seeds) {
+    for (std::size_t p = 0; p < outputs.policies.size(); ++p) {
+      const auto it = by_key.find({seed, p});
+      if (it != by_key.end()) {
+        outputs.runs.push_back(it->second);
+        continue;
+      }
+      BatchRun run;
+      run.seed = seed;
+      run.policy = p;
+      run.status = "missing";
+      run.reason = "in none of the directories given";
+      outputs.runs.push_back(std::move(run));
+      ++missing;
+    }
+  }
+  return missing;
+}
+
+std::string PartialReason(std::size_t missing, std::size_t total,
+                          const std::vector<std::string>& partial_shards) {
+  std::vector<std::string> partial;
+  if (missing > 0)
+    partial.push_back(std::to_string(missing) + " of " + std::to_string(total) +
+                      " runs are in none of the directories (a shard not given or not run?)");
+  for (const std::string& d : partial_shards) partial.push_back(d + " was stopped before its end");
+  std::string reason;
+  for (std::size_t i = 0; i < partial.size(); ++i) reason += (i ? "; " : "") + partial[i];
+  return reason;
+}
+
+// The first directory's bootstrap, the flags over it.
+batch::BootstrapParams BootstrapOf(const json& first, const Args& args, const fs::path& dir) {
+  batch::BootstrapParams b;
+  if (first.contains("bootstrap")) {
+    b.resamples = first["bootstrap"].value("resamples", b.resamples);
+    b.seed = first["bootstrap"].value("seed", b.seed);
+    b.confidence = first["bootstrap"].value("confidence", 0.95);
+  } else {
+    b.confidence = 0.95;
+  }
+  if (const auto r = args.GetLong("resamples", 1, 10000000))
+    b.resamples = static_cast<std::size_t>(*r);
+  if (const auto s = args.GetLong("bootstrap-seed", 0, 9223372036854775807L))
+    b.seed = static_cast<std::uint64_t>(*s);
+  std::string message;
+  if (!b.IsValid(&message))
+    throw UsageError(dir.string() + "/comparison.json: bootstrap." + message);
+  return b;
+}
+
+// --plot-seed, else the first directory's when the merged seeds have it, else the first seed.
+std::uint64_t PlotSeedOf(const json& first, const Args& args,
+                         const std::set<std::uint64_t>& all_seeds) {
+  std::uint64_t plot_seed = *all_seeds.begin();
+  const json recorded = MetaOf(first, "plot_seed");
+  if (recorded.is_number_unsigned() && all_seeds.count(recorded.get<std::uint64_t>()))
+    plot_seed = recorded.get<std::uint64_t>();
+  if (const auto s = args.GetLong("plot-seed", 0, 9223372036854775807L)) {
+    plot_seed = static_cast<std::uint64_t>(*s);
+    if (!all_seeds.count(plot_seed))
+      throw UsageError("--plot-seed = " + std::to_string(plot_seed) +
+                       ": expected one of the batch's seeds");
+  }
+  return plot_seed;
+}
+
+json MergedMeta(const std::vector<json>& comparisons, const Collected& c,
+                const BatchOutputs& outputs, const std::vector<std::string>& labels) {
+  const json& first = comparisons.front();
+  json meta = {{"mergemu_git_revision", c.revisions.empty() ? json() : json(Join(c.revisions))},
+               {"sumo_version", c.sumo_versions.empty() ? json() : json(Join(c.sumo_versions))},
+               {"config", MetaOf(first, "config")},
+               {"config_hash", MetaOf(first, "config_hash")},
+               {"weights", MetaOf(first, "weights")},
+               {"weights_hash", MetaOf(first, "weights_hash")},
+               {"seeds", outputs.seeds},
+               {"policies", labels},
+               {"shards", c.shards},
+               {"duration_s", MetaOf(first, "duration_s")},
+               {"plot_seed", outputs.plot_seed},
+               {"wall_s", c.wall_s},
+               {"runs_wall_s", c.runs_wall_s},
+               {"merged_by", std::string("mergemu report ") + kGitRevision}};
+  for (std::size_t k = 1; k < comparisons.size(); ++k) {
+    const json w = MetaOf(comparisons[k], "weights_hash");
+    if (meta["weights_hash"].is_null() && !w.is_null()) {
+      meta["weights_hash"] = w;
+      meta["weights"] = MetaOf(comparisons[k], "weights");
+    }
+  }
+  return meta;
+}
+
+// The policies the first directory's comparison.json names, as specs.
+std::vector<batch::PolicySpec> PoliciesOf(const json& comparison, const fs::path& dir) {
+  std::string joined;
+  for (const json& p : MetaOf(comparison, "policies"))
+    joined += (joined.empty() ? "" : ",") + p.get<std::string>();
+  std::string message;
+  const auto policies = batch::ParsePolicies(joined, &message);
+  if (!policies) throw UsageError(dir.string() + "/comparison.json: " + message);
+  return *policies;
+}
+
 }  // namespace
 
 int RunReport(const std::vector<std::string>& argv, Io io) {
@@ -106,171 +315,25 @@ int RunReport(const std::vector<std::string>& argv, Io io) {
                        ": missing: not a batch directory (a report's --out holds no runs)");
     CheckSameBatch(comparisons.front(), dirs.front(), comparisons.back(), dirs.back());
   }
+  const std::vector<batch::PolicySpec> policies = PoliciesOf(comparisons.front(), dirs.front());
   std::vector<std::string> labels;
-  for (const json& p : MetaOf(comparisons.front(), "policies"))
-    labels.push_back(p.get<std::string>());
-  std::string joined;
-  for (const std::string& l : labels) joined += (joined.empty() ? "" : ",") + l;
-  std::string message;
-  const auto policies = batch::ParsePolicies(joined, &message);
-  if (!policies) throw UsageError(dirs.front().string() + "/comparison.json: " + message);
+  for (const batch::PolicySpec& p : policies) labels.push_back(p.label);
 
-  // Every run each directory's shard holds, with its outcome.
-  std::vector<BatchRun> copies;
-  std::vector<batch::RunResult> results;
-  std::vector<std::string> sources;
-  std::set<std::uint64_t> all_seeds;
-  std::vector<std::string> partial_shards;
-  std::set<std::string> revisions, sumo_versions;
-  json shards = json::array();
-  double wall_s = 0.0;
-  double runs_wall_s = 0.0;
-  for (std::size_t k = 0; k < dirs.size(); ++k) {
-    const json& c = comparisons[k];
-    std::vector<std::uint64_t> seeds;
-    for (const json& s : MetaOf(c, "seeds")) seeds.push_back(s.get<std::uint64_t>());
-    all_seeds.insert(seeds.begin(), seeds.end());
-    batch::Shard shard;
-    const json shard_text = MetaOf(c, "shard").is_string() ? MetaOf(c, "shard") : json("1/1");
-    if (shard_text.is_string()) {
-      const auto parsed = batch::ParseShard(shard_text.get<std::string>(), &message);
-      if (!parsed) throw UsageError(dirs[k].string() + "/comparison.json: meta.shard: " + message);
-      shard = *parsed;
-    }
-    if (c.value("partial", false)) partial_shards.push_back(dirs[k].string());
-    for (const char* key : {"mergemu_git_revision", "sumo_version"}) {
-      const json v = MetaOf(c, key);
-      if (v.is_string())
-        (std::string(key) == "sumo_version" ? sumo_versions : revisions)
-            .insert(v.get<std::string>());
-    }
-    const json w = MetaOf(c, "wall_s");
-    const json rw = MetaOf(c, "runs_wall_s");
-    if (w.is_number()) wall_s += w.get<double>();
-    if (rw.is_number()) runs_wall_s += rw.get<double>();
-    shards.push_back({{"dir", fs::absolute(dirs[k]).lexically_normal().string()},
-                      {"shard", shard_text},
-                      {"wall_s", w}});
-    std::map<std::pair<std::uint64_t, std::string>, json> failures;
-    if (c.contains("failures") && c["failures"].is_array())
-      for (const json& f : c["failures"])
-        if (f.is_object() && f.contains("seed") && f.contains("policy"))
-          failures[{f["seed"].get<std::uint64_t>(), f["policy"].get<std::string>()}] = f;
-    for (const batch::RunKey& key : batch::ShardSlice(seeds, policies->size(), shard)) {
-      BatchRun run;
-      run.seed = key.seed;
-      run.policy = key.policy;
-      run.dir = dirs[k] / "runs" / RunDirName((*policies)[key.policy], key.seed);
-      run.summary = ReadSummary(run.dir / "summary.json");
-      if (IsComplete(run.summary)) {
-        run.status = "ok";
-      } else {
-        run.summary.reset();
-        const auto f = failures.find({key.seed, labels[key.policy]});
-        if (f != failures.end()) {
-          run.status = f->second.value("status", "failed");
-          run.exit_code = f->second.value("exit_code", 0);
-          run.reason = f->second.value("stderr_tail", "");
-        } else {
-          run.status = fs::exists(run.dir) ? "incomplete" : "not_run";
-          run.reason = Tail(run.dir / "stderr.log");
-        }
-      }
-      batch::RunResult r;
-      r.seed = run.seed;
-      r.policy = labels[run.policy];
-      r.complete = run.summary.has_value();
-      if (run.summary)
-        for (const auto& [name, value] : (*run.summary)["metrics"].items())
-          if (value.is_number()) r.metrics[name] = value.get<double>();
-      results.push_back(std::move(r));
-      sources.push_back(dirs[k].string());
-      copies.push_back(std::move(run));
-    }
-  }
-  const auto chosen = batch::Deduplicate(results, sources, labels, &message);
+  Collected collected;
+  for (std::size_t k = 0; k < dirs.size(); ++k)
+    CollectDir(dirs[k], comparisons[k], policies, collected);
+  std::string message;
+  const auto chosen = batch::Deduplicate(collected.results, collected.sources, labels, &message);
   if (!chosen) throw UsageError(message);
 
   BatchOutputs outputs;
-  outputs.policies = *policies;
-  outputs.seeds.assign(all_seeds.begin(), all_seeds.end());
-  std::map<std::pair<std::uint64_t, std::size_t>, BatchRun> by_key;
-  for (std::size_t k : *chosen) by_key[{copies[k].seed, copies[k].policy}] = copies[k];
-  std::size_t missing = 0;
-  for (std::uint64_t seed : outputs.seeds) {
-    for (std::size_t p = 0; p < policies->size(); ++p) {
-      const auto it = by_key.find({seed, p});
-      if (it != by_key.end()) {
-        outputs.runs.push_back(it->second);
-        continue;
-      }
-      BatchRun run;
-      run.seed = seed;
-      run.policy = p;
-      run.status = "missing";
-      run.reason = "in none of the directories given";
-      outputs.runs.push_back(std::move(run));
-      ++missing;
-    }
-  }
-  std::vector<std::string> partial;
-  if (missing > 0)
-    partial.push_back(std::to_string(missing) + " of " + std::to_string(outputs.runs.size()) +
-                      " runs are in none of the directories (a shard not given or not run?)");
-  for (const std::string& d : partial_shards) partial.push_back(d + " was stopped before its end");
-  for (std::size_t i = 0; i < partial.size(); ++i)
-    outputs.partial_reason += (i ? "; " : "") + partial[i];
-
-  const json& first = comparisons.front();
-  outputs.bootstrap.resamples =
-      first.contains("bootstrap")
-          ? first["bootstrap"].value("resamples", outputs.bootstrap.resamples)
-          : outputs.bootstrap.resamples;
-  outputs.bootstrap.seed = first.contains("bootstrap")
-                               ? first["bootstrap"].value("seed", outputs.bootstrap.seed)
-                               : outputs.bootstrap.seed;
-  outputs.bootstrap.confidence =
-      first.contains("bootstrap") ? first["bootstrap"].value("confidence", 0.95) : 0.95;
-  if (const auto r = args.GetLong("resamples", 1, 10000000))
-    outputs.bootstrap.resamples = static_cast<std::size_t>(*r);
-  if (const auto s = args.GetLong("bootstrap-seed", 0, 9223372036854775807L))
-    outputs.bootstrap.seed = static_cast<std::uint64_t>(*s);
-  if (!outputs.bootstrap.IsValid(&message))
-    throw UsageError(dirs.front().string() + "/comparison.json: bootstrap." + message);
-
-  outputs.plot_seed = outputs.seeds.front();
-  const json recorded_plot_seed = MetaOf(first, "plot_seed");
-  if (recorded_plot_seed.is_number_unsigned() &&
-      all_seeds.count(recorded_plot_seed.get<std::uint64_t>()))
-    outputs.plot_seed = recorded_plot_seed.get<std::uint64_t>();
-  if (const auto s = args.GetLong("plot-seed", 0, 9223372036854775807L)) {
-    outputs.plot_seed = static_cast<std::uint64_t>(*s);
-    if (!all_seeds.count(outputs.plot_seed))
-      throw UsageError("--plot-seed = " + std::to_string(outputs.plot_seed) +
-                       ": expected one of the batch's seeds");
-  }
-
-  outputs.meta = {{"mergemu_git_revision", revisions.empty() ? json() : json(Join(revisions))},
-                  {"sumo_version", sumo_versions.empty() ? json() : json(Join(sumo_versions))},
-                  {"config", MetaOf(first, "config")},
-                  {"config_hash", MetaOf(first, "config_hash")},
-                  {"weights", MetaOf(first, "weights")},
-                  {"weights_hash", MetaOf(first, "weights_hash")},
-                  {"seeds", outputs.seeds},
-                  {"policies", labels},
-                  {"shards", shards},
-                  {"duration_s", MetaOf(first, "duration_s")},
-                  {"plot_seed", outputs.plot_seed},
-                  {"wall_s", wall_s},
-                  {"runs_wall_s", runs_wall_s},
-                  {"merged_by", std::string("mergemu report ") + kGitRevision}};
-  for (std::size_t k = 1; k < comparisons.size(); ++k) {
-    const json w = MetaOf(comparisons[k], "weights_hash");
-    if (outputs.meta["weights_hash"].is_null() && !w.is_null()) {
-      outputs.meta["weights_hash"] = w;
-      outputs.meta["weights"] = MetaOf(comparisons[k], "weights");
-    }
-  }
+  outputs.policies = policies;
+  outputs.seeds.assign(collected.all_seeds.begin(), collected.all_seeds.end());
+  const std::size_t missing = MergeRuns(collected, *chosen, outputs);
+  outputs.partial_reason = PartialReason(missing, outputs.runs.size(), collected.partial_shards);
+  outputs.bootstrap = BootstrapOf(comparisons.front(), args, dirs.front());
+  outputs.plot_seed = PlotSeedOf(comparisons.front(), args, collected.all_seeds);
+  outputs.meta = MergedMeta(comparisons, collected, outputs, labels);
 
   const fs::path out_dir = *out;
   const OutputsWritten written = WriteBatchOutputs(outputs, out_dir, io.err);

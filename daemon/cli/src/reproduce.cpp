@@ -70,32 +70,22 @@ std::string Percent(std::size_t part, std::size_t whole) {
   return Fixed(100.0 * static_cast<double>(part) / static_cast<double>(whole), 1) + " %";
 }
 
-}  // namespace
+struct Section4Options {
+  std::size_t samples{1000};
+  std::uint64_t seed{1};
+  unsigned jobs{1};
+  model::BoxDistribution box;  // The seed's Section 4 box.
+};
 
-int RunReproduce(const std::vector<std::string>& argv, Io io) {
-  const Args args(argv, kFlags, 1);
-  if (args.help()) {
-    io.out << kHelp << FlagHelp(kFlags);
-    return kExitOk;
-  }
-  if (args.positional().size() != 1 || args.positional()[0] != "section4") {
-    throw UsageError("expected the figure to reproduce: section4");
-  }
-  const config::Config cfg = ConfigFromArgs(args);
-  const auto samples =
-      static_cast<std::size_t>(args.GetLong("samples", 1, 10'000'000).value_or(1000));
-  const auto seed = static_cast<std::uint64_t>(args.GetLong("seed", 0, 1L << 62).value_or(1));
-  const auto jobs = static_cast<unsigned>(
-      args.GetLong("jobs", 1, 1024).value_or(std::max(1u, std::thread::hardware_concurrency())));
-  const model::BoxDistribution box;  // The seed's Section 4 box.
-
-  std::vector<Sample> results(samples);
-  Progress progress(io.err, "section4", samples, StderrIsTerminal());
-  const auto start = std::chrono::steady_clock::now();
+// mu* and mu = 0.5 for each drawn initial condition, with the optimiser's time.
+std::vector<Sample> Solve(const config::Config& cfg, const Section4Options& opt,
+                          std::ostream& err) {
+  std::vector<Sample> results(opt.samples);
+  Progress progress(err, "section4", opt.samples, StderrIsTerminal());
   model::ParallelFor(
-      samples, jobs,
+      opt.samples, opt.jobs,
       [&](std::size_t i) {
-        const model::PlatoonState s = model::SampleBox(box, seed, i);
+        const model::PlatoonState s = model::SampleBox(opt.box, opt.seed, i);
         const auto t0 = std::chrono::steady_clock::now();
         const model::MuSearchResult r = model::OptimizeMu(
             cfg.controller, cfg.horizon, cfg.acceleration_bounds, cfg.optimizer, s);
@@ -109,118 +99,167 @@ int RunReproduce(const std::vector<std::string>& argv, Io io) {
       },
       [&](std::size_t done) { progress.Update(done); });
   progress.Finish();
-  const double wall_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return results;
+}
 
+// The samples' figures, as the table and the JSON report them.
+struct Tally {
   std::vector<double> mu_all, mu_feasible, ratio_feasible, ratio_all, peak_star, peak_05, micros;
   std::vector<double> peak_star_feasible, peak_05_feasible;
   std::size_t feasible_star = 0, feasible_05 = 0, at_lo = 0, at_hi = 0;
   std::size_t beyond5 = 0, beyond5_to3 = 0, beyond5_feasible = 0, reduced40 = 0;
-  std::vector<std::size_t> histogram(8, 0);
-  const double bin = (cfg.optimizer.mu_max - cfg.optimizer.mu_min) / 8.0;
+  std::vector<std::size_t> histogram = std::vector<std::size_t>(8, 0);
+};
+
+Tally Count(const std::vector<Sample>& results, const model::OptimizerOptions& optimizer) {
+  Tally t;
+  const double bin = (optimizer.mu_max - optimizer.mu_min) / 8.0;
   for (const Sample& s : results) {
     const double mu = s.optimum.mu;
-    mu_all.push_back(mu);
-    micros.push_back(s.micros);
-    histogram[std::min<std::size_t>(7,
-                                    static_cast<std::size_t>((mu - cfg.optimizer.mu_min) / bin))]++;
-    if (mu <= cfg.optimizer.mu_min + 1e-6) ++at_lo;
-    if (mu >= cfg.optimizer.mu_max - 1e-6) ++at_hi;
+    t.mu_all.push_back(mu);
+    t.micros.push_back(s.micros);
+    t.histogram[std::min<std::size_t>(7,
+                                      static_cast<std::size_t>((mu - optimizer.mu_min) / bin))]++;
+    if (mu <= optimizer.mu_min + 1e-6) ++t.at_lo;
+    if (mu >= optimizer.mu_max - 1e-6) ++t.at_hi;
     if (s.optimum.feasible) {
-      ++feasible_star;
-      mu_feasible.push_back(mu);
-      ratio_feasible.push_back(s.optimum.cost / s.baseline.cost);
-      peak_star_feasible.push_back(Peak(s.optimum));
-      peak_05_feasible.push_back(Peak(s.baseline));
+      ++t.feasible_star;
+      t.mu_feasible.push_back(mu);
+      t.ratio_feasible.push_back(s.optimum.cost / s.baseline.cost);
+      t.peak_star_feasible.push_back(Peak(s.optimum));
+      t.peak_05_feasible.push_back(Peak(s.baseline));
     }
-    if (s.baseline.feasible) ++feasible_05;
-    ratio_all.push_back(s.optimum.cost / s.baseline.cost);
+    if (s.baseline.feasible) ++t.feasible_05;
+    t.ratio_all.push_back(s.optimum.cost / s.baseline.cost);
     const double p_star = Peak(s.optimum), p_05 = Peak(s.baseline);
-    peak_star.push_back(p_star);
-    peak_05.push_back(p_05);
+    t.peak_star.push_back(p_star);
+    t.peak_05.push_back(p_05);
     if (p_05 > 5.0) {
-      ++beyond5;
-      if (p_star <= 3.0) ++beyond5_to3;
-      if (s.optimum.feasible) ++beyond5_feasible;
+      ++t.beyond5;
+      if (p_star <= 3.0) ++t.beyond5_to3;
+      if (s.optimum.feasible) ++t.beyond5_feasible;
     }
-    if (p_star <= 0.6 * p_05) ++reduced40;
+    if (p_star <= 0.6 * p_05) ++t.reduced40;
   }
+  return t;
+}
 
-  std::ostream& o = io.out;
+void PrintSection4(std::ostream& o, const Tally& t, const Section4Options& opt,
+                   const config::Config& cfg, double wall_s) {
+  const std::size_t samples = opt.samples;
+  const model::BoxDistribution& box = opt.box;
   o << "# Section 4 reproduction\n\n"
-    << samples << " initial conditions, seed " << seed << ", n = " << box.vehicles
+    << samples << " initial conditions, seed " << opt.seed << ", n = " << box.vehicles
     << ", s_i(0) ~ U(" << box.spacing_min_m << ", " << box.spacing_max_m << ") m, v_i(0) ~ U("
     << box.speed_min_mps << ", " << box.speed_max_mps << ") m/s; horizon " << cfg.horizon.horizon_s
     << " s, dt " << cfg.horizon.time_step_s << " s, mu in [" << cfg.optimizer.mu_min << ", "
     << cfg.optimizer.mu_max << "], bounds [" << cfg.acceleration_bounds.min_mps2 << ", "
-    << cfg.acceleration_bounds.max_mps2 << "] m/s^2; " << Fixed(wall_s, 1) << " s on " << jobs
+    << cfg.acceleration_bounds.max_mps2 << "] m/s^2; " << Fixed(wall_s, 1) << " s on " << opt.jobs
     << " threads.\n\n"
     << "| figure | value (median [q1, q3]) |\n|---|---|\n"
-    << "| mu* (all samples) | " << QuartileText(mu_all, 3) << " |\n"
-    << "| mu* (feasible samples) | " << QuartileText(mu_feasible, 3) << " |\n"
-    << "| mu* at mu_min / at mu_max | " << Percent(at_lo, samples) << " / "
-    << Percent(at_hi, samples) << " |\n"
-    << "| feasible at mu* | " << Percent(feasible_star, samples) << " |\n"
-    << "| feasible at mu = 0.5 | " << Percent(feasible_05, samples) << " |\n"
-    << "| J(mu*)/J(0.5), feasible at mu* | " << QuartileText(ratio_feasible, 3) << " |\n"
-    << "| J(mu*)/J(0.5), all | " << QuartileText(ratio_all, 3) << " |\n"
-    << "| peak abs accel at mu* (m/s^2) | " << QuartileText(peak_star, 2) << " |\n"
-    << "| peak abs accel at 0.5 (m/s^2) | " << QuartileText(peak_05, 2) << " |\n"
-    << "| peak abs accel at mu*, feasible at mu* (m/s^2) | " << QuartileText(peak_star_feasible, 2)
+    << "| mu* (all samples) | " << QuartileText(t.mu_all, 3) << " |\n"
+    << "| mu* (feasible samples) | " << QuartileText(t.mu_feasible, 3) << " |\n"
+    << "| mu* at mu_min / at mu_max | " << Percent(t.at_lo, samples) << " / "
+    << Percent(t.at_hi, samples) << " |\n"
+    << "| feasible at mu* | " << Percent(t.feasible_star, samples) << " |\n"
+    << "| feasible at mu = 0.5 | " << Percent(t.feasible_05, samples) << " |\n"
+    << "| J(mu*)/J(0.5), feasible at mu* | " << QuartileText(t.ratio_feasible, 3) << " |\n"
+    << "| J(mu*)/J(0.5), all | " << QuartileText(t.ratio_all, 3) << " |\n"
+    << "| peak abs accel at mu* (m/s^2) | " << QuartileText(t.peak_star, 2) << " |\n"
+    << "| peak abs accel at 0.5 (m/s^2) | " << QuartileText(t.peak_05, 2) << " |\n"
+    << "| peak abs accel at mu*, feasible at mu* (m/s^2) | "
+    << QuartileText(t.peak_star_feasible, 2) << " |\n"
+    << "| peak abs accel at 0.5, same samples (m/s^2) | " << QuartileText(t.peak_05_feasible, 2)
     << " |\n"
-    << "| peak abs accel at 0.5, same samples (m/s^2) | " << QuartileText(peak_05_feasible, 2)
-    << " |\n"
-    << "| optimiser time per sample (ms) | " << Fixed(model::Quantile(micros, 0.5) / 1000.0, 1)
+    << "| optimiser time per sample (ms) | " << Fixed(model::Quantile(t.micros, 0.5) / 1000.0, 1)
     << " |\n\n"
     << "Histogram of mu* (" << 8 << " bins over [" << cfg.optimizer.mu_min << ", "
     << cfg.optimizer.mu_max << "]):";
-  for (std::size_t b = 0; b < histogram.size(); ++b) o << (b ? ", " : " ") << histogram[b];
+  for (std::size_t b = 0; b < t.histogram.size(); ++b) o << (b ? ", " : " ") << t.histogram[b];
   o << "\n\n## Against the seed's claims\n\n| claim | measured |\n|---|---|\n"
-    << "| at mu = 0.5 peaks exceed 5 m/s^2 | in " << Percent(beyond5, samples) << " of samples |\n"
-    << "| ... brought to within 3 m/s^2 at mu* | in " << Percent(beyond5_to3, beyond5)
+    << "| at mu = 0.5 peaks exceed 5 m/s^2 | in " << Percent(t.beyond5, samples)
+    << " of samples |\n"
+    << "| ... brought to within 3 m/s^2 at mu* | in " << Percent(t.beyond5_to3, t.beyond5)
     << " of those |\n"
-    << "| ... (of those, feasible at any mu) | " << Percent(beyond5_feasible, beyond5) << " |\n"
-    << "| peak reduced by more than 40 % | in " << Percent(reduced40, samples) << " of samples |\n";
+    << "| ... (of those, feasible at any mu) | " << Percent(t.beyond5_feasible, t.beyond5) << " |\n"
+    << "| peak reduced by more than 40 % | in " << Percent(t.reduced40, samples)
+    << " of samples |\n";
+}
 
+nlohmann::json FiguresJson(const Tally& t, std::size_t samples) {
+  const auto n = static_cast<double>(samples);
+  const auto of_beyond5 = [&](std::size_t part) {
+    return t.beyond5 ? static_cast<double>(part) / static_cast<double>(t.beyond5) : 0.0;
+  };
+  return {{"mu_star", QuartileJson(t.mu_all)},
+          {"mu_star_feasible", QuartileJson(t.mu_feasible)},
+          {"fraction_mu_at_min", static_cast<double>(t.at_lo) / n},
+          {"fraction_mu_at_max", static_cast<double>(t.at_hi) / n},
+          {"fraction_feasible_at_mu_star", static_cast<double>(t.feasible_star) / n},
+          {"fraction_feasible_at_0_5", static_cast<double>(t.feasible_05) / n},
+          {"cost_ratio_feasible", QuartileJson(t.ratio_feasible)},
+          {"cost_ratio_all", QuartileJson(t.ratio_all)},
+          {"peak_abs_accel_mu_star", QuartileJson(t.peak_star)},
+          {"peak_abs_accel_0_5", QuartileJson(t.peak_05)},
+          {"peak_abs_accel_mu_star_feasible", QuartileJson(t.peak_star_feasible)},
+          {"peak_abs_accel_0_5_same_samples", QuartileJson(t.peak_05_feasible)},
+          {"fraction_of_those_feasible", of_beyond5(t.beyond5_feasible)},
+          {"mu_histogram", t.histogram},
+          {"fraction_peak_above_5_at_0_5", static_cast<double>(t.beyond5) / n},
+          {"fraction_of_those_within_3_at_mu_star", of_beyond5(t.beyond5_to3)},
+          {"fraction_peak_reduced_40pct", static_cast<double>(t.reduced40) / n}};
+}
+
+nlohmann::json ToJson(const std::vector<Sample>& results, const Tally& t,
+                      const Section4Options& opt, const config::Config& cfg, double wall_s) {
+  nlohmann::json j;
+  j["seed"] = opt.seed;
+  j["samples"] = opt.samples;
+  j["distribution"] = config::ToJson(opt.box);
+  j["config"] = config::ToJson(cfg);
+  j["wall_s"] = wall_s;
+  j["threads"] = opt.jobs;
+  j["figures"] = FiguresJson(t, opt.samples);
+  nlohmann::json rows = nlohmann::json::array();
+  for (const Sample& s : results) {
+    rows.push_back({{"mu_star", s.optimum.mu},
+                    {"status", model::ToString(s.status)},
+                    {"cost_star", s.optimum.cost},
+                    {"cost_0_5", s.baseline.cost},
+                    {"feasible_0_5", s.baseline.feasible},
+                    {"peak_star", Peak(s.optimum)},
+                    {"peak_0_5", Peak(s.baseline)}});
+  }
+  j["per_sample"] = rows;
+  return j;
+}
+
+}  // namespace
+
+int RunReproduce(const std::vector<std::string>& argv, Io io) {
+  const Args args(argv, kFlags, 1);
+  if (args.help()) {
+    io.out << kHelp << FlagHelp(kFlags);
+    return kExitOk;
+  }
+  if (args.positional().size() != 1 || args.positional()[0] != "section4") {
+    throw UsageError("expected the figure to reproduce: section4");
+  }
+  const config::Config cfg = ConfigFromArgs(args);
+  Section4Options opt;
+  opt.samples = static_cast<std::size_t>(args.GetLong("samples", 1, 10'000'000).value_or(1000));
+  opt.seed = static_cast<std::uint64_t>(args.GetLong("seed", 0, 1L << 62).value_or(1));
+  opt.jobs = static_cast<unsigned>(
+      args.GetLong("jobs", 1, 1024).value_or(std::max(1u, std::thread::hardware_concurrency())));
+
+  const auto start = std::chrono::steady_clock::now();
+  const std::vector<Sample> results = Solve(cfg, opt, io.err);
+  const double wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const Tally tally = Count(results, cfg.optimizer);
+  PrintSection4(io.out, tally, opt, cfg, wall_s);
   if (const auto file = args.Get("out")) {
-    nlohmann::json j;
-    j["seed"] = seed;
-    j["samples"] = samples;
-    j["distribution"] = config::ToJson(box);
-    j["config"] = config::ToJson(cfg);
-    j["wall_s"] = wall_s;
-    j["threads"] = jobs;
-    j["figures"] = {{"mu_star", QuartileJson(mu_all)},
-                    {"mu_star_feasible", QuartileJson(mu_feasible)},
-                    {"fraction_mu_at_min", static_cast<double>(at_lo) / samples},
-                    {"fraction_mu_at_max", static_cast<double>(at_hi) / samples},
-                    {"fraction_feasible_at_mu_star", static_cast<double>(feasible_star) / samples},
-                    {"fraction_feasible_at_0_5", static_cast<double>(feasible_05) / samples},
-                    {"cost_ratio_feasible", QuartileJson(ratio_feasible)},
-                    {"cost_ratio_all", QuartileJson(ratio_all)},
-                    {"peak_abs_accel_mu_star", QuartileJson(peak_star)},
-                    {"peak_abs_accel_0_5", QuartileJson(peak_05)},
-                    {"peak_abs_accel_mu_star_feasible", QuartileJson(peak_star_feasible)},
-                    {"peak_abs_accel_0_5_same_samples", QuartileJson(peak_05_feasible)},
-                    {"fraction_of_those_feasible",
-                     beyond5 ? static_cast<double>(beyond5_feasible) / beyond5 : 0.0},
-                    {"mu_histogram", histogram},
-                    {"fraction_peak_above_5_at_0_5", static_cast<double>(beyond5) / samples},
-                    {"fraction_of_those_within_3_at_mu_star",
-                     beyond5 ? static_cast<double>(beyond5_to3) / beyond5 : 0.0},
-                    {"fraction_peak_reduced_40pct", static_cast<double>(reduced40) / samples}};
-    nlohmann::json rows = nlohmann::json::array();
-    for (const Sample& s : results) {
-      rows.push_back({{"mu_star", s.optimum.mu},
-                      {"status", model::ToString(s.status)},
-                      {"cost_star", s.optimum.cost},
-                      {"cost_0_5", s.baseline.cost},
-                      {"feasible_0_5", s.baseline.feasible},
-                      {"peak_star", Peak(s.optimum)},
-                      {"peak_0_5", Peak(s.baseline)}});
-    }
-    j["per_sample"] = rows;
-    config::WriteFileAtomically(*file, j.dump(1) + "\n");
+    config::WriteFileAtomically(*file, ToJson(results, tally, opt, cfg, wall_s).dump(1) + "\n");
   }
   return kExitOk;
 }

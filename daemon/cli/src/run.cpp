@@ -21,6 +21,7 @@
 #include "mergemu/git_revision.hpp"
 #include "mergemu/runtime/control_loop.hpp"
 #include "mergemu/runtime/network_policy.hpp"
+#include "mergemu/runtime/run_session.hpp"
 #include "mergemu/runtime/switchable_policy.hpp"
 #include "progress.hpp"
 #include "run_service.hpp"
@@ -145,18 +146,15 @@ std::string Fixed(double v, int digits) {
   return out.str();
 }
 
-}  // namespace
+coordinator::GainPolicyKind ParsePolicyFlag(const std::string& policy) {
+  if (policy == "fixed") return coordinator::GainPolicyKind::kFixed;
+  if (policy == "learned") return coordinator::GainPolicyKind::kLearned;
+  if (policy == "optimal") return coordinator::GainPolicyKind::kOptimal;
+  throw UsageError("--policy = " + policy + ": expected fixed, learned or optimal");
+}
 
-int RunRun(const std::vector<std::string>& argv, Io io) {
-  const Args args(argv, kFlags);
-  if (args.help()) {
-    io.out << kHelp << FlagHelp(kFlags);
-    return kExitOk;
-  }
-  config::Config cfg = ConfigFromArgs(args);
-  std::optional<fs::path> config_dir;
-  if (const auto file = args.Get("config")) config_dir = fs::absolute(*file).parent_path();
-
+// The flags over the config: each one given wins over the config's value.
+void ApplyRunFlags(const Args& args, config::Config& cfg) {
   if (const auto backend = args.Get("backend")) {
     const auto parsed = sumo::ParseBackend(*backend);
     if (!parsed) throw UsageError("--backend = " + *backend + ": expected libtraci or libsumo");
@@ -168,17 +166,7 @@ int RunRun(const std::vector<std::string>& argv, Io io) {
     gain.fixed_mu = *mu;
     gain.kind = coordinator::GainPolicyKind::kFixed;
   }
-  if (const auto policy = args.Get("policy")) {
-    if (*policy == "fixed") {
-      gain.kind = coordinator::GainPolicyKind::kFixed;
-    } else if (*policy == "learned") {
-      gain.kind = coordinator::GainPolicyKind::kLearned;
-    } else if (*policy == "optimal") {
-      gain.kind = coordinator::GainPolicyKind::kOptimal;
-    } else {
-      throw UsageError("--policy = " + *policy + ": expected fixed, learned or optimal");
-    }
-  }
+  if (const auto policy = args.Get("policy")) gain.kind = ParsePolicyFlag(*policy);
   if (const auto seed = args.GetLong("seed", 0, 2147483647)) {
     cfg.run.seed = static_cast<std::uint64_t>(*seed);
   }
@@ -186,13 +174,17 @@ int RunRun(const std::vector<std::string>& argv, Io io) {
   if (const auto out = args.Get("out")) cfg.run.out_dir = *out;
   if (const auto w = args.Get("weights")) gain.weights_file = *w;
   if (args.Has("no-trajectories")) cfg.run.write_trajectories = false;
-  const bool quiet = args.Has("quiet");
   if (const auto listen = args.Get("listen")) {
     std::string why;
     if (!endpoint::ParseListen(*listen, &cfg.endpoint.params, &why)) throw UsageError("--" + why);
     cfg.endpoint.enabled = true;
   }
+}
 
+// Fills what follows from the rest (the seed everywhere, the scenario's file) and checks the
+// whole before anything starts; the loop's parameters as they will run.
+runtime::RuntimeParams CheckRunConfig(config::Config& cfg,
+                                      const std::optional<fs::path>& config_dir) {
   // One seed for every draw of the run: SUMO's demand and the terminal speeds.
   cfg.sumo.launch.seed = cfg.run.seed;
   cfg.coordinator.terminal_speed.seed = cfg.run.seed;
@@ -201,44 +193,56 @@ int RunRun(const std::vector<std::string>& argv, Io io) {
   std::string message;
   config::ThrowIfInvalid(params.IsValid(&message), "", message);
   config::ThrowIfInvalid(cfg.sumo.launch.IsValid(&message), "sumo", message);
+  const coordinator::GainPolicyParams& gain = cfg.coordinator.gain;
   if (gain.kind == coordinator::GainPolicyKind::kFixed) {
     config::CheckMu(gain.fixed_mu, "coordinator.gain.fixed_mu", cfg.optimizer);
   }
   // A non-loopback address without a token names endpoint.token (exit 2).
   config::ThrowIfInvalid(cfg.endpoint.params.IsValid(&message), "endpoint", message);
+  return params;
+}
 
-  // The policy: the network's weights are checked against the run's parameters before SUMO
-  // starts, so a wrong file costs nothing. With the endpoint, the network is loaded whatever
-  // the first policy, so that POST /policy can switch to it; if it cannot be, the learned
-  // choice is answered 409 with the reason, and the run goes on.
+// The gain policies of a run: the one it starts with and those POST /policy may switch to.
+struct RunPolicies {
+  std::unique_ptr<net::MuNetwork> network;  // Null when not loaded.
+  std::string weights_hash;                 // Empty when not loaded.
+  std::unique_ptr<runtime::SwitchableGainPolicy> policy;
+};
+
+// The network's weights are checked against the run's parameters before SUMO starts, so a
+// wrong file costs nothing. With the endpoint, the network is loaded whatever the first policy,
+// so that POST /policy can switch to it; if it cannot be, the learned choice is answered 409
+// with the reason, and the run goes on.
+RunPolicies LoadPolicies(config::Config& cfg, const std::optional<fs::path>& config_dir) {
+  coordinator::GainPolicyParams& gain = cfg.coordinator.gain;
   const bool learned_first = gain.kind == coordinator::GainPolicyKind::kLearned;
-  std::unique_ptr<net::MuNetwork> network;
+  RunPolicies out;
   std::unique_ptr<coordinator::GainPolicy> learned;
   std::string learned_unavailable = "the network is loaded only for --policy learned or --listen";
-  std::string weights_hash;
   if (learned_first || cfg.endpoint.enabled) {
     gain.weights_file = Resolve(gain.weights_file, config_dir);
     try {
       const config::NetFile file = config::LoadNetFile(gain.weights_file);
       config::CheckTrainedFor(file.trained_for, cfg.controller, cfg.horizon,
                               cfg.acceleration_bounds, cfg.optimizer);
-      weights_hash = file.content_hash;
-      network = std::make_unique<net::MuNetwork>(file.weights);
-      learned = std::make_unique<runtime::NetworkGainPolicy>(*network);
+      out.weights_hash = file.content_hash;
+      out.network = std::make_unique<net::MuNetwork>(file.weights);
+      learned = std::make_unique<runtime::NetworkGainPolicy>(*out.network);
     } catch (const config::ConfigError& e) {
       if (learned_first) throw;
       learned_unavailable = e.what();
     }
   }
-  runtime::SwitchableGainPolicy policy(
+  out.policy = std::make_unique<runtime::SwitchableGainPolicy>(
       gain.kind, gain.fixed_mu, cfg.optimizer.mu_min, cfg.optimizer.mu_max, std::move(learned),
       learned_unavailable,
       std::make_unique<coordinator::OptimizerGainPolicy>(cfg.controller, cfg.horizon,
                                                          cfg.acceleration_bounds, cfg.optimizer));
-  const std::string first_policy = policy.Name();
-  const std::string first_label = policy.label();
+  return out;
+}
 
-  const fs::path out_dir = cfg.run.out_dir;
+fs::path CreateOutDir(const std::string& dir) {
+  const fs::path out_dir = dir;
   std::error_code dir_error;
   fs::create_directories(out_dir, dir_error);
   if (dir_error || !fs::is_directory(out_dir)) {
@@ -247,6 +251,109 @@ int RunRun(const std::vector<std::string>& argv, Io io) {
         "a directory that can be created (" +
             (dir_error ? dir_error.message() : std::string("a file is in the way")) + ")");
   }
+  return out_dir;
+}
+
+runtime::SessionOptions SessionOptionsOf(const config::Config& cfg) {
+  runtime::SessionOptions options;
+  options.backend = cfg.sumo.backend;
+  if (cfg.sumo.attach) options.attach = cfg.sumo.attach_options;
+  options.launch = cfg.sumo.launch;
+  options.duration_s = cfg.run.duration_s;
+  return options;
+}
+
+// The meta block: what ran, with which inputs, recorded so a run can be repeated.
+config::RunMeta MetaOf(const config::Config& cfg, const RunPolicies& policies,
+                       const std::string& first_policy, const std::string& first_label,
+                       const runtime::RunResult& result) {
+  config::RunMeta meta;
+  meta.mergemu_git_revision = kGitRevision;
+  meta.sumo_version = result.sumo_version;
+  meta.backend = cfg.sumo.backend;
+  meta.attached = cfg.sumo.attach;
+  meta.scenario = cfg.scenario.name;
+  meta.sumocfg = cfg.sumo.launch.config_file;
+  meta.config = config::ToJson(cfg);
+  meta.config_hash = Fnv1a(meta.config.dump());
+  if (policies.network) meta.weights = cfg.coordinator.gain.weights_file;
+  if (!policies.weights_hash.empty()) meta.weights_hash = policies.weights_hash;
+  meta.policy = first_policy;
+  meta.policy_label = first_label;
+  meta.seed = cfg.run.seed;
+  meta.step_length_s = result.step_length_s;
+  meta.duration_s = cfg.run.duration_s;
+  return meta;
+}
+
+config::RunSummary SummaryOf(const runtime::RunResult& result, const RunService& service,
+                             const runtime::SwitchableGainPolicy& policy) {
+  config::RunSummary summary;
+  const bool stopped = service.stopped();
+  summary.complete = result.outcome.complete && !stopped;
+  summary.stop_reason = stopped ? service.stop_reason() : result.outcome.stop_reason;
+  summary.reached_time_s = result.reached_time_s;
+  summary.metrics = result.metrics;
+  summary.policy_switches = policy.switches();
+  if (const endpoint::ServerStats* st = service.server_stats()) {
+    summary.endpoint = config::EndpointSummary{service.address(),
+                                               st->accepted,
+                                               st->rejected,
+                                               st->requests,
+                                               st->bad_requests,
+                                               st->timeouts,
+                                               service.serving_wall_s()};
+  }
+  summary.vehicles = result.vehicles;
+  return summary;
+}
+
+// The closing lines on the terminal; `policy_label` is the policy at the end of the run.
+void PrintRunSummary(std::ostream& o, const config::RunSummary& s, const std::string& policy_label,
+                     const fs::path& out_dir) {
+  const runtime::RunMetrics& m = s.metrics;
+  o << "mergemu run: " << (s.complete ? "complete" : "INCOMPLETE") << " (" << s.stop_reason << ")\n"
+    << "  scenario " << s.meta.scenario << ", " << sumo::ToString(s.meta.backend) << ", "
+    << s.meta.sumo_version << ", policy " << policy_label << ", seed " << s.meta.seed << "\n"
+    << "  simulated " << Fixed(m.simulated_s, 1) << " s in " << Fixed(m.wall_s, 1) << " s ("
+    << Fixed(m.wall_s > 0 ? m.steps / m.wall_s : 0.0, 0) << " steps/s; controller "
+    << Fixed(1e6 * m.controller_wall_s / std::max<std::int64_t>(1, m.steps), 0) << " us/step)\n"
+    << "  vehicles " << m.vehicles_seen << ", merges " << m.merges << ", collisions "
+    << m.collision_reports << ", teleports " << m.teleports << ", infeasible plans "
+    << m.infeasible_plans << "\n"
+    << "  min spacing " << Fixed(m.min_spacing_m, 2) << " m, min merge time gap "
+    << Fixed(m.min_merge_time_gap_s, 2) << " s, peak |a| " << Fixed(m.peak_abs_accel_mps2, 2)
+    << " m/s^2, merged vehicles' peak |a| after merge: mean "
+    << Fixed(m.merged_peak_abs_accel_mean_mps2, 2) << ", max "
+    << Fixed(m.merged_peak_abs_accel_max_mps2, 2) << " m/s^2\n"
+    << "  max |realised - commanded| accel " << Fixed(m.max_command_error_mps2, 6) << " m/s^2\n"
+    << "  outputs in " << out_dir.string() << "/\n";
+}
+
+int ExitCodeOf(const sumo::Status& status) {
+  return status.code == sumo::StatusCode::kInvalidArgument ? kExitBadInput : kExitFailure;
+}
+
+}  // namespace
+
+int RunRun(const std::vector<std::string>& argv, Io io) {
+  const Args args(argv, kFlags);
+  if (args.help()) {
+    io.out << kHelp << FlagHelp(kFlags);
+    return kExitOk;
+  }
+  config::Config cfg = ConfigFromArgs(args);
+  std::optional<fs::path> config_dir;
+  if (const auto file = args.Get("config")) config_dir = fs::absolute(*file).parent_path();
+  ApplyRunFlags(args, cfg);
+  const bool quiet = args.Has("quiet");
+  const runtime::RuntimeParams params = CheckRunConfig(cfg, config_dir);
+  const RunPolicies policies = LoadPolicies(cfg, config_dir);
+  runtime::SwitchableGainPolicy& policy = *policies.policy;
+  const std::string first_policy = policy.Name();
+  const std::string first_label = policy.label();
+
+  const fs::path out_dir = CreateOutDir(cfg.run.out_dir);
   OutputWriter writer(out_dir, cfg.run.write_trajectories);
   // Signals and the endpoint, bound before SUMO starts so a taken port costs nothing.
   std::optional<RunService> service;
@@ -262,116 +369,45 @@ int RunRun(const std::vector<std::string>& argv, Io io) {
     io.err.flush();
   }
 
-  sumo::OpenResult opened = cfg.sumo.attach ? sumo::Attach(cfg.sumo.attach_options)
-                                            : sumo::Launch(cfg.sumo.backend, cfg.sumo.launch);
-  if (!opened.status.Ok()) {
-    io.err << "mergemu run: " << opened.status.message << "\n";
-    return opened.status.code == sumo::StatusCode::kInvalidArgument ? kExitBadInput : kExitFailure;
-  }
-  sumo::Simulation& sim = *opened.simulation;
-  runtime::ControlLoop loop(params, sim, policy, &*service);
-  if (const sumo::Status s = loop.Initialise(); !s.Ok()) {
-    io.err << "mergemu run: " << s.message << "\n";
-    (void)sim.Close();
-    return s.code == sumo::StatusCode::kInvalidArgument ? kExitBadInput : kExitFailure;
-  }
-
   // SIGINT / SIGTERM and the endpoint's requests: handled between steps on this thread (the
   // loop finishes its step, then stops in order), so nothing runs concurrently with the
   // simulation state.
-  service->Attach(loop, sim);
-
-  const double start_s = loop.time_s();
-  const double end_s = start_s + cfg.run.duration_s;
-  const auto steps = static_cast<std::size_t>(std::llround(cfg.run.duration_s / sim.StepLength()));
-  Progress progress(io.err, "run", steps, !quiet && StderrIsTerminal());
-  std::size_t done = 0;
-  const runtime::LoopOutcome outcome = loop.Run(end_s, [&] {
-    if (++done % 50 == 0) progress.Update(done);
+  std::optional<Progress> progress;
+  runtime::SessionHooks hooks;
+  hooks.on_start = [&](const runtime::ControlLoop& loop, const sumo::Simulation& sim,
+                       std::size_t steps) {
+    service->Attach(loop, sim);
+    progress.emplace(io.err, "run", steps, !quiet && StderrIsTerminal());
+  };
+  hooks.between_steps = [&](std::size_t done) {
+    if ((done + 1) % 50 == 0) progress->Update(done + 1);
     return service->BetweenSteps();
-  });
-  progress.Finish();
-  service->Shutdown();
-  const bool stopped = service->stopped();
-  const std::string version = sim.Version();
-  const double step_length = sim.StepLength();
-  (void)sim.Close();
+  };
+  hooks.on_end = [&] {
+    progress->Finish();
+    service->Shutdown();
+  };
+  const runtime::RunResult result =
+      runtime::RunSession(params, SessionOptionsOf(cfg), policy, &*service, hooks);
+  if (!result.started) {
+    io.err << "mergemu run: " << result.status.message << "\n";
+    return ExitCodeOf(result.status);
+  }
 
-  const runtime::RunMetrics& m = loop.metrics();
-  const bool complete = outcome.complete && !stopped;
-  nlohmann::json summary;
-  summary["complete"] = complete;
-  summary["stop_reason"] = stopped ? service->stop_reason() : outcome.stop_reason;
-  summary["reached_time_s"] = loop.time_s();
-  const nlohmann::json config_json = config::ToJson(cfg);
-  summary["meta"] = {
-      {"mergemu_git_revision", kGitRevision},
-      {"sumo_version", version},
-      {"backend", sumo::ToString(cfg.sumo.backend)},
-      {"attached", cfg.sumo.attach},
-      {"scenario", cfg.scenario.name},
-      {"sumocfg", cfg.sumo.launch.config_file},
-      {"config_hash", Fnv1a(config_json.dump())},
-      {"weights", network ? nlohmann::json(gain.weights_file) : nlohmann::json(nullptr)},
-      {"weights_hash",
-       weights_hash.empty() ? nlohmann::json(nullptr) : nlohmann::json(weights_hash)},
-      {"policy", first_policy},
-      {"policy_label", first_label},
-      {"seed", cfg.run.seed},
-      {"step_length_s", step_length},
-      {"duration_s", cfg.run.duration_s},
-      {"config", config_json}};
-  summary["metrics"] = config::ToJson(m);
-  // Every POST /policy that changed the policy, so the merges' gains can be told apart.
-  nlohmann::json switches = nlohmann::json::array();
-  for (const runtime::PolicySwitch& w : policy.switches()) {
-    switches.push_back({{"time_s", w.time_s}, {"from", w.from}, {"to", w.to}});
-  }
-  summary["policy_switches"] = switches;
-  if (const endpoint::ServerStats* st = service->server_stats()) {
-    summary["endpoint"] = {{"address", service->address()},
-                           {"accepted", st->accepted},
-                           {"rejected", st->rejected},
-                           {"requests", st->requests},
-                           {"bad_requests", st->bad_requests},
-                           {"timeouts", st->timeouts},
-                           {"serving_wall_s", service->serving_wall_s()}};
-  }
-  nlohmann::json vehicles = nlohmann::json::array();
-  for (const runtime::VehicleMetrics& v : loop.vehicle_metrics()) {
-    vehicles.push_back(config::ToJson(v));
-  }
-  summary["vehicles"] = vehicles;
+  config::RunSummary summary = SummaryOf(result, *service, policy);
+  summary.meta = MetaOf(cfg, policies, first_policy, first_label, result);
   writer.Commit();
-  config::WriteFileAtomically((out_dir / "summary.json").string(), summary.dump(1) + "\n");
+  config::WriteFileAtomically((out_dir / "summary.json").string(),
+                              config::ToJson(summary).dump(1) + "\n");
 
-  if (!quiet) {
-    std::ostream& o = io.out;
-    o << "mergemu run: " << (complete ? "complete" : "INCOMPLETE") << " ("
-      << summary["stop_reason"].get<std::string>() << ")\n"
-      << "  scenario " << cfg.scenario.name << ", " << sumo::ToString(cfg.sumo.backend) << ", "
-      << version << ", policy " << policy.label() << ", seed " << cfg.run.seed << "\n"
-      << "  simulated " << Fixed(m.simulated_s, 1) << " s in " << Fixed(m.wall_s, 1) << " s ("
-      << Fixed(m.wall_s > 0 ? m.steps / m.wall_s : 0.0, 0) << " steps/s; controller "
-      << Fixed(1e6 * m.controller_wall_s / std::max<std::int64_t>(1, m.steps), 0) << " us/step)\n"
-      << "  vehicles " << m.vehicles_seen << ", merges " << m.merges << ", collisions "
-      << m.collision_reports << ", teleports " << m.teleports << ", infeasible plans "
-      << m.infeasible_plans << "\n"
-      << "  min spacing " << Fixed(m.min_spacing_m, 2) << " m, min merge time gap "
-      << Fixed(m.min_merge_time_gap_s, 2) << " s, peak |a| " << Fixed(m.peak_abs_accel_mps2, 2)
-      << " m/s^2, merged vehicles' peak |a| after merge: mean "
-      << Fixed(m.merged_peak_abs_accel_mean_mps2, 2) << ", max "
-      << Fixed(m.merged_peak_abs_accel_max_mps2, 2) << " m/s^2\n"
-      << "  max |realised - commanded| accel " << Fixed(m.max_command_error_mps2, 6) << " m/s^2\n"
-      << "  outputs in " << out_dir.string() << "/\n";
-  }
-  if (!outcome.complete && outcome.status.code == sumo::StatusCode::kConnectionLost) {
-    io.err << "mergemu run: SUMO was lost at t = " << loop.time_s()
-           << " s: " << outcome.status.message
+  if (!quiet) PrintRunSummary(io.out, summary, policy.label(), out_dir);
+  if (!result.outcome.complete && result.outcome.status.code == sumo::StatusCode::kConnectionLost) {
+    io.err << "mergemu run: SUMO was lost at t = " << result.reached_time_s
+           << " s: " << result.outcome.status.message
            << "; partial outputs kept, summary marked incomplete\n";
     return kExitSimulationLost;
   }
-  return complete || stopped ? kExitOk : kExitFailure;
+  return summary.complete || service->stopped() ? kExitOk : kExitFailure;
 }
 
 }  // namespace mergemu::cli

@@ -97,6 +97,55 @@ std::string Plot(const std::string& curve_csv, const std::string& png, int best_
   return rc == 0 ? "wrote " + png : "gnuplot failed: plot skipped";
 }
 
+net::TrainingOptions TrainingOptionsOf(const Args& args) {
+  net::TrainingOptions options;
+  options.epochs = static_cast<int>(args.GetLong("epochs", 1, 1000000).value_or(options.epochs));
+  options.learning_rate =
+      args.GetDouble("learning-rate", 1e-12, 10.0).value_or(options.learning_rate);
+  options.batch_size =
+      static_cast<int>(args.GetLong("batch-size", 1, 1000000).value_or(options.batch_size));
+  options.seed = static_cast<std::uint64_t>(args.GetLong("seed", 0, 1L << 62).value_or(1));
+  return options;
+}
+
+net::Architecture ArchitectureOf(const Args& args) {
+  net::Architecture architecture;
+  if (args.Has("width")) {
+    const int h = static_cast<int>(*args.GetLong("width", 1, net::kMaxWidth));
+    architecture.branch_widths = {h, h};
+  }
+  if (const auto m = args.Get("merge-widths"))
+    architecture.merge_widths = ParseWidths(*m, "merge-widths");
+  return architecture;
+}
+
+// What the weights file records of its training: the data, the options, the split, the result.
+nlohmann::json TrainingRecord(const NetData& data, bool feasible_only,
+                              const net::TrainingOptions& options,
+                              const net::TrainingResult& result, double range) {
+  return {{"data", data.sources},
+          {"feasible_only", feasible_only},
+          {"samples", data.records.size()},
+          {"options",
+           {{"epochs", options.epochs},
+            {"learning_rate", options.learning_rate},
+            {"batch_size", options.batch_size},
+            {"adam_beta1", options.adam_beta1},
+            {"adam_beta2", options.adam_beta2},
+            {"adam_epsilon", options.adam_epsilon},
+            {"train_fraction", options.train_fraction},
+            {"validation_fraction", options.validation_fraction},
+            {"seed", options.seed}}},
+          {"split",
+           {{"train", result.split.train.size()},
+            {"validation", result.split.validation.size()},
+            {"test", result.split.test.size()}}},
+          {"best_epoch", result.best_epoch},
+          {"best_validation_mse", result.best_validation_mse},
+          {"test_mse", result.test_mse},
+          {"test_rmse_mu", std::sqrt(result.test_mse) * range}};
+}
+
 }  // namespace
 
 int RunTrain(const std::vector<std::string>& argv, Io io) {
@@ -113,20 +162,8 @@ int RunTrain(const std::vector<std::string>& argv, Io io) {
   const std::string curve_file = args.Get("curve").value_or(Replacing(*out_file, ".curve.csv"));
   const std::string plot_file = args.Get("plot").value_or(Replacing(*out_file, ".curve.png"));
 
-  net::TrainingOptions options;
-  options.epochs = static_cast<int>(args.GetLong("epochs", 1, 1000000).value_or(options.epochs));
-  options.learning_rate =
-      args.GetDouble("learning-rate", 1e-12, 10.0).value_or(options.learning_rate);
-  options.batch_size =
-      static_cast<int>(args.GetLong("batch-size", 1, 1000000).value_or(options.batch_size));
-  options.seed = static_cast<std::uint64_t>(args.GetLong("seed", 0, 1L << 62).value_or(1));
-  net::Architecture architecture;
-  if (args.Has("width")) {
-    const int h = static_cast<int>(*args.GetLong("width", 1, net::kMaxWidth));
-    architecture.branch_widths = {h, h};
-  }
-  if (const auto m = args.Get("merge-widths"))
-    architecture.merge_widths = ParseWidths(*m, "merge-widths");
+  const net::TrainingOptions options = TrainingOptionsOf(args);
+  const net::Architecture architecture = ArchitectureOf(args);
   const bool feasible_only = args.Has("feasible-only");
 
   net::ZoneRule zone_rule;
@@ -172,27 +209,7 @@ int RunTrain(const std::vector<std::string>& argv, Io io) {
   config::NetFile file;
   file.weights = result.best;
   file.trained_for = {cfg.controller, cfg.horizon, cfg.acceleration_bounds, cfg.optimizer};
-  file.training = {{"data", data.sources},
-                   {"feasible_only", feasible_only},
-                   {"samples", data.records.size()},
-                   {"options",
-                    {{"epochs", options.epochs},
-                     {"learning_rate", options.learning_rate},
-                     {"batch_size", options.batch_size},
-                     {"adam_beta1", options.adam_beta1},
-                     {"adam_beta2", options.adam_beta2},
-                     {"adam_epsilon", options.adam_epsilon},
-                     {"train_fraction", options.train_fraction},
-                     {"validation_fraction", options.validation_fraction},
-                     {"seed", options.seed}}},
-                   {"split",
-                    {{"train", result.split.train.size()},
-                     {"validation", result.split.validation.size()},
-                     {"test", result.split.test.size()}}},
-                   {"best_epoch", result.best_epoch},
-                   {"best_validation_mse", result.best_validation_mse},
-                   {"test_mse", result.test_mse},
-                   {"test_rmse_mu", test_rmse * range}};
+  file.training = TrainingRecord(data, feasible_only, options, result, range);
   weights_out.stream() << config::ToJson(file).dump(1) << "\n";
   weights_out.Commit();
   curve.stream() << "epoch,train_mse,validation_mse\n" << std::setprecision(10);

@@ -267,4 +267,51 @@ json ToJson(const runtime::VehicleMetrics& v) {
           {"integral_sq_accel", v.integral_sq_accel}};
 }
 
+json ToJson(const RunMeta& m) {
+  const auto or_null = [](const std::optional<std::string>& v) { return v ? json(*v) : json(); };
+  return {{"mergemu_git_revision", m.mergemu_git_revision},
+          {"sumo_version", m.sumo_version},
+          {"backend", sumo::ToString(m.backend)},
+          {"attached", m.attached},
+          {"scenario", m.scenario},
+          {"sumocfg", m.sumocfg},
+          {"config_hash", m.config_hash},
+          {"weights", or_null(m.weights)},
+          {"weights_hash", or_null(m.weights_hash)},
+          {"policy", m.policy},
+          {"policy_label", m.policy_label},
+          {"seed", m.seed},
+          {"step_length_s", m.step_length_s},
+          {"duration_s", m.duration_s},
+          {"config", m.config}};
+}
+
+json ToJson(const RunSummary& s) {
+  json summary;
+  summary["complete"] = s.complete;
+  summary["stop_reason"] = s.stop_reason;
+  summary["reached_time_s"] = s.reached_time_s;
+  summary["meta"] = ToJson(s.meta);
+  summary["metrics"] = ToJson(s.metrics);
+  // Every POST /policy that changed the policy, so the merges' gains can be told apart.
+  json switches = json::array();
+  for (const runtime::PolicySwitch& w : s.policy_switches) {
+    switches.push_back({{"time_s", w.time_s}, {"from", w.from}, {"to", w.to}});
+  }
+  summary["policy_switches"] = switches;
+  if (const auto& e = s.endpoint) {
+    summary["endpoint"] = {{"address", e->address},
+                           {"accepted", e->accepted},
+                           {"rejected", e->rejected},
+                           {"requests", e->requests},
+                           {"bad_requests", e->bad_requests},
+                           {"timeouts", e->timeouts},
+                           {"serving_wall_s", e->serving_wall_s}};
+  }
+  json vehicles = json::array();
+  for (const runtime::VehicleMetrics& v : s.vehicles) vehicles.push_back(ToJson(v));
+  summary["vehicles"] = vehicles;
+  return summary;
+}
+
 }  // namespace mergemu::config

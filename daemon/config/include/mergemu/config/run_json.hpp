@@ -5,12 +5,15 @@
 
 #include <cstdint>
 #include <iosfwd>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "mergemu/runtime/params.hpp"
 #include "mergemu/runtime/records.hpp"
+#include "mergemu/runtime/switchable_policy.hpp"
 #include "mergemu/sumo/options.hpp"
 
 namespace mergemu::config {
@@ -56,5 +59,46 @@ void WriteTrajectoryRow(std::ostream& csv, const runtime::TrajectoryRow& row);
 [[nodiscard]] nlohmann::json ToJson(const runtime::MergeRecord& r);
 [[nodiscard]] nlohmann::json ToJson(const runtime::RunMetrics& m);
 [[nodiscard]] nlohmann::json ToJson(const runtime::VehicleMetrics& v);
+
+// summary.json: what a run was (meta), how it ended, its metrics, the policy switches, the
+// endpoint's counters when it served one, and every vehicle's figures (docs/daemon.md).
+struct RunMeta {
+  std::string mergemu_git_revision;
+  std::string sumo_version;
+  sumo::Backend backend{sumo::Backend::kLibtraci};
+  bool attached{false};
+  std::string scenario;
+  std::string sumocfg;
+  std::string config_hash;                  // "fnv1a64:..." of the canonical config dump.
+  std::optional<std::string> weights;       // The network's file, when one was loaded.
+  std::optional<std::string> weights_hash;  // Its content hash.
+  std::string policy;                       // The first policy's name and label.
+  std::string policy_label;
+  std::uint64_t seed{0};
+  double step_length_s{0.0};
+  double duration_s{0.0};
+  nlohmann::json config;  // The whole config as run.
+};
+struct EndpointSummary {
+  std::string address;
+  std::uint64_t accepted{0};
+  std::uint64_t rejected{0};
+  std::uint64_t requests{0};
+  std::uint64_t bad_requests{0};
+  std::uint64_t timeouts{0};
+  double serving_wall_s{0.0};
+};
+struct RunSummary {
+  bool complete{false};
+  std::string stop_reason;
+  double reached_time_s{0.0};
+  RunMeta meta;
+  runtime::RunMetrics metrics;
+  std::vector<runtime::PolicySwitch> policy_switches;
+  std::optional<EndpointSummary> endpoint;
+  std::vector<runtime::VehicleMetrics> vehicles;
+};
+[[nodiscard]] nlohmann::json ToJson(const RunMeta& m);
+[[nodiscard]] nlohmann::json ToJson(const RunSummary& s);
 
 }  // namespace mergemu::config
