@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <sstream>
 #include <utility>
 
@@ -328,7 +329,11 @@ MergeTimeCheck CheckMergeTime(const PlannerParams& p, const MergeRequest& r, dou
   return check;
 }
 
-MergePlan PlanMerge(const PlannerParams& p, const MergeRequest& r) {
+namespace {
+
+// A request the planner refuses before searching: invalid input, outside the zone, a speed out
+// of range, or already too close to the preceding ramp vehicle.
+std::optional<MergePlan> RefuseRequest(const PlannerParams& p, const MergeRequest& r) {
   if (std::string message; !p.IsValid(&message)) {
     return Fail(PlanStatus::kInvalidInput, Infeasibility::kNone, message);
   }
@@ -383,6 +388,14 @@ MergePlan PlanMerge(const PlannerParams& p, const MergeRequest& r) {
     }
   }
 
+  return std::nullopt;
+}
+
+// The merge times the speed and acceleration bounds, the first-in-first-out order and the
+// lateral gap t_min to every scheduled crossing allow, as intervals of absolute time; a failed
+// plan saying which rule left none.
+std::optional<MergePlan> MergeWindows(const PlannerParams& p, const MergeRequest& r,
+                                      Intervals* out) {
   std::string why;
   Intervals windows = KinematicDurations(p, r, &why);
   if (windows.empty()) {
@@ -418,6 +431,13 @@ MergePlan PlanMerge(const PlannerParams& p, const MergeRequest& r) {
                     " scheduled crossings"));
   }
 
+  *out = std::move(windows);
+  return std::nullopt;
+}
+
+// The earliest feasible t_f of the windows: each window's start, else a scan in steps of
+// scan_step_s and a bisection to tolerance_s at the first feasible step.
+MergePlan SearchWindows(const PlannerParams& p, const MergeRequest& r, const Intervals& windows) {
   MergePlan plan;
   auto feasible = [&](double tf) {
     ++plan.evaluations;
@@ -463,6 +483,15 @@ MergePlan PlanMerge(const PlannerParams& p, const MergeRequest& r) {
                           " constraint"));
   failed.evaluations = plan.evaluations;
   return failed;
+}
+
+}  // namespace
+
+MergePlan PlanMerge(const PlannerParams& p, const MergeRequest& r) {
+  if (std::optional<MergePlan> refused = RefuseRequest(p, r)) return std::move(*refused);
+  Intervals windows;
+  if (std::optional<MergePlan> none = MergeWindows(p, r, &windows)) return std::move(*none);
+  return SearchWindows(p, r, windows);
 }
 
 }  // namespace mergemu::coordinator
