@@ -22,6 +22,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   sumo sumo-tools
   gnuplot-nox
+  clang-tidy-14
 )
 if [ "$fuzz" = 1 ]; then
   packages+=(clang-14 libclang-rt-14-dev)

@@ -3,7 +3,8 @@ include(GoogleTest)
 # Every test carries one ctest label, so that a subset runs on its own:
 #   unit  logic only, no SUMO process: `ctest -L unit` runs in seconds;
 #   sumo  drives a real sumo (or the real executable against one);
-#   soak  the one-hour soak (tests/soak).
+#   soak  the one-hour soak (tests/soak);
+#   lint  source checks over the whole tree (tests/lint).
 # mergemu_test(NAME SOURCES...): a test executable of unit tests, discovered into ctest.
 # mergemu_sumo_test(NAME SOURCES...): the same, labelled sumo.
 function(mergemu_labelled_test name label)
@@ -34,3 +35,4 @@ add_subdirectory(batch)
 add_subdirectory(cli)
 add_subdirectory(bench)
 add_subdirectory(soak)
+add_subdirectory(lint)

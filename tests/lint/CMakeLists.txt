@@ -1,0 +1,19 @@
+# Source checks that need no build of their own. function_size.sh runs clang-tidy's
+# readability-function-size (no function in daemon/ or net/ over 100 lines); the two self-tests
+# prove on fixtures that it refuses 101 lines and accepts 100, in about a second each.
+add_test(NAME lint.function_size_refuses_101_lines
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/function_size.sh - ${CMAKE_CURRENT_SOURCE_DIR}/too_long.cpp)
+set_tests_properties(lint.function_size_refuses_101_lines PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "function 'TooLong' exceeds")
+add_test(NAME lint.function_size_accepts_100_lines
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/function_size.sh - ${CMAKE_CURRENT_SOURCE_DIR}/within.cpp)
+set_tests_properties(lint.function_size_accepts_100_lines PROPERTIES LABELS unit)
+# The whole tree (every source of daemon/ and net/, minutes on two cores). Off by default until
+# the last functions over 100 lines are split (ControlLoop::PlanRampVehicles,
+# FakeSimulation::Step); then on, and in CI.
+option(MERGEMU_LINT_FUNCTION_SIZE "register lint.function_size over the whole tree" OFF)
+if(MERGEMU_LINT_FUNCTION_SIZE)
+  add_test(NAME lint.function_size
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/function_size.sh ${PROJECT_BINARY_DIR})
+  set_tests_properties(lint.function_size PROPERTIES LABELS lint TIMEOUT 3600)
+endif()
