@@ -5,6 +5,8 @@ add_library(mergemu_coordinator
   src/cubic.cpp
   src/params.cpp
   src/planner.cpp
+  src/ramp_scheduler.cpp
+  src/hold.cpp
   src/arrivals.cpp
   src/terminal_speed.cpp
   src/zone.cpp

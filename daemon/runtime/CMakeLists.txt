@@ -2,7 +2,12 @@
 add_library(mergemu_runtime
   src/params.cpp
   src/road.cpp
+  src/command.cpp
   src/control_loop.cpp
+  src/latency_histogram.cpp
+  src/merge_ledger.cpp
+  src/step_clock.cpp
+  src/step_view.cpp
   src/network_policy.cpp
   src/switchable_policy.cpp
   src/run_session.cpp)

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <vector>
 
 #include "mergemu/coordinator/params.hpp"
 
@@ -12,5 +13,11 @@ namespace mergemu::coordinator {
 
 [[nodiscard]] double ChooseTerminalSpeed(const TerminalSpeedPolicy& policy, double max_speed_mps,
                                          double desired_speed_mps, std::uint64_t vehicle_index);
+
+// The terminal speeds a merge plan tries in turn: the drawn one first, then, when step_mps > 0,
+// the grid v_max, v_max - step, ... down to lowest_mps (inclusive to 1e-9 m/s), ordered by
+// distance to the drawn speed (nearest first). step_mps = 0 gives the drawn speed alone.
+[[nodiscard]] std::vector<double> TerminalSpeedCandidates(double drawn_mps, double step_mps,
+                                                          double lowest_mps, double max_speed_mps);
 
 }  // namespace mergemu::coordinator

@@ -1,30 +1,39 @@
-// The co-simulation loop, the heart of the daemon. Each step:
-//   1. Simulation::Step(), then read every vehicle (one round trip on libtraci);
-//   2. place each vehicle on the main road or the ramp by its distance along that road from the
-//      merge point (road.hpp), order the main road leader first;
-//   3. a ramp vehicle that crossed the merge point joins the main road: the control zone's
-//      vehicles get new gains from the GainPolicy (seed Remark 3);
-//   4. a ramp vehicle entering the ramp's control zone is planned (coordinator::PlanMerge, its
-//      main-road arrivals predicted by the model with each vehicle's own mu);
-//   5. every main-road vehicle gets F_i of seed eq. (2) with its own mu, its leader and follower
-//      (V' = 0 beyond lambda), every planned ramp vehicle its cubic's speed; a command is the
-//      speed v + a dt under speed mode 32 and the ballistic update, checked before it is sent
-//      (never NaN, never outside [0, v_max]).
+// The co-simulation loop. Each step is a list of named phases (step_clock.hpp times each):
+//   1. simulate: Simulation::Step(), then every vehicle is read (one round trip on libtraci);
+//   2. observe: each vehicle placed on the main road or the ramp by its distance along that
+//      road from the merge point (road.hpp), crossings of the merge point recorded in the
+//      MergeLedger, and the step's view of both roads built once (step_view.hpp);
+//   3. merges: a ramp vehicle that crossed the merge point joins the main road and the control
+//      zone's vehicles get new gains from the GainPolicy (seed Remark 3); merge records whose
+//      window passed are written;
+//   4. plan: the ramp's control zone is scheduled (coordinator::ScheduleRamp: first in, first
+//      out, each merge a coordinator::PlanMerge against the main road's arrivals predicted by
+//      the model with each vehicle's own mu) when a vehicle wants a plan or the main road
+//      changed under existing plans;
+//   5. control: every main-road vehicle gets F_i of seed eq. (2) with its own mu, its leader and
+//      follower (V' = 0 beyond lambda), every planned ramp vehicle its cubic's speed, every
+//      unplanned one in the zone the hold law (coordinator/hold.hpp);
+//   6. actuate: each acceleration is sent as the speed v + a dt under speed mode 32 and the
+//      ballistic update, checked first (never NaN, never outside [0, v_max]);
+//   7. outputs: the step's trajectory rows to the observer.
 // Vehicles that vanish or teleport are skipped and counted; a lost SUMO is a status.
 #pragma once
 
-#include <cstdint>
 #include <functional>
 #include <map>
 #include <optional>
 #include <string>
 #include <vector>
 
-#include "mergemu/coordinator/cubic.hpp"
 #include "mergemu/coordinator/gain_policy.hpp"
+#include "mergemu/coordinator/ramp_scheduler.hpp"
+#include "mergemu/runtime/command.hpp"
+#include "mergemu/runtime/merge_ledger.hpp"
 #include "mergemu/runtime/params.hpp"
 #include "mergemu/runtime/records.hpp"
 #include "mergemu/runtime/road.hpp"
+#include "mergemu/runtime/step_clock.hpp"
+#include "mergemu/runtime/step_view.hpp"
 #include "mergemu/sumo/simulation.hpp"
 
 namespace mergemu::runtime {
@@ -36,17 +45,6 @@ class RunObserver {
   virtual void OnStep(const std::vector<TrajectoryRow>& rows) = 0;
   virtual void OnMerge(const MergeRecord& record) = 0;
 };
-
-// The speed to send so that the ballistic update realises `accel_mps2`, brought into
-// [0, v_max]; a non-finite acceleration is replaced by `fallback_mps2`.
-struct CheckedCommand {
-  double speed_mps{0.0};
-  double accel_mps2{0.0};  // What the sent speed realises.
-  bool clamped{false};
-  bool fallback{false};
-};
-[[nodiscard]] CheckedCommand CheckCommand(double speed_mps, double accel_mps2, double step_length_s,
-                                          double max_speed_mps, double fallback_mps2);
 
 struct LoopOutcome {
   bool complete{false};  // Ran to the requested end (or SUMO ended normally).
@@ -63,7 +61,7 @@ class ControlLoop {
   // Describes both roads to the simulation and builds the road map; call once, first.
   [[nodiscard]] sumo::Status Initialise();
 
-  // One step (Step, observe, plan, command). Not Ok when SUMO ended or was lost.
+  // One step, phase by phase. Not Ok when SUMO ended or was lost.
   [[nodiscard]] sumo::Status StepOnce();
 
   // Steps until the simulation clock reaches end_time_s, the simulation ends, it is lost, or
@@ -80,62 +78,48 @@ class ControlLoop {
   [[nodiscard]] double time_s() const { return time_s_; }
   // The current gains of the main-road vehicles (for status reports).
   [[nodiscard]] std::map<std::string, double> CurrentGains() const;
+  // Wall time by phase and the latency of every step.
+  [[nodiscard]] const StepClock& clock() const { return clock_; }
 
  private:
-  struct Tracked {
-    std::uint64_t ordinal{0};
-    Road road{Road::kOther};
-    double position_m{0.0};
-    bool seen_before{false};
-    double mu{kNone};
-    std::optional<coordinator::CubicTrajectory> plan;
-    double plan_time_s{kNone};
-    double terminal_speed_mps{kNone};
-    double drawn_terminal_speed_mps{kNone};
-    double next_plan_time_s{0.0};
-    bool speed_mode_sent{false};
-    double speed_mode_time_s{0.0};
-    double commanded_accel_mps2{kNone};  // Sent in the previous step.
-    int pending_merge{-1};               // Index into pending_ while the merge window runs.
-    VehicleMetrics metrics;
-  };
-
-  struct Crossing {
-    double time_s;
-    std::string vehicle;
-  };
-
-  struct PendingMerge {
-    MergeRecord record;
-    double merge_time_s;
-    bool done{false};
-  };
-
+  // The phases of a step, in order.
   void Observe(const sumo::StepData& data, double dt);
-  void OnCrossing(const std::string& id, double time_s, bool from_ramp, Tracked& t);
-  void ReassignGains(const std::string& merged_id);
-  void PlanRampVehicles(double now_s);
-  void CommandVehicles(double now_s, double dt);
-  void FinishMerge(int index);
+  void CompleteMerges();
+  void PlanRamp();
+  void Control();
+  void Actuate();
+  void Report();
+
+  void Track(const sumo::VehicleState& v, double dt);
+  void ReassignGains(TrackedVehicle& merged);
+  [[nodiscard]] bool PredictMainArrivals(std::vector<double>& arrivals);
   void Forget(const std::string& id);
+  void CopyTimes();
+  template <class Body>
+  void Timed(Phase phase, Body&& body) {
+    const StepClock::Scope timer(clock_, phase);
+    body();
+  }
 
   RuntimeParams params_;
+  coordinator::ScheduleRules rules_;
   sumo::Simulation& sim_;
   const coordinator::GainPolicy& policy_;
   RunObserver* observer_;
   std::optional<RoadMap> road_map_;
-  std::map<std::string, Tracked> tracked_;
+  std::map<std::string, TrackedVehicle> tracked_;
   std::vector<VehicleMetrics> finished_;
-  std::vector<std::string> main_order_;  // Main road, leader first (this step).
-  std::vector<std::string> ramp_order_;  // Ramp, most downstream first (this step).
-  std::vector<Crossing> crossings_;      // Every crossing of the merge point, in time order.
-  std::vector<PendingMerge> pending_;
-  std::vector<TrajectoryRow> rows_;
-  std::uint64_t next_ordinal_{0};
-  bool main_changed_{false};  // A vehicle entered the main road this step.
-  double time_s_{0.0};
   RunMetrics metrics_;
-  double merged_peak_sum_{0.0};
+  MergeLedger ledger_;
+  StepView view_;                        // This step's roads (rebuilt in the observe phase).
+  std::vector<TrackedVehicle*> merged_;  // Crossed from the ramp this step.
+  std::vector<Command> commands_;        // This step's, in the order they are sent.
+  std::vector<double> arrivals_;         // The schedule's main-road crossings (reused buffer).
+  std::vector<TrajectoryRow> rows_;
+  StepClock clock_;
+  std::uint64_t next_ordinal_{0};
+  bool main_changed_{false};  // A vehicle entered the main road since the last schedule.
+  double time_s_{0.0};
 };
 
 }  // namespace mergemu::runtime

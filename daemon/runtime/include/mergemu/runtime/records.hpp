@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "mergemu/runtime/latency_histogram.hpp"
 #include "mergemu/runtime/road.hpp"
 
 namespace mergemu::runtime {
@@ -101,6 +102,7 @@ struct RunMetrics {
   double output_wall_s{0.0};      //   the observer (writing outputs),
   double command_wall_s{0.0};     //   sending commands (a TraCI round trip each on libtraci).
   double controller_max_step_s{0.0};
+  StepLatency step_latency;  // Every whole step, Simulation::Step() included.
 };
 
 }  // namespace mergemu::runtime

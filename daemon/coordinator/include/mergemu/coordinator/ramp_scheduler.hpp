@@ -1,0 +1,92 @@
+// The merge schedule of the ramp's control zone, one call per step that needs it:
+//
+//   - first in, first out: a vehicle is planned only once every ramp vehicle ahead of it in the
+//     zone has a plan, so no plan ignores a vehicle ahead that is still unscheduled;
+//   - recheck: when the main road changed (a vehicle entered it) the plans are checked against
+//     the new predicted crossings; a plan within t_min of one (less kReplanSlack) is dropped
+//     with every plan behind it, and those vehicles are planned again at once;
+//   - each plan is coordinator::PlanMerge with the drawn terminal speed first, then the grid of
+//     TerminalSpeedCandidates nearest to it; a vehicle that no candidate admits waits
+//     replan_interval_s, and those behind it wait for it.
+//
+// Pure: the caller predicts the main road's crossings and keeps each vehicle's RampPlanState.
+#pragma once
+
+#include <cstdint>
+#include <limits>
+#include <optional>
+#include <span>
+
+#include "mergemu/coordinator/cubic.hpp"
+#include "mergemu/coordinator/params.hpp"
+#include "mergemu/coordinator/planner.hpp"
+
+namespace mergemu::coordinator {
+
+// A plan is kept while it misses t_min by less than this against a new prediction (s): the
+// prediction of the same vehicles moves by round-off from step to step.
+inline constexpr double kReplanSlack = 1e-3;
+// The planner needs v0 > v_min strictly; a held vehicle at rest starts its plan at
+// v_min + kStandstillSpeedMps, which the first command realises within one step.
+inline constexpr double kStandstillSpeedMps = 0.1;
+
+// What the scheduler keeps of one ramp vehicle between steps.
+// NaN: not yet known.
+struct RampPlanState {
+  std::optional<CubicTrajectory> plan;
+  double plan_time_s{std::numeric_limits<double>::quiet_NaN()};         // When the plan was made.
+  double terminal_speed_mps{std::numeric_limits<double>::quiet_NaN()};  // v_f of the plan.
+  // The policy's draw (the plan's v_f differs when it was a fallback).
+  double drawn_terminal_speed_mps{std::numeric_limits<double>::quiet_NaN()};
+  double next_plan_time_s{0.0};  // Not planned before this after an infeasible plan.
+};
+
+// One ramp vehicle this step. `state` is read and written.
+struct RampVehicle {
+  std::uint64_t ordinal{0};  // Stream of its terminal-speed draw (order of first sight).
+  double position_m{0.0};    // From the merge point along the ramp, negative before it.
+  double speed_mps{0.0};
+  RampPlanState* state{nullptr};
+};
+
+// The rules of the schedule beyond the planner's own parameters.
+struct ScheduleRules {
+  double desired_speed_mps{0.0};        // The main road's v* (TerminalSpeedMode::kMatchMainRoad).
+  double terminal_speed_step_mps{0.0};  // Grid of the fallback terminal speeds (0: none).
+  double replan_interval_s{1.0};        // Wait after an infeasible plan.
+};
+
+// Whether the zone needs the scheduler this step: a vehicle in it wants a plan, or it holds
+// plans that a changed main road must be checked against.
+struct RampDemand {
+  bool wants_plan{false};
+  bool has_plans{false};
+  [[nodiscard]] bool NeedsSchedule(bool main_road_changed) const {
+    return wants_plan || (main_road_changed && has_plans);
+  }
+};
+
+// True when x is in the ramp's control zone [-ramp_zone_length_m, 0).
+[[nodiscard]] bool InRampZone(const PlannerParams& planner, double position_m);
+
+// `ramp` most downstream first.
+[[nodiscard]] RampDemand AssessRamp(const PlannerParams& planner, std::span<const RampVehicle> ramp,
+                                    double now_s);
+
+struct ScheduleResult {
+  int plans{0};                     // PlanMerge searches run (one per vehicle tried).
+  int replans{0};                   // Plans dropped in the recheck.
+  int terminal_speed_fallbacks{0};  // Plans made with another than the drawn v_f.
+  // The vehicle that could not be planned (then those behind it waited), and why.
+  std::optional<Infeasibility> infeasible;
+};
+
+// `ramp` most downstream first; `arrivals_s` every main-road crossing the plans must keep t_min
+// from (predicted, and the recent ones); `recheck` when the main road changed.
+[[nodiscard]] ScheduleResult ScheduleRamp(const CoordinatorParams& params,
+                                          const ScheduleRules& rules,
+                                          std::span<const RampVehicle> ramp,
+                                          std::span<const double> arrivals_s, bool recheck,
+                                          double now_s);
+
+}  // namespace mergemu::coordinator

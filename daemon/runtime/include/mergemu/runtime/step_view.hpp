@@ -1,0 +1,54 @@
+// What the loop keeps of each vehicle between steps, and the view of both roads it builds once
+// per step from the simulation's reading: every vehicle on the main road (leader first) and on
+// the ramp (most downstream first) with its position along its road and its speed as read, and
+// the main road as a model::PlatoonState. The phases after the observation read only this view.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "mergemu/coordinator/ramp_scheduler.hpp"
+#include "mergemu/model/closed_loop.hpp"
+#include "mergemu/runtime/merge_ledger.hpp"
+#include "mergemu/runtime/records.hpp"
+#include "mergemu/runtime/road.hpp"
+
+namespace mergemu::runtime {
+
+struct TrackedVehicle {
+  std::uint64_t ordinal{0};  // Order of first sight.
+  Road road{Road::kOther};
+  double position_m{0.0};
+  bool seen_before{false};  // On a road in the previous reading (a crossing needs two).
+  double mu{kNone};         // Its gain; NaN until it is first driven on the main road.
+  coordinator::RampPlanState schedule;
+  bool speed_mode_sent{false};
+  double speed_mode_time_s{0.0};
+  double commanded_accel_mps2{kNone};                 // Sent in the previous step.
+  MergeLedger::Handle merge{MergeLedger::kNoRecord};  // Its record while the window runs.
+  VehicleMetrics metrics;
+};
+
+// One vehicle on one road this step.
+struct RoadSlot {
+  const std::string* id{nullptr};
+  TrackedVehicle* vehicle{nullptr};
+  double position_m{0.0};  // From the merge point along its road.
+  double speed_mps{0.0};   // As read (not capped at v_max).
+};
+
+struct StepView {
+  double time_s{0.0};
+  double step_s{0.0};
+  std::vector<RoadSlot> main;     // Leader first.
+  std::vector<RoadSlot> ramp;     // Most downstream first.
+  model::PlatoonState main_road;  // `main`'s positions and speeds, leader first.
+  std::vector<coordinator::RampVehicle> ramp_vehicles;  // `ramp` for the scheduler.
+};
+
+// Orders the roads (leader first: decreasing position, ties by id) and fills main_road and
+// ramp_vehicles from them.
+void CompleteView(StepView& view);
+
+}  // namespace mergemu::runtime

@@ -1,0 +1,188 @@
+// The ramp's merge schedule without a simulation: the zone test, when the scheduler is needed,
+// first in, first out, the recheck against new arrivals, and the terminal-speed fallback.
+#include "mergemu/coordinator/ramp_scheduler.hpp"
+
+#include <cmath>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "mergemu/coordinator/terminal_speed.hpp"
+
+namespace mergemu::coordinator {
+namespace {
+
+constexpr double kNow = 100.0;
+constexpr double kMatchTolerance = 1e-9;  // m/s: a candidate reproduced exactly.
+
+CoordinatorParams FixedTerminalSpeed(double v_f) {
+  CoordinatorParams p;
+  p.terminal_speed.mode = TerminalSpeedMode::kFixed;
+  p.terminal_speed.fixed_mps = v_f;
+  return p;
+}
+
+ScheduleRules Rules() {
+  ScheduleRules r;
+  r.desired_speed_mps = 30.0;
+  r.terminal_speed_step_mps = 1.0;
+  r.replan_interval_s = 1.0;
+  return r;
+}
+
+// Ramp vehicles (most downstream first) over states the test keeps.
+struct Ramp {
+  std::vector<RampPlanState> states;
+  std::vector<RampVehicle> vehicles;
+  void Add(double x, double v) {
+    states.reserve(8);  // Pointers into it stay valid.
+    states.emplace_back();
+    vehicles.push_back({vehicles.size(), x, v, nullptr});
+    for (std::size_t i = 0; i < vehicles.size(); ++i) vehicles[i].state = &states[i];
+  }
+};
+
+TEST(InRampZone, IsTheHalfOpenIntervalBeforeTheMergePoint) {
+  const PlannerParams p;  // 250 m.
+  EXPECT_TRUE(InRampZone(p, -250.0));
+  EXPECT_TRUE(InRampZone(p, -1e-9));
+  EXPECT_FALSE(InRampZone(p, 0.0));
+  EXPECT_FALSE(InRampZone(p, -250.001));
+}
+
+TEST(AssessRamp, WantsAPlanOnlyForAnUnplannedVehicleInTheZoneWhoseWaitIsOver) {
+  const PlannerParams p;
+  Ramp ramp;
+  ramp.Add(-300.0, 20.0);  // Upstream of the zone.
+  EXPECT_FALSE(AssessRamp(p, ramp.vehicles, kNow).wants_plan);
+  ramp.Add(-200.0, 20.0);
+  ramp.states[1].next_plan_time_s = kNow + 0.5;
+  EXPECT_FALSE(AssessRamp(p, ramp.vehicles, kNow).wants_plan);
+  EXPECT_TRUE(AssessRamp(p, ramp.vehicles, kNow + 0.5).wants_plan);
+  EXPECT_FALSE(AssessRamp(p, ramp.vehicles, kNow + 0.5).has_plans);
+  EXPECT_FALSE(AssessRamp(p, ramp.vehicles, kNow).NeedsSchedule(/*main_road_changed=*/true));
+}
+
+TEST(ScheduleRamp, PlansTheZoneFirstInFirstOut) {
+  const CoordinatorParams p = FixedTerminalSpeed(28.0);
+  Ramp ramp;
+  ramp.Add(-150.0, 25.0);
+  ramp.Add(-230.0, 25.0);
+  const ScheduleResult r = ScheduleRamp(p, Rules(), ramp.vehicles, {}, false, kNow);
+  EXPECT_EQ(r.plans, 2);
+  EXPECT_FALSE(r.infeasible);
+  ASSERT_TRUE(ramp.states[0].plan && ramp.states[1].plan);
+  // The second merges after the first, at least t_min later (the lateral constraint).
+  EXPECT_GE(ramp.states[1].plan->end_time_s() - ramp.states[0].plan->end_time_s(),
+            p.planner.min_time_gap_s - p.planner.tolerance_s);
+  EXPECT_EQ(ramp.states[0].plan_time_s, kNow);
+  EXPECT_EQ(ramp.states[0].terminal_speed_mps, 28.0);
+  EXPECT_EQ(ramp.states[0].drawn_terminal_speed_mps, 28.0);
+  EXPECT_TRUE(AssessRamp(p.planner, ramp.vehicles, kNow).has_plans);
+}
+
+TEST(ScheduleRamp, AnInfeasibleVehicleWaitsAndThoseBehindWaitForIt) {
+  const CoordinatorParams p = FixedTerminalSpeed(28.0);
+  Ramp ramp;
+  ramp.Add(-150.0, 40.0);  // Above v_max = 35 m/s: no terminal speed can cure it.
+  ramp.Add(-230.0, 25.0);
+  const ScheduleResult r = ScheduleRamp(p, Rules(), ramp.vehicles, {}, false, kNow);
+  EXPECT_EQ(r.plans, 1);
+  ASSERT_TRUE(r.infeasible);
+  EXPECT_EQ(*r.infeasible, Infeasibility::kInitialSpeed);
+  EXPECT_FALSE(ramp.states[0].plan || ramp.states[1].plan);
+  EXPECT_EQ(ramp.states[0].next_plan_time_s, kNow + Rules().replan_interval_s);
+  // Still waiting: the one behind is not planned past it.
+  const ScheduleResult again = ScheduleRamp(p, Rules(), ramp.vehicles, {}, false, kNow + 0.5);
+  EXPECT_EQ(again.plans, 0);
+  EXPECT_FALSE(ramp.states[1].plan);
+}
+
+TEST(ScheduleRamp, ARecheckDropsAConflictingPlanWithEveryPlanBehindIt) {
+  const CoordinatorParams p = FixedTerminalSpeed(28.0);
+  Ramp ramp;
+  ramp.Add(-150.0, 25.0);
+  ramp.Add(-230.0, 25.0);
+  ASSERT_EQ(ScheduleRamp(p, Rules(), ramp.vehicles, {}, false, kNow).plans, 2);
+  const double first_tf = ramp.states[0].plan->end_time_s();
+  // A main-road vehicle now predicted to cross 0.5 s after the first's merge.
+  const std::vector<double> arrivals{first_tf + 0.5};
+  // Without the recheck the plans stand.
+  EXPECT_EQ(ScheduleRamp(p, Rules(), ramp.vehicles, arrivals, false, kNow).replans, 0);
+  const ScheduleResult r = ScheduleRamp(p, Rules(), ramp.vehicles, arrivals, true, kNow);
+  EXPECT_EQ(r.replans, 2);
+  EXPECT_EQ(r.plans, 2);
+  ASSERT_TRUE(ramp.states[0].plan && ramp.states[1].plan);
+  for (const RampPlanState& s : ramp.states) {
+    EXPECT_GE(std::abs(s.plan->end_time_s() - arrivals[0]),
+              p.planner.min_time_gap_s - p.planner.tolerance_s);
+  }
+}
+
+TEST(ScheduleRamp, ARecheckKeepsAPlanThatMissesTMinByLessThanTheSlack) {
+  const CoordinatorParams p = FixedTerminalSpeed(28.0);
+  Ramp ramp;
+  ramp.Add(-150.0, 25.0);
+  ASSERT_EQ(ScheduleRamp(p, Rules(), ramp.vehicles, {}, false, kNow).plans, 1);
+  const double tf = ramp.states[0].plan->end_time_s();
+  const std::vector<double> near{tf + p.planner.min_time_gap_s - 0.5 * kReplanSlack};
+  EXPECT_EQ(ScheduleRamp(p, Rules(), ramp.vehicles, near, true, kNow).replans, 0);
+  EXPECT_EQ(ramp.states[0].plan->end_time_s(), tf);
+}
+
+// 20 m before the merge point at 25 m/s, 35 m/s would need (35^2 - 25^2) / 40 = 15 m/s^2: the
+// drawn speed is infeasible and the nearest feasible grid speed is taken instead.
+TEST(ScheduleRamp, FallsBackToTheNearestFeasibleTerminalSpeedOnTheGrid) {
+  const CoordinatorParams p = FixedTerminalSpeed(35.0);
+  Ramp ramp;
+  ramp.Add(-20.0, 25.0);
+  const ScheduleResult r = ScheduleRamp(p, Rules(), ramp.vehicles, {}, false, kNow);
+  ASSERT_TRUE(ramp.states[0].plan) << (r.infeasible ? ToString(*r.infeasible) : "");
+  EXPECT_EQ(r.terminal_speed_fallbacks, 1);
+  const double v_f = ramp.states[0].terminal_speed_mps;
+  EXPECT_LT(v_f, 35.0);
+  EXPECT_EQ(ramp.states[0].drawn_terminal_speed_mps, 35.0);
+  // Independently: the next grid speed up admits no plan, this one does.
+  MergeRequest request{kNow, -20.0, 25.0, v_f + 1.0, {}, {}};
+  EXPECT_FALSE(PlanMerge(p.planner, request).Planned());
+  request.terminal_speed_mps = v_f;
+  EXPECT_TRUE(PlanMerge(p.planner, request).Planned());
+  EXPECT_NEAR(std::fmod(35.0 - v_f, 1.0), 0.0, kMatchTolerance);
+}
+
+TEST(ScheduleRamp, WithoutTheGridTheDrawnSpeedAloneIsTried) {
+  const CoordinatorParams p = FixedTerminalSpeed(35.0);
+  ScheduleRules rules = Rules();
+  rules.terminal_speed_step_mps = 0.0;
+  Ramp ramp;
+  ramp.Add(-20.0, 25.0);
+  const ScheduleResult r = ScheduleRamp(p, rules, ramp.vehicles, {}, false, kNow);
+  ASSERT_TRUE(r.infeasible);
+  EXPECT_EQ(*r.infeasible, Infeasibility::kBounds);
+  EXPECT_EQ(r.terminal_speed_fallbacks, 0);
+}
+
+TEST(TerminalSpeedCandidates, DrawnFirstThenTheGridNearestFirst) {
+  const std::vector<double> c = TerminalSpeedCandidates(30.4, 1.0, 23.0, 35.0);
+  ASSERT_EQ(c.size(), 1u + 13u);  // 35, 34, ..., 23.
+  EXPECT_EQ(c[0], 30.4);
+  const std::vector<double> head{30.0, 31.0, 29.0, 32.0, 28.0, 33.0};
+  for (std::size_t i = 0; i < head.size(); ++i) EXPECT_EQ(c[i + 1], head[i]) << i;
+  EXPECT_EQ(c.back(), 23.0);
+  for (std::size_t i = 2; i < c.size(); ++i) {
+    EXPECT_LE(std::abs(c[i - 1] - 30.4), std::abs(c[i] - 30.4)) << i;
+  }
+}
+
+TEST(TerminalSpeedCandidates, AZeroStepGivesTheDrawnSpeedAlone) {
+  EXPECT_EQ(TerminalSpeedCandidates(27.0, 0.0, 23.0, 35.0), std::vector<double>{27.0});
+}
+
+TEST(TerminalSpeedCandidates, TheLowestSpeedIsIncludedDespiteRoundOff) {
+  // 35 - 12 * 0.1 accumulates round-off; 33.8 must still be reached.
+  const std::vector<double> c = TerminalSpeedCandidates(35.0, 0.1, 33.8, 35.0);
+  EXPECT_EQ(c.size(), 1u + 13u);
+}
+
+}  // namespace
+}  // namespace mergemu::coordinator
