@@ -150,6 +150,30 @@ TEST_F(RunTest, BronxRunMergesSafelyAndRealisesTheCommands) {
   EXPECT_TRUE(saw_ramp && saw_main_after);
 }
 
+// The step latency in summary.json: every percentile present, in order, none above the max,
+// and the worst step named by its phase and simulation time within the run.
+TEST_F(RunTest, SummaryReportsTheStepLatencyPercentilesInOrder) {
+  const Outcome o =
+      RunWith({"run", "--config", Config("bronx_river_parkway"), "--policy", "fixed", "--backend",
+               "libsumo", "--duration", "60", "--no-trajectories", "--out", Out("latency")});
+  ASSERT_EQ(o.code, kExitOk) << o.err;
+  const nlohmann::json s = Summary("latency");
+  const nlohmann::json& l = s["metrics"]["step_latency_us"];
+  for (const char* key : {"p50", "p99", "p999", "max", "worst_time_s"}) {
+    ASSERT_TRUE(l.contains(key) && l[key].is_number()) << key << " in " << l.dump();
+  }
+  EXPECT_GT(l["p50"].get<double>(), 0.0);
+  EXPECT_LE(l["p50"].get<double>(), l["p99"].get<double>());
+  EXPECT_LE(l["p99"].get<double>(), l["p999"].get<double>());
+  EXPECT_LE(l["p999"].get<double>(), l["max"].get<double>());
+  EXPECT_GT(l["worst_time_s"].get<double>(), 0.0);
+  EXPECT_LE(l["worst_time_s"].get<double>(), 60.0 + 1e-9);
+  const std::string phase = l["worst_phase"].get<std::string>();
+  EXPECT_TRUE(phase == "simulation" || phase == "observe" || phase == "merges" ||
+              phase == "planning" || phase == "control" || phase == "actuate" || phase == "outputs")
+      << phase;
+}
+
 TEST_F(RunTest, SwappingTheScenarioIsAConfigChange) {
   const Outcome o =
       RunWith({"run", "--config", Config("generic_onramp"), "--policy", "fixed", "--duration",

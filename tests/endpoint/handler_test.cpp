@@ -295,10 +295,42 @@ TEST(Handler, MetricsAreInPrometheusTextFormat) {
   EXPECT_EQ(samples.at("mergemu_policy_info{policy=\"fixed:0.5\"}"), "1");
   EXPECT_EQ(samples.at("mergemu_paused"), "1");
   EXPECT_EQ(samples.at("mergemu_recent_errors"), std::to_string(s.last_errors.size()));
-  // Every sample belongs to a declared family.
+  // Every sample belongs to a declared family (a histogram's by its suffixes).
   for (const auto& [key, value] : samples) {
-    EXPECT_TRUE(types.count(key.substr(0, key.find('{')))) << key;
+    std::string family = key.substr(0, key.find('{'));
+    for (const char* suffix : {"_bucket", "_sum", "_count"}) {
+      const std::string s(suffix);
+      if (family.size() > s.size() && family.ends_with(s) &&
+          types.count(family.substr(0, family.size() - s.size())) &&
+          types.at(family.substr(0, family.size() - s.size())) == "histogram") {
+        family.resize(family.size() - s.size());
+      }
+    }
+    EXPECT_TRUE(types.count(family)) << key;
   }
+}
+
+// The step latency as a Prometheus histogram: cumulative buckets in increasing order of le,
+// then +Inf with the count, the sum and the count.
+TEST(Handler, MetricsExportTheStepLatencyAsAHistogram) {
+  DaemonState s;
+  s.step_latency.upper_bounds_s = {1e-6, 2e-6, 4e-6};
+  s.step_latency.cumulative_counts = {1, 3, 3};
+  s.step_latency.count = 5;
+  s.step_latency.sum_s = 0.25;
+  const HandlerResult r = HandleRequest(Make("GET", "/metrics"), s, {});
+  std::map<std::string, std::string> types;
+  const auto samples = Samples(r.response.body, &types);
+  EXPECT_EQ(types.at("mergemu_step_latency_seconds"), "histogram");
+  EXPECT_EQ(samples.at("mergemu_step_latency_seconds_bucket{le=\"1e-06\"}"), "1");
+  EXPECT_EQ(samples.at("mergemu_step_latency_seconds_bucket{le=\"2e-06\"}"), "3");
+  EXPECT_EQ(samples.at("mergemu_step_latency_seconds_bucket{le=\"4e-06\"}"), "3");
+  EXPECT_EQ(samples.at("mergemu_step_latency_seconds_bucket{le=\"+Inf\"}"), "5");
+  EXPECT_EQ(samples.at("mergemu_step_latency_seconds_count"), "5");
+  EXPECT_NEAR(std::stod(samples.at("mergemu_step_latency_seconds_sum")), 0.25, kTolerance);
+  const std::string& body = r.response.body;
+  EXPECT_LT(body.find("le=\"1e-06\""), body.find("le=\"2e-06\""));
+  EXPECT_LT(body.find("le=\"4e-06\""), body.find("le=\"+Inf\""));
 }
 
 TEST(Handler, MetricsLabelValuesAreEscaped) {

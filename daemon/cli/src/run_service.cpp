@@ -18,6 +18,20 @@ constexpr std::size_t kRateWindowSteps = 200;  // Steps per second over the last
 constexpr std::chrono::milliseconds kPausedWait{100};
 constexpr std::chrono::milliseconds kShutdownWait{500};
 
+// The step latency for /metrics: Prometheus buckets at the octave edges 1, 2, 4, ... us of the
+// loop's histogram (2^24 us is about 17 s).
+endpoint::LatencyBuckets StepLatencyBuckets(const runtime::LatencyHistogram& h) {
+  endpoint::LatencyBuckets b;
+  for (int k = 0; k < runtime::LatencyHistogram::kOctaves; ++k) {
+    const double edge_s = 1e-6 * std::exp2(k);
+    b.upper_bounds_s.push_back(edge_s);
+    b.cumulative_counts.push_back(h.CountBelowEdge(edge_s));
+  }
+  b.count = h.count();
+  b.sum_s = h.sum_s();
+  return b;
+}
+
 // After the first signal: a second one ends the process at once. _exit() is async-signal-safe
 // and runs no destructor, so an output not yet renamed stays a temporary (AtomicFile) and the
 // ones already renamed are complete.
@@ -205,6 +219,7 @@ endpoint::DaemonState RunService::State() const {
     s.time_s = loop_->time_s();
     s.merges = loop_->metrics().merges;
     s.mu_by_vehicle = loop_->CurrentGains();
+    s.step_latency = StepLatencyBuckets(loop_->metrics().step_latency.histogram);
   }
   s.vehicles_by_road = {{"main", main_rows_}, {"ramp", ramp_rows_}, {"other", 0}};
   if (simulation_) {

@@ -36,6 +36,15 @@ std::vector<std::string> ReadStrings(ObjectReader& r, const char* key,
 json Finite(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 json Optional(const std::optional<double>& v) { return v ? Finite(*v) : json(nullptr); }
 
+// Percentiles of the whole step (Simulation::Step() included) in microseconds, and when the
+// slowest step ended (simulation time) and its longest phase.
+json StepLatencyJson(const runtime::StepLatency& l) {
+  const runtime::LatencyHistogram& h = l.histogram;
+  return {{"p50", 1e6 * h.Quantile(0.5)},    {"p99", 1e6 * h.Quantile(0.99)},
+          {"p999", 1e6 * h.Quantile(0.999)}, {"max", 1e6 * h.max_s()},
+          {"worst_phase", l.worst_phase},    {"worst_time_s", l.worst_time_s}};
+}
+
 }  // namespace
 
 bool RunOptions::IsValid(std::string* message) const {
@@ -254,7 +263,8 @@ json ToJson(const runtime::RunMetrics& m) {
           {"planning_us_per_step", 1e6 * m.planning_wall_s / steps},
           {"gains_us_per_step", 1e6 * m.gains_wall_s / steps},
           {"output_us_per_step", 1e6 * m.output_wall_s / steps},
-          {"command_us_per_step", 1e6 * m.command_wall_s / steps}};
+          {"command_us_per_step", 1e6 * m.command_wall_s / steps},
+          {"step_latency_us", StepLatencyJson(m.step_latency)}};
 }
 
 json ToJson(const runtime::VehicleMetrics& v) {

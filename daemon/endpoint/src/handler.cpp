@@ -1,5 +1,6 @@
 #include "mergemu/endpoint/handler.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <sstream>
@@ -73,6 +74,23 @@ void Family(std::ostringstream& out, const char* name, const char* type, const c
   out << "# HELP " << name << ' ' << help << "\n# TYPE " << name << ' ' << type << '\n';
 }
 
+// A histogram family: cumulative buckets by upper bound ("le", shortest round-trip form),
+// then +Inf, _sum and _count.
+void Histogram(std::ostringstream& out, const char* name, const char* help,
+               const LatencyBuckets& h) {
+  Family(out, name, "histogram", help);
+  const std::size_t n = std::min(h.upper_bounds_s.size(), h.cumulative_counts.size());
+  for (std::size_t i = 0; i < n; ++i) {
+    std::ostringstream le;
+    le.precision(6);
+    le << h.upper_bounds_s[i];
+    out << name << "_bucket{le=\"" << le.str() << "\"} " << h.cumulative_counts[i] << '\n';
+  }
+  out << name << "_bucket{le=\"+Inf\"} " << h.count << '\n';
+  out << name << "_sum " << Sample(h.sum_s) << '\n';
+  out << name << "_count " << h.count << '\n';
+}
+
 std::string MetricsText(const DaemonState& s) {
   std::ostringstream out;
   Family(out, "mergemu_simulation_time_seconds", "gauge", "Simulation clock.");
@@ -93,6 +111,8 @@ std::string MetricsText(const DaemonState& s) {
   out << "mergemu_paused " << (s.paused ? 1 : 0) << '\n';
   Family(out, "mergemu_recent_errors", "gauge", "Errors held in the status's last_errors.");
   out << "mergemu_recent_errors " << s.last_errors.size() << '\n';
+  Histogram(out, "mergemu_step_latency_seconds",
+            "Wall time of each control step, Simulation::Step() included.", s.step_latency);
   return out.str();
 }
 

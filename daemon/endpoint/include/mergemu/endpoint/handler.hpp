@@ -23,6 +23,15 @@
 
 namespace mergemu::endpoint {
 
+// A latency histogram in Prometheus' form: the samples at or below each upper bound (s),
+// increasing, and the count and sum of all of them.
+struct LatencyBuckets {
+  std::vector<double> upper_bounds_s;
+  std::vector<std::uint64_t> cumulative_counts;
+  std::uint64_t count{0};
+  double sum_s{0.0};
+};
+
 // What the control loop knows after a step; built by the run loop, read by the handler.
 struct DaemonState {
   double time_s{0.0};                                    // Simulation clock.
@@ -38,6 +47,7 @@ struct DaemonState {
   double fixed_mu_min{0.0};
   double fixed_mu_max{std::numeric_limits<double>::infinity()};
   std::string learned_unavailable;
+  LatencyBuckets step_latency;  // Every control step, Simulation::Step() included.
 };
 
 enum class PolicyKind { kFixed, kLearned, kOptimal };
