@@ -9,8 +9,8 @@ add_test(NAME lint.function_size_accepts_100_lines
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/function_size.sh - ${CMAKE_CURRENT_SOURCE_DIR}/within.cpp)
 set_tests_properties(lint.function_size_accepts_100_lines PROPERTIES LABELS unit)
 # The whole tree (every source of daemon/ and net/, minutes on two cores). Off by default until
-# the last functions over 100 lines are split (ControlLoop::PlanRampVehicles,
-# FakeSimulation::Step); then on, and in CI.
+# the last functions over 100 lines are split (MergeFigure in daemon/cli/src/report_plots.cpp,
+# WriteReport in report_document.cpp, FakeSimulation::Step); then on, and in CI.
 option(MERGEMU_LINT_FUNCTION_SIZE "register lint.function_size over the whole tree" OFF)
 if(MERGEMU_LINT_FUNCTION_SIZE)
   add_test(NAME lint.function_size
