@@ -3,6 +3,8 @@ add_library(mergemu_model
   src/params.cpp
   src/controller.cpp
   src/closed_loop.cpp
+  src/dopri5.cpp
+  src/settled.cpp
   src/optimizer.cpp
   src/sampling.cpp
   src/statistics.cpp)

@@ -1,6 +1,6 @@
 if(MERGEMU_BUILD_BENCHMARKS)
   add_executable(bench_model model_bench.cpp)
-  target_link_libraries(bench_model PRIVATE mergemu_model benchmark::benchmark mergemu_warnings)
+  target_link_libraries(bench_model PRIVATE mergemu_model mergemu_net benchmark::benchmark mergemu_warnings)
   add_executable(bench_net net_bench.cpp)
   target_link_libraries(bench_net PRIVATE mergemu_config benchmark::benchmark mergemu_warnings)
   target_compile_definitions(bench_net PRIVATE MERGEMU_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,23 +1,41 @@
 // Timing of the model's hot paths (n = 7, defaults): one J evaluation and one full optimisation,
-// on initial conditions from the seed's Section 4 box.
+// on initial conditions from the seed's Section 4 box and the post-merge distribution, with the
+// reference integrator (rk4_fixed) and the default one (dopri5) side by side in one run.
 #include <benchmark/benchmark.h>
 
 #include "mergemu/model/controller.hpp"
+#include "mergemu/model/force_terms.hpp"
 #include "mergemu/model/optimizer.hpp"
 #include "mergemu/model/sampling.hpp"
+#include "mergemu/net/distribution.hpp"
 
 namespace mergemu::model {
 namespace {
 
+HorizonOptions With(IntegratorKind kind) {
+  HorizonOptions h;
+  h.integrator = kind;
+  return h;
+}
+
+PlatoonState Zone(int distribution, std::uint64_t i) {
+  return distribution == 0 ? SampleBox({}, 1, i) : net::SampleMerge({}, 2, i);
+}
+
+// Arguments: integrator (0 rk4_fixed, 1 dopri5), distribution (0 section4, 1 post_merge).
 void BM_EvaluateCost(benchmark::State& state) {
-  const BoxDistribution box;
-  std::uint64_t i = 0;
+  const HorizonOptions h = With(static_cast<IntegratorKind>(state.range(0)));
+  std::vector<PlatoonState> zones;
+  for (std::uint64_t i = 0; i < 64; ++i) zones.push_back(Zone(static_cast<int>(state.range(1)), i));
+  std::size_t i = 0;
   for (auto _ : state) {
-    const PlatoonState s = SampleBox(box, 1, i++ % 64);
-    benchmark::DoNotOptimize(EvaluateCost({}, {}, {}, s, 0.5));
+    benchmark::DoNotOptimize(EvaluateCost({}, h, {}, zones[i++ % zones.size()], 0.5));
   }
 }
-BENCHMARK(BM_EvaluateCost)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_EvaluateCost)
+    ->ArgNames({"dopri5", "post_merge"})
+    ->ArgsProduct({{0, 1}, {0, 1}})
+    ->Unit(benchmark::kMicrosecond);
 
 void BM_PlatoonAccelerations(benchmark::State& state) {
   const PlatoonState s = SampleBox({}, 1, 0);
@@ -30,20 +48,38 @@ void BM_PlatoonAccelerations(benchmark::State& state) {
 }
 BENCHMARK(BM_PlatoonAccelerations)->Unit(benchmark::kNanosecond);
 
+// The integrators' force terms: the same values, constants folded, no branches.
+void BM_ForceTerms(benchmark::State& state) {
+  const PlatoonState s = SampleBox({}, 1, 0);
+  const Eigen::VectorXd mu = Eigen::VectorXd::Constant(7, 0.5);
+  const ForceTerms terms{ControllerParams{}};
+  Eigen::VectorXd a(7);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(
+        terms.Accelerations(7, s.position_m.data(), s.speed_mps.data(), mu.data(), a.data()));
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK(BM_ForceTerms)->Unit(benchmark::kNanosecond);
+
 void BM_OptimizeMu(benchmark::State& state) {
-  const BoxDistribution box;
-  std::uint64_t i = 0;
+  const HorizonOptions h = With(static_cast<IntegratorKind>(state.range(0)));
+  std::vector<PlatoonState> zones;
+  for (std::uint64_t i = 0; i < 64; ++i) zones.push_back(Zone(static_cast<int>(state.range(1)), i));
+  std::size_t i = 0;
   long evaluations = 0;
   for (auto _ : state) {
-    const PlatoonState s = SampleBox(box, 1, i++ % 64);
-    const MuSearchResult r = OptimizeMu({}, {}, {}, {}, s);
+    const MuSearchResult r = OptimizeMu({}, h, {}, {}, zones[i++ % zones.size()]);
     evaluations += r.evaluations;
     benchmark::DoNotOptimize(r.best.mu);
   }
   state.counters["evaluations"] =
       benchmark::Counter(static_cast<double>(evaluations), benchmark::Counter::kAvgIterations);
 }
-BENCHMARK(BM_OptimizeMu)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_OptimizeMu)
+    ->ArgNames({"dopri5", "post_merge"})
+    ->ArgsProduct({{0, 1}, {0, 1}})
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace mergemu::model

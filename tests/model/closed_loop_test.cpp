@@ -67,6 +67,7 @@ TEST(SimulateClosedLoop, StaysInStateSpaceFromRandomInitialConditions) {
   SplitMix64 rng(2024);
   constexpr int kTrials = 300;
   for (int trial = 0; trial < kTrials; ++trial) {
+    h.integrator = trial % 2 == 0 ? IntegratorKind::kRk4Fixed : IntegratorKind::kDopri5;
     const int n = 1 + static_cast<int>(rng.Next() % 10);
     const PlatoonState s =
         testing::RandomPlatoon(rng, n, p.min_spacing_m + 0.3, 60.0, 0.0, p.max_speed_mps);
@@ -105,19 +106,22 @@ TEST(SimulateClosedLoop, SparseTrafficMatchesClosedFormCost) {
   // One speed, every spacing >= lambda: F_i = -k (v - v*) with k = mu + g(0), and
   // J = n k (v0 - v*)^2 (1 - exp(-2 k T)) / 2 (docs/model.md, reading of the seed, item 7).
   const ControllerParams p;
-  const HorizonOptions h;
+  HorizonOptions h;
   constexpr double kRelativeTolerance = 1e-4;
-  for (double v0 : {23.0, 27.0, 33.0, 35.0}) {
-    for (double mu : {0.05, 0.5, 2.0}) {
-      const PlatoonState s = Make({0, -25, -50, -80, -130}, {v0, v0, v0, v0, v0});
-      const RunResult r = SimulateClosedLoop(p, h, s, Gains(5, mu));
-      ASSERT_TRUE(r.Completed());
-      const double k = mu + GainShape(p, 0.0);
-      const double dv = v0 - p.desired_speed_mps;
-      const double expected = 5.0 * k * dv * dv * (1.0 - std::exp(-2.0 * k * h.horizon_s)) / 2.0;
-      EXPECT_NEAR(r.summary.cost, expected, kRelativeTolerance * expected)
-          << "v0 = " << v0 << ", mu = " << mu;
-      EXPECT_NEAR(r.summary.min_spacing_m, 25.0, 1e-9);
+  for (const IntegratorKind kind : {IntegratorKind::kRk4Fixed, IntegratorKind::kDopri5}) {
+    h.integrator = kind;
+    for (double v0 : {23.0, 27.0, 33.0, 35.0}) {
+      for (double mu : {0.05, 0.5, 2.0}) {
+        const PlatoonState s = Make({0, -25, -50, -80, -130}, {v0, v0, v0, v0, v0});
+        const RunResult r = SimulateClosedLoop(p, h, s, Gains(5, mu));
+        ASSERT_TRUE(r.Completed());
+        const double k = mu + GainShape(p, 0.0);
+        const double dv = v0 - p.desired_speed_mps;
+        const double expected = 5.0 * k * dv * dv * (1.0 - std::exp(-2.0 * k * h.horizon_s)) / 2.0;
+        EXPECT_NEAR(r.summary.cost, expected, kRelativeTolerance * expected)
+            << "v0 = " << v0 << ", mu = " << mu;
+        EXPECT_NEAR(r.summary.min_spacing_m, 25.0, 1e-9);
+      }
     }
   }
 }
@@ -165,6 +169,7 @@ TEST(SimulateClosedLoop, RecordsTheGridAndEndsAtTheHorizon) {
 TEST(SimulateClosedLoop, TrapezoidCostIsTrapezoidOfRecordedAccelerations) {
   const ControllerParams p;
   HorizonOptions h;
+  h.integrator = IntegratorKind::kRk4Fixed;
   h.cost_rule = CostRule::kTrapezoid;
   const PlatoonState s = Make({0, -18, -36, -52}, {31, 29, 33, 28});
   const RunResult r = SimulateClosedLoop(p, h, s, Gains(4, 0.7), true);
@@ -185,6 +190,8 @@ TEST(SimulateClosedLoop, Rk4CostAgreesWithTheTrapezoidReference) {
   // reference to well under 0.1 % in J.
   const ControllerParams p;
   HorizonOptions rk4, trapezoid;
+  rk4.integrator = IntegratorKind::kRk4Fixed;
+  trapezoid.integrator = IntegratorKind::kRk4Fixed;
   trapezoid.cost_rule = CostRule::kTrapezoid;
   constexpr double kAgreement = 1e-3;
   SplitMix64 rng(77);
@@ -201,6 +208,8 @@ TEST(SimulateClosedLoop, HalvingTheStepChangesCostByLessThanATenthOfAPercent) {
   // The reference numerics (dt = 0.01 s) are converged to well under 0.1 % in J.
   const ControllerParams p;
   HorizonOptions coarse, fine;
+  coarse.integrator = IntegratorKind::kRk4Fixed;
+  fine.integrator = IntegratorKind::kRk4Fixed;
   fine.time_step_s = coarse.time_step_s / 2.0;
   SplitMix64 rng(99);
   for (int trial = 0; trial < 20; ++trial) {

@@ -26,6 +26,12 @@ void FromJson(const json& j, const std::string& path, model::HorizonOptions& out
   r.Read("horizon_s", out.horizon_s);
   r.Read("time_step_s", out.time_step_s);
   r.Read("max_step_halvings", out.max_step_halvings);
+  std::string integrator = model::ToString(out.integrator);
+  r.Read("integrator", integrator);
+  if (!model::ParseIntegrator(integrator, out.integrator)) {
+    throw ConfigError(r.PathOf("integrator"), "\"" + integrator + "\"",
+                      "\"rk4_fixed\" (the reference) or \"dopri5\"");
+  }
   std::string rule = out.cost_rule == model::CostRule::kRk4 ? "rk4" : "trapezoid";
   r.Read("cost_rule", rule);
   if (rule == "rk4") {
@@ -85,6 +91,7 @@ json ToJson(const model::HorizonOptions& h) {
   return {{"horizon_s", h.horizon_s},
           {"time_step_s", h.time_step_s},
           {"max_step_halvings", h.max_step_halvings},
+          {"integrator", model::ToString(h.integrator)},
           {"cost_rule", h.cost_rule == model::CostRule::kRk4 ? "rk4" : "trapezoid"}};
 }
 

@@ -5,6 +5,7 @@
 #include <limits>
 #include <sstream>
 
+#include "dopri5.hpp"
 #include "mergemu/model/controller.hpp"
 
 namespace mergemu::model {
@@ -184,6 +185,10 @@ RunResult SimulateClosedLoop(const ControllerParams& p, const HorizonOptions& ho
     return result;
   }
 
+  if (horizon.integrator == IntegratorKind::kDopri5) {
+    detail::SimulateDopri5(p, horizon, initial, mu, record_trajectory, result);
+    return result;
+  }
   // The last step is shortened when T is not a multiple of dt, so the run ends at T exactly.
   const double dt = horizon.time_step_s;
   const long steps = std::max(1L, static_cast<long>(std::ceil(horizon.horizon_s / dt - 1e-9)));

@@ -29,6 +29,21 @@ bool ControllerParams::IsValid(std::string* message) const {
   return true;
 }
 
+const char* ToString(IntegratorKind kind) {
+  return kind == IntegratorKind::kRk4Fixed ? "rk4_fixed" : "dopri5";
+}
+
+bool ParseIntegrator(std::string_view name, IntegratorKind& out) {
+  if (name == "rk4_fixed") {
+    out = IntegratorKind::kRk4Fixed;
+  } else if (name == "dopri5") {
+    out = IntegratorKind::kDopri5;
+  } else {
+    return false;
+  }
+  return true;
+}
+
 bool HorizonOptions::IsValid(std::string* message) const {
   if (!std::isfinite(horizon_s) || horizon_s <= 0.0) {
     return FailField(message, "horizon_s", horizon_s, "a finite value > 0");

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <string>
+#include <string_view>
 
 namespace mergemu::model {
 
@@ -34,13 +35,32 @@ enum class CostRule {
   kTrapezoid,
 };
 
-// Fixed-step integration of the closed loop over [0, horizon_s].
+// How the closed loop is integrated over [0, horizon_s] (docs/model.md, Numerics).
+enum class IntegratorKind {
+  // The reference: classical RK4 at the fixed step time_step_s, J by cost_rule, the bounds
+  // checked at every grid point.
+  kRk4Fixed,
+  // Dormand-Prince 5(4) with error control and its continuous extension (Hairer, Norsett,
+  // Wanner, Solving ODEs I, II.5-6), J carried as an extra state, the bounds checked at the
+  // steps and at the true peaks between them, and the closed form once every spacing stays
+  // >= lambda for the rest of the horizon. cost_rule does not apply.
+  kDopri5,
+};
+
+// Config spelling: "rk4_fixed", "dopri5".
+[[nodiscard]] const char* ToString(IntegratorKind kind);
+// False (out untouched) for any other name.
+[[nodiscard]] bool ParseIntegrator(std::string_view name, IntegratorKind& out);
+
+// Integration of the closed loop over [0, horizon_s].
 struct HorizonOptions {
   double horizon_s{20.0};    // t_e - t_s of seed eq. (8), with t_s = 0.
-  double time_step_s{0.01};  // RK4 step.
+  double time_step_s{0.01};  // RK4 step; dopri5's first step and recorded-trajectory spacing.
+  IntegratorKind integrator{IntegratorKind::kDopri5};
   CostRule cost_rule{CostRule::kRk4};
   // A step whose RK4 stages would leave the state space (seed eq. (7)) is split in two,
-  // at most this many times in a row, before the run is reported as having left it.
+  // at most this many times in a row, before the run is reported as having left it (dopri5:
+  // a step shorter than time_step_s / 2^max_step_halvings).
   int max_step_halvings{20};
 
   [[nodiscard]] bool IsValid(std::string* message) const;
