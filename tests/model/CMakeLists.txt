@@ -7,3 +7,10 @@ mergemu_test(model_tests
   statistics_test.cpp)
 # mergemu_net for the post-merge distribution the accuracy tests draw from.
 target_link_libraries(model_tests PRIVATE mergemu_model mergemu_net)
+
+# The optimiser against its reference on 2,000 fresh zones: minutes, so labelled apart.
+add_executable(model_reference_tests optimizer_reference_test.cpp)
+target_link_libraries(model_reference_tests
+  PRIVATE mergemu_model mergemu_net GTest::gtest GTest::gtest_main mergemu_warnings)
+gtest_discover_tests(model_reference_tests DISCOVERY_TIMEOUT 60
+  PROPERTIES LABELS reference TIMEOUT 1800)

@@ -61,8 +61,16 @@ DenseWeights DenseAt(double theta) {
 class Dopri5 {
  public:
   Dopri5(const ControllerParams& p, const HorizonOptions& horizon, const PlatoonState& initial,
-         const Eigen::VectorXd& mu, bool record, RunResult& result)
-      : p_(p), terms_(p), horizon_(horizon), mu_(mu), record_(record), result_(result) {
+         const Eigen::VectorXd& mu, bool record, RunResult& result,
+         const Dopri5Tolerance& tolerance)
+      : p_(p),
+        terms_(p),
+        horizon_(horizon),
+        mu_(mu),
+        record_(record),
+        result_(result),
+        per_position_(1.0 / tolerance.position_m),
+        per_speed_(1.0 / tolerance.speed_mps) {
     n_ = static_cast<int>(initial.position_m.size());
     m_ = 2 * n_;
     buffer_.assign(static_cast<std::size_t>(m_) * 11 + static_cast<std::size_t>(n_) * 2, 0.0);
@@ -122,6 +130,7 @@ class Dopri5 {
   const Eigen::VectorXd& mu_;
   bool record_;
   RunResult& result_;
+  double per_position_, per_speed_;  // 1 / tolerance.
   int n_{0}, m_{0};
   std::vector<double> buffer_;
   double *y_{}, *ynew_{}, *ytmp_{}, *dense_{}, *peak_a_{};
@@ -202,8 +211,6 @@ bool Dopri5::InOmega(const double* y) const {
 
 double Dopri5::ErrorNorm(double h) const {
   const auto& k = k_;
-  constexpr double kPerPosition = 1.0 / kDopri5PositionTolerance_m;
-  constexpr double kPerSpeed = 1.0 / kDopri5SpeedTolerance_mps;
   double worst_x = 0.0, worst_v = 0.0;
   for (int c = 0; c < n_; ++c) {
     worst_x = std::max(worst_x, std::abs(kE1 * k[0][c] + kE3 * k[2][c] + kE4 * k[3][c] +
@@ -213,7 +220,7 @@ double Dopri5::ErrorNorm(double h) const {
     worst_v = std::max(worst_v, std::abs(kE1 * k[0][c] + kE3 * k[2][c] + kE4 * k[3][c] +
                                          kE5 * k[4][c] + kE6 * k[5][c] + kE7 * k[6][c]));
   }
-  return h * std::max(worst_x * kPerPosition, worst_v * kPerSpeed);
+  return h * std::max(worst_x * per_position_, worst_v * per_speed_);
 }
 
 void Dopri5::Observe(const double* y) {
@@ -488,8 +495,8 @@ void Dopri5::Finish(double t) {
 
 void SimulateDopri5(const ControllerParams& p, const HorizonOptions& horizon,
                     const PlatoonState& initial, const Eigen::VectorXd& mu, bool record_trajectory,
-                    RunResult& result) {
-  Dopri5 run(p, horizon, initial, mu, record_trajectory, result);
+                    RunResult& result, const Dopri5Tolerance& tolerance) {
+  Dopri5 run(p, horizon, initial, mu, record_trajectory, result, tolerance);
   run.Run();
 }
 

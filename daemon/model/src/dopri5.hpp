@@ -14,8 +14,18 @@ namespace mergemu::model::detail {
 inline constexpr double kDopri5PositionTolerance_m = 3e-7;
 inline constexpr double kDopri5SpeedTolerance_mps = 3e-7;
 
+struct Dopri5Tolerance {
+  double position_m{kDopri5PositionTolerance_m};
+  double speed_mps{kDopri5SpeedTolerance_mps};
+};
+
+// The optimiser's grid screen (optimizer.cpp), at about half the steps; its errors against the
+// reference are measured in docs/model.md.
+inline constexpr Dopri5Tolerance kScreenTolerance{1e-5, 1e-5};
+
+// `initial` and `mu` already checked (SimulateClosedLoop's checks).
 void SimulateDopri5(const ControllerParams& p, const HorizonOptions& horizon,
                     const PlatoonState& initial, const Eigen::VectorXd& mu, bool record_trajectory,
-                    RunResult& result);
+                    RunResult& result, const Dopri5Tolerance& tolerance = {});
 
 }  // namespace mergemu::model::detail

@@ -8,14 +8,15 @@
 
 #include <boost/math/tools/minima.hpp>
 
+#include "dopri5.hpp"
+
 namespace mergemu::model {
 
-CostEvaluation EvaluateCost(const ControllerParams& p, const HorizonOptions& horizon,
-                            const AccelBounds& bounds, const PlatoonState& initial, double mu) {
+namespace {
+
+CostEvaluation FromRun(const RunResult& run, const AccelBounds& bounds, double mu) {
   CostEvaluation e;
   e.mu = mu;
-  const Eigen::VectorXd gains = Eigen::VectorXd::Constant(initial.position_m.size(), mu);
-  const RunResult run = SimulateClosedLoop(p, horizon, initial, gains);
   e.completed = run.Completed();
   e.cost = run.summary.cost;
   e.max_accel_mps2 = run.summary.max_accel_mps2;
@@ -29,6 +30,23 @@ CostEvaluation EvaluateCost(const ControllerParams& p, const HorizonOptions& hor
                      std::max(0.0, bounds.min_mps2 - e.min_accel_mps2);
   e.feasible = e.violation_mps2 == 0.0;
   return e;
+}
+
+// dopri5 at the screen tolerance; the caller has checked the state.
+CostEvaluation ScreenCost(const ControllerParams& p, const HorizonOptions& horizon,
+                          const AccelBounds& bounds, const PlatoonState& initial, double mu) {
+  const Eigen::VectorXd gains = Eigen::VectorXd::Constant(initial.position_m.size(), mu);
+  RunResult run;
+  detail::SimulateDopri5(p, horizon, initial, gains, false, run, detail::kScreenTolerance);
+  return FromRun(run, bounds, mu);
+}
+
+}  // namespace
+
+CostEvaluation EvaluateCost(const ControllerParams& p, const HorizonOptions& horizon,
+                            const AccelBounds& bounds, const PlatoonState& initial, double mu) {
+  const Eigen::VectorXd gains = Eigen::VectorXd::Constant(initial.position_m.size(), mu);
+  return FromRun(SimulateClosedLoop(p, horizon, initial, gains), bounds, mu);
 }
 
 const char* ToString(MuStatus status) {
@@ -54,70 +72,108 @@ bool Better(const CostEvaluation& a, const CostEvaluation& b) {
   return a.cost < b.cost;
 }
 
-}  // namespace
+// One search's inputs and its count of closed-loop runs.
+struct Search {
+  const ControllerParams& p;
+  const HorizonOptions& horizon;
+  const AccelBounds& bounds;
+  const OptimizerOptions& options;
+  const PlatoonState& initial;
+  MuSearchResult& result;
 
-MuSearchResult OptimizeMu(const ControllerParams& p, const HorizonOptions& horizon,
-                          const AccelBounds& bounds, const OptimizerOptions& options,
-                          const PlatoonState& initial) {
-  MuSearchResult result;
-  std::string message;
-  if (!p.IsValid(&message) || !horizon.IsValid(&message) || !bounds.IsValid(&message) ||
-      !options.IsValid(&message)) {
-    result.message = message;
-    return result;
-  }
-  if (const StateProblem problem = CheckState(p, initial); !problem.Ok()) {
-    result.message = problem.field + ": expected " + problem.expected;
-    return result;
-  }
-
-  auto evaluate = [&](double mu) {
+  CostEvaluation Evaluate(double mu) const {
     ++result.evaluations;
     return EvaluateCost(p, horizon, bounds, initial, mu);
-  };
+  }
+  CostEvaluation Screen(double mu) const {
+    ++result.evaluations;
+    return ScreenCost(p, horizon, bounds, initial, mu);
+  }
+};
 
-  const int m = options.grid_points;
-  const double step = (options.mu_max - options.mu_min) / (m - 1);
+// False (with the message set) when an input is unusable.
+bool CheckInputs(const Search& s) {
+  std::string message;
+  if (!s.p.IsValid(&message) || !s.horizon.IsValid(&message) || !s.bounds.IsValid(&message) ||
+      !s.options.IsValid(&message)) {
+    s.result.message = message;
+    return false;
+  }
+  if (const StateProblem problem = CheckState(s.p, s.initial); !problem.Ok()) {
+    s.result.message = problem.field + ": expected " + problem.expected;
+    return false;
+  }
+  return true;
+}
+
+// Margins of the screen's decisions: twice its measured errors (dopri5.hpp).
+constexpr double kScreenPeakMargin_mps2 = 2e-3;
+constexpr double kScreenCostMargin = 1e-3;
+
+// With dopri5 the grid is screened at a coarser tolerance, and every point whose standing could
+// depend on the screen's error is evaluated again at the full one: points whose peaks lie within
+// kScreenPeakMargin_mps2 of a bound (feasibility), runs that did not complete, and the points
+// that compete with the best (J within kScreenCostMargin relative, or violation within the peak
+// margin). So the feasibility flags and the bracket are those of full-accuracy runs.
+std::vector<CostEvaluation> ScanGrid(const Search& s) {
+  const OptimizerOptions& o = s.options;
+  const int m = o.grid_points;
+  const double step = (o.mu_max - o.mu_min) / (m - 1);
+  const bool screen = s.horizon.integrator == IntegratorKind::kDopri5;
   std::vector<CostEvaluation> grid;
   grid.reserve(static_cast<std::size_t>(m));
   for (int i = 0; i < m; ++i) {
     // The last point is mu_max exactly, not mu_min + (m - 1) * step with rounding.
-    grid.push_back(evaluate(i + 1 == m ? options.mu_max : options.mu_min + i * step));
-    if (grid.back().feasible) ++result.feasible_grid_points;
+    const double mu = i + 1 == m ? o.mu_max : o.mu_min + i * step;
+    grid.push_back(screen ? s.Screen(mu) : s.Evaluate(mu));
   }
-  const auto best_it = std::min_element(grid.begin(), grid.end(), Better);
-  const auto k = static_cast<int>(best_it - grid.begin());
-  CostEvaluation best = *best_it;
-  const bool any_feasible = best.feasible;
-
-  // Brent on the bracket of the best grid point's neighbours. In the feasible case an infeasible
-  // probe is pushed above every feasible J, so the search stays inside the feasible piece; in the
-  // infeasible case the objective is the violation itself.
-  if (options.brent_max_iterations > 0) {
-    const double lo = grid[static_cast<std::size_t>(std::max(0, k - 1))].mu;
-    const double hi = grid[static_cast<std::size_t>(std::min(m - 1, k + 1))].mu;
-    double worst_feasible_cost = 0.0;
-    for (const CostEvaluation& e : grid) {
-      if (e.feasible) worst_feasible_cost = std::max(worst_feasible_cost, e.cost);
+  if (!screen) return grid;
+  std::vector<bool> accurate(grid.size(), false);
+  auto confirm = [&](std::size_t i) {
+    if (!accurate[i]) grid[i] = s.Evaluate(grid[i].mu);
+    accurate[i] = true;
+  };
+  for (std::size_t i = 0; i < grid.size(); ++i) {
+    const CostEvaluation& e = grid[i];
+    if (!e.completed || std::abs(e.max_accel_mps2 - s.bounds.max_mps2) <= kScreenPeakMargin_mps2 ||
+        std::abs(e.min_accel_mps2 - s.bounds.min_mps2) <= kScreenPeakMargin_mps2) {
+      confirm(i);
     }
-    CostEvaluation refined = best;
-    auto objective = [&](double mu) {
-      const CostEvaluation e = evaluate(mu);
-      if (Better(e, refined)) refined = e;
-      if (any_feasible) {
-        if (e.feasible) return e.cost;
-        const double v = std::isfinite(e.violation_mps2) ? e.violation_mps2 : 1e12;
-        return 2.0 * worst_feasible_cost + 1.0 + v;
-      }
-      return std::isfinite(e.violation_mps2) ? e.violation_mps2 : 1e12;
-    };
-    std::uintmax_t iterations = static_cast<std::uintmax_t>(options.brent_max_iterations);
-    const auto found =
-        boost::math::tools::brent_find_minima(objective, lo, hi, options.brent_bits, iterations);
-    (void)found;  // `refined` tracks the best probe, which Brent's answer is one of.
-    best = refined;
   }
+  const CostEvaluation best = *std::min_element(grid.begin(), grid.end(), Better);
+  for (std::size_t i = 0; i < grid.size(); ++i) {
+    const CostEvaluation& e = grid[i];
+    const bool competes =
+        best.feasible
+            ? e.feasible && e.cost <= best.cost * (1.0 + kScreenCostMargin)
+            : !e.feasible && e.violation_mps2 <= best.violation_mps2 + kScreenPeakMargin_mps2;
+    if (competes) confirm(i);
+  }
+  return grid;
+}
 
+// Brent on [lo, hi] from `start`; returns the best probe (never worse than `start`). Where a
+// feasible mu is known, an infeasible probe is pushed above every feasible J (penalty_base), so
+// the search stays inside the feasible piece; otherwise the objective is the violation itself.
+CostEvaluation RefineWithBrent(const Search& s, double lo, double hi, const CostEvaluation& start,
+                               double penalty_base) {
+  CostEvaluation refined = start;
+  const bool any_feasible = start.feasible;
+  auto objective = [&](double mu) {
+    const CostEvaluation e = s.Evaluate(mu);
+    if (Better(e, refined)) refined = e;
+    const double v = std::isfinite(e.violation_mps2) ? e.violation_mps2 : 1e12;
+    if (!any_feasible) return v;
+    return e.feasible ? e.cost : penalty_base + v;
+  };
+  std::uintmax_t iterations = static_cast<std::uintmax_t>(s.options.brent_max_iterations);
+  const auto found =
+      boost::math::tools::brent_find_minima(objective, lo, hi, s.options.brent_bits, iterations);
+  (void)found;  // `refined` tracks the best probe, which Brent's answer is one of.
+  return refined;
+}
+
+void Conclude(MuSearchResult& result, const CostEvaluation& best) {
   result.best = best;
   if (best.feasible) {
     result.status = MuStatus::kOptimal;
@@ -127,6 +183,60 @@ MuSearchResult OptimizeMu(const ControllerParams& p, const HorizonOptions& horiz
         "no mu in [mu_min, mu_max] keeps every acceleration within the bounds; "
         "mu minimises the violation";
   }
+}
+
+}  // namespace
+
+MuSearchResult OptimizeMu(const ControllerParams& p, const HorizonOptions& horizon,
+                          const AccelBounds& bounds, const OptimizerOptions& options,
+                          const PlatoonState& initial) {
+  MuSearchResult result;
+  const Search s{p, horizon, bounds, options, initial, result};
+  if (!CheckInputs(s)) return result;
+
+  const std::vector<CostEvaluation> grid = ScanGrid(s);
+  for (const CostEvaluation& e : grid) result.feasible_grid_points += e.feasible ? 1 : 0;
+  const auto best_it = std::min_element(grid.begin(), grid.end(), Better);
+  const auto k = static_cast<int>(best_it - grid.begin());
+  CostEvaluation best = *best_it;
+
+  // Brent on the bracket of the best grid point's neighbours.
+  if (options.brent_max_iterations > 0) {
+    const int m = options.grid_points;
+    const double lo = grid[static_cast<std::size_t>(std::max(0, k - 1))].mu;
+    const double hi = grid[static_cast<std::size_t>(std::min(m - 1, k + 1))].mu;
+    double worst_feasible_cost = 0.0;
+    for (const CostEvaluation& e : grid) {
+      if (e.feasible) worst_feasible_cost = std::max(worst_feasible_cost, e.cost);
+    }
+    best = RefineWithBrent(s, lo, hi, best, 2.0 * worst_feasible_cost + 1.0);
+  }
+  Conclude(result, best);
+  return result;
+}
+
+MuSearchResult OptimizeMuNear(const ControllerParams& p, const HorizonOptions& horizon,
+                              const AccelBounds& bounds, const OptimizerOptions& options,
+                              const PlatoonState& initial, double mu_guess, double half_width) {
+  MuSearchResult result;
+  const Search s{p, horizon, bounds, options, initial, result};
+  if (!CheckInputs(s)) return result;
+  if (!std::isfinite(mu_guess) || !std::isfinite(half_width) || half_width <= 0.0) {
+    result.message = "mu_guess and half_width: expected finite values, half_width > 0";
+    return result;
+  }
+  const double guess = std::clamp(mu_guess, options.mu_min, options.mu_max);
+  const double lo = std::max(options.mu_min, guess - half_width);
+  const double hi = std::min(options.mu_max, guess + half_width);
+  const CostEvaluation start = s.Evaluate(guess);
+  result.feasible_grid_points = start.feasible ? 1 : 0;
+  CostEvaluation best = start;
+  if (options.brent_max_iterations > 0 && hi > lo) {
+    // No grid bounds the feasible J here; the guess's own J (doubled) stands in for it, and an
+    // infeasible probe still ranks below every feasible one in `Better`.
+    best = RefineWithBrent(s, lo, hi, start, 2.0 * start.cost + 1.0);
+  }
+  Conclude(result, best);
   return result;
 }
 

@@ -43,13 +43,27 @@ enum class MuStatus {
 struct MuSearchResult {
   MuStatus status{MuStatus::kInvalidInput};
   std::string message;
-  CostEvaluation best;  // At the returned mu.
-  int evaluations{0};   // Closed-loop runs spent (grid plus Brent).
-  int feasible_grid_points{0};
+  CostEvaluation best;          // At the returned mu.
+  int evaluations{0};           // Closed-loop runs spent (grid plus Brent).
+  int feasible_grid_points{0};  // OptimizeMuNear: 1 when mu_guess itself is feasible.
 };
 
+// The full search: grid, then Brent. With horizon.integrator = rk4_fixed this is the reference
+// search, evaluation for evaluation; with dopri5 the grid is screened at a coarser tolerance and
+// every grid point whose standing could depend on it is evaluated again (docs/model.md).
 [[nodiscard]] MuSearchResult OptimizeMu(const ControllerParams& p, const HorizonOptions& horizon,
                                         const AccelBounds& bounds, const OptimizerOptions& options,
                                         const PlatoonState& initial);
+
+// The warm start: Brent on [mu_guess - half_width, mu_guess + half_width] clipped to
+// [mu_min, mu_max], from the evaluation at mu_guess, without the grid. kOptimal when some probe
+// is feasible (the best feasible probe), else kInfeasible with the least-violation probe. A local
+// answer: it does not look outside the bracket.
+[[nodiscard]] MuSearchResult OptimizeMuNear(const ControllerParams& p,
+                                            const HorizonOptions& horizon,
+                                            const AccelBounds& bounds,
+                                            const OptimizerOptions& options,
+                                            const PlatoonState& initial, double mu_guess,
+                                            double half_width);
 
 }  // namespace mergemu::model
