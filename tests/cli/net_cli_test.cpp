@@ -98,6 +98,35 @@ TEST(DatasetCommand, IsTheSameWhateverTheThreadCount) {
   }
 }
 
+TEST(DatasetCommand, RangesHoldTheSamplesOfTheWholeRun) {
+  const std::string whole = Temp("whole.jsonl"), tail = Temp("tail.jsonl");
+  const Outcome a = RunWith({"dataset", "--samples", "5", "--seed", "9", "--distribution",
+                             "post_merge", "--distributions", kDistributions, "--out", whole});
+  ASSERT_EQ(a.code, kExitOk) << a.err;
+  const Outcome b =
+      RunWith({"dataset", "--samples", "2", "--first", "3", "--seed", "9", "--distribution",
+               "post_merge", "--distributions", kDistributions, "--out", tail});
+  ASSERT_EQ(b.code, kExitOk) << b.err;
+  const config::DataSet w = config::ReadDataSet(whole);
+  const config::DataSet t = config::ReadDataSet(tail);
+  ASSERT_EQ(t.records.size(), 2u);
+  EXPECT_EQ(t.recipe["first"], 3);
+  for (std::size_t i = 0; i < 2; ++i) {
+    const config::DataRecord& r = t.records[i];
+    const config::DataRecord& expected = w.records[i + 3];
+    EXPECT_EQ(r.index, expected.index);
+    EXPECT_EQ(r.state.position_m, expected.state.position_m);
+    EXPECT_EQ(r.state.speed_mps, expected.state.speed_mps);
+    EXPECT_EQ(r.mu_star, expected.mu_star);
+    EXPECT_EQ(r.cost_star, expected.cost_star);
+  }
+  const Outcome bad =
+      RunWith({"dataset", "--samples", "2", "--first", "-1", "--seed", "9", "--distribution",
+               "post_merge", "--distributions", kDistributions, "--out", tail});
+  EXPECT_EQ(bad.code, kExitBadInput);
+  EXPECT_NE(bad.err.find("--first"), std::string::npos) << bad.err;
+}
+
 TEST(TrainCommand, RefusesDataMadeForOtherParameters) {
   const std::string config = Temp("other.json");
   std::ofstream(config) << R"({"controller": {"desired_speed_mps": 28}})";

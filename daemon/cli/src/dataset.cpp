@@ -23,6 +23,7 @@ constexpr const char* kDefaultDistributions = "config/distributions.json";
 
 const std::vector<FlagSpec> kFlags = {
     {"samples", "N", "initial conditions to draw and solve (required)"},
+    {"first", "I", "index of the first sample (default 0): the file holds samples I .. I+N-1"},
     {"seed", "S", "seed of the draws (required); sample i uses StreamFor(S, i)"},
     {"distribution", "NAME", "named distribution (required), e.g. section4 or post_merge"},
     {"out", "FILE", "output file (required): .csv, or .jsonl / .ndjson for JSON Lines"},
@@ -34,14 +35,16 @@ const std::vector<FlagSpec> kFlags = {
 
 constexpr const char* kHelp =
     "usage: mergemu dataset --samples N --seed S --distribution NAME --out FILE\n"
-    "                       [--distributions FILE] [--jobs N] [--config FILE]\n\n"
+    "                       [--first I] [--distributions FILE] [--jobs N] [--config FILE]\n\n"
     "Draws N initial conditions from a named distribution, solves seed eq. (8) for each with\n"
     "the optimiser and writes them with the optimal gain: positions (relative to the leader),\n"
     "speeds, mu_star, cost_star, feasible, status, violation, max_accel, min_accel, cost_0_5\n"
     "(J at mu = 0.5) and feasible_0_5. Infeasible samples (no mu meets the acceleration\n"
     "bounds) are kept, with feasible = 0 and the mu of least violation (see net/README.md).\n"
     "The first line records the recipe (seed, distribution, config). The file is the same\n"
-    "whatever --jobs; timings go to standard error.\n\nflags:\n";
+    "whatever --jobs; timings go to standard error. Sample i is the same whatever the split:\n"
+    "--first 0 --samples 30000 and --first 30000 --samples 20000 hold the samples of\n"
+    "--samples 50000, so a long run can be made (or restarted) in ranges.\n\nflags:\n";
 
 std::string Required(const Args& args, const std::string& flag) {
   const auto v = args.Get(flag);
@@ -62,6 +65,7 @@ int RunDataset(const std::vector<std::string>& argv, Io io) {
   if (!args.Has("seed")) throw UsageError("--seed is required");
   const auto samples = static_cast<std::size_t>(*args.GetLong("samples", 1, 100'000'000));
   const auto seed = static_cast<std::uint64_t>(*args.GetLong("seed", 0, 1L << 62));
+  const auto first = static_cast<std::uint64_t>(args.GetLong("first", 0, 1L << 62).value_or(0));
   const std::string name = Required(args, "distribution");
   const std::string out_file = Required(args, "out");
   const config::DataFormat format = config::DataFormatFor(out_file, "--out");
@@ -74,6 +78,7 @@ int RunDataset(const std::vector<std::string>& argv, Io io) {
   data.recipe = {{"command", "mergemu dataset"},
                  {"samples", samples},
                  {"seed", seed},
+                 {"first", first},
                  {"distribution_name", name},
                  {"distribution", config::ToJson(distribution)},
                  {"controller", config::ToJson(cfg.controller)},
@@ -90,8 +95,8 @@ int RunDataset(const std::vector<std::string>& argv, Io io) {
       samples, jobs,
       [&](std::size_t i) {
         config::DataRecord& d = data.records[i];
-        d.index = i;
-        d.state = net::Sample(distribution, seed, i);
+        d.index = first + i;
+        d.state = net::Sample(distribution, seed, first + i);
         const model::MuSearchResult r = model::OptimizeMu(
             cfg.controller, cfg.horizon, cfg.acceleration_bounds, cfg.optimizer, d.state);
         const model::CostEvaluation baseline = model::EvaluateCost(
