@@ -459,6 +459,48 @@ TEST_F(ServiceTest, OneSignalStopsInOrderAndKeepsEveryOutput) {
   EXPECT_TRUE(std::getline(csv, row));
 }
 
+TEST_F(ServiceTest, HangupStopsInOrderAndKeepsEveryOutput) {
+  // A closed terminal or SSH session: SIGHUP stops the run in order like SIGINT and SIGTERM.
+  Start({"--config", Config(), "--policy", "fixed", "--listen", "127.0.0.1:0", "--duration",
+         "100000", "--quiet"});
+  const int port = WaitForPort();
+  ASSERT_GT(port, 0);
+  WaitForTime(port, 2.0);
+  ASSERT_EQ(::kill(pid_, SIGHUP), 0);
+  ASSERT_EQ(WaitForExit(), kExitOk) << Err();
+  const json summary = Summary();
+  EXPECT_FALSE(summary.at("complete").get<bool>());
+  EXPECT_EQ(summary.at("stop_reason"), "stopped by SIGHUP");
+  EXPECT_TRUE(fs::exists(Out() / "trajectories.csv"));
+  // Nothing left beside the outputs: no staging folder, no lock.
+  for (const auto& entry : fs::directory_iterator(dir_)) {
+    const std::string name = entry.path().filename();
+    EXPECT_TRUE(name == "out" || name == "stdout.txt" || name == "stderr.txt" ||
+                name.rfind("mergemu-sumo-", 0) == 0)
+        << name;
+  }
+}
+
+TEST_F(ServiceTest, SecondRunIntoTheSameFolderIsRefusedNamingTheHolder) {
+  Start({"--config", Config(), "--policy", "fixed", "--listen", "127.0.0.1:0", "--duration",
+         "100000", "--quiet"});
+  const int port = WaitForPort();
+  ASSERT_GT(port, 0);
+  const testing::Outcome second = testing::RunWith(
+      {"run", "--config", Config(), "--policy", "fixed", "--quiet", "--out", Out().string()});
+  EXPECT_EQ(second.code, kExitBadInput);
+  EXPECT_NE(second.err.find("run.out_dir = \"" + Out().string() +
+                            "\": expected a folder no other run is writing (pid " +
+                            std::to_string(pid_) + " holds "),
+            std::string::npos)
+      << second.err;
+  // The first goes on and commits its outputs.
+  WaitForTime(port, 1.0);
+  EXPECT_EQ(Post(port, "/stop").status, 200);
+  ASSERT_EQ(WaitForExit(), kExitOk) << Err();
+  EXPECT_EQ(Summary().at("stop_reason"), "stopped by POST /stop");
+}
+
 TEST_F(ServiceTest, SecondSignalExitsAtOnceLeavingNoHalfWrittenFile) {
   Start({"--config", Config(), "--policy", "fixed", "--listen", "127.0.0.1:0", "--duration",
          "100000", "--quiet"});
@@ -474,19 +516,20 @@ TEST_F(ServiceTest, SecondSignalExitsAtOnceLeavingNoHalfWrittenFile) {
   }
   ASSERT_EQ(::kill(pid_, SIGTERM), 0);
   EXPECT_EQ(WaitForExit(), 128 + SIGTERM) << Err();
-  // Each output is either absent (its temporary left behind) or whole.
-  if (fs::exists(Out() / "summary.json")) {
+  // The outputs are a set: the folder is absent (the run had no earlier set) or whole, with a
+  // summary that parses; no staging folder or lock is left beside it.
+  if (fs::exists(Out())) {
     std::ifstream in(Out() / "summary.json");
     std::stringstream text;
     text << in.rdbuf();
     EXPECT_TRUE(json::accept(text.str()));
+    std::ifstream merges(Out() / "merges.jsonl");
+    for (std::string line; std::getline(merges, line);) EXPECT_TRUE(json::accept(line)) << line;
   }
-  for (const auto& entry : fs::directory_iterator(Out())) {
+  for (const auto& entry : fs::directory_iterator(dir_)) {
     const std::string name = entry.path().filename();
-    if (name == "merges.jsonl") {
-      std::ifstream in(entry.path());
-      for (std::string line; std::getline(in, line);) EXPECT_TRUE(json::accept(line)) << line;
-    }
+    EXPECT_EQ(name.find(".out.partial-"), std::string::npos) << name;
+    EXPECT_NE(name, "out.lock");
   }
 }
 

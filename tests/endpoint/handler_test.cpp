@@ -115,6 +115,15 @@ TEST(Handler, PolicyBodyThatIsNotJsonIs400) {
   }
 }
 
+TEST(Handler, NumberOutOfRangeIsNamedAsSuch) {
+  // Not "expected a JSON object": the body is one, with a number beyond double.
+  const HandlerResult r = Handle(Make("POST", "/policy", R"({"policy": "fixed", "mu": 1e309})"));
+  EXPECT_EQ(r.response.status, 400);
+  EXPECT_EQ(ErrorOf(r),
+            "body: expected numbers within the range of a double (one is out of range)");
+  EXPECT_FALSE(r.action.has_value());
+}
+
 TEST(Handler, PolicyBodyThatIsNotAValidRequestIs422NamingTheField) {
   const struct {
     const char* body;

@@ -3,10 +3,18 @@
 // server, as the control loop will poll it: nothing here runs concurrently.
 #include "mergemu/endpoint/server.hpp"
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
 #include <array>
+#include <cerrno>
 #include <chrono>
+#include <memory>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -380,6 +388,7 @@ TEST(Server, IdleConnectionIsClosedAfterTheReadTimeout) {
 TEST(Server, ConnectionsBeyondTheLimitAreClosed) {
   EndpointParams p = Loopback();
   p.max_connections = 1;
+  p.evict_after_s = 1e6;  // The idle one has not waited long enough to be evicted.
   Server server(p);
   const DaemonState state = SampleState();
   Client idle(server.port(), "");
@@ -389,6 +398,136 @@ TEST(Server, ConnectionsBeyondTheLimitAreClosed) {
   EXPECT_EQ(extra.status(), 0);
   EXPECT_EQ(server.stats().rejected, 1u);
   EXPECT_FALSE(idle.done());
+}
+
+// A client that sends its request a byte at a time, one byte per tick, and connects again
+// whenever the server closes it: the slow client of a slowloris attack. Plain non-blocking
+// sockets, ticked from the test's loop.
+class SlowClient {
+ public:
+  SlowClient(int port, std::string request) : port_(port), request_(std::move(request)) {
+    Connect();
+  }
+  ~SlowClient() { ::close(fd_); }
+  SlowClient(const SlowClient&) = delete;
+  SlowClient& operator=(const SlowClient&) = delete;
+
+  // Sends the next byte; reconnects when the server has closed the connection.
+  void Tick() {
+    char scratch[512];
+    const ssize_t n = ::recv(fd_, scratch, sizeof scratch, MSG_DONTWAIT);
+    const bool closed = n == 0 || (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK);
+    if (!closed && sent_ < request_.size() &&
+        ::send(fd_, request_.data() + sent_, 1, MSG_NOSIGNAL | MSG_DONTWAIT) == 1) {
+      ++sent_;
+      return;
+    }
+    if (closed) {
+      ++closed_;
+      ::close(fd_);
+      Connect();
+    }
+  }
+  [[nodiscard]] int times_closed() const { return closed_; }
+
+ private:
+  void Connect() {
+    fd_ = ::socket(AF_INET, SOCK_STREAM | SOCK_NONBLOCK, 0);
+    sockaddr_in address{};
+    address.sin_family = AF_INET;
+    address.sin_port = htons(static_cast<std::uint16_t>(port_));
+    address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    (void)::connect(fd_, reinterpret_cast<sockaddr*>(&address), sizeof address);  // In progress.
+    sent_ = 0;
+  }
+
+  int port_;
+  std::string request_;
+  int fd_{-1};
+  std::size_t sent_{0};
+  int closed_{0};
+};
+
+// A request whose header alone takes longer to trickle than any deadline in these tests.
+std::string LongRequest() {
+  return "GET /status HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Pad: " + std::string(4000, 'p') + "\r\n\r\n";
+}
+
+TEST(Server, TricklingClientCannotStretchTheRequestDeadline) {
+  // A byte every few milliseconds would keep a per-read timeout from ever firing; the deadline
+  // is for the whole request, so the server closes the connection.
+  EndpointParams p = Loopback();
+  p.read_timeout_s = 0.2;
+  Server server(p);
+  SlowClient slow(server.port(), LongRequest());
+  const auto deadline = std::chrono::steady_clock::now() + kGiveUp;
+  while (slow.times_closed() == 0 && std::chrono::steady_clock::now() < deadline) {
+    (void)server.Poll(SampleState());
+    slow.Tick();
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  EXPECT_GE(slow.times_closed(), 1);
+  EXPECT_GE(server.stats().timeouts, 1u);
+}
+
+TEST(Server, PromptClientIsAnsweredWhile64SlowOnesTrickle) {
+  EndpointParams p = Loopback();  // 64 connections, evict after 0.25 s: the defaults.
+  ASSERT_EQ(p.max_connections, 64u);
+  // A deadline beyond the test, so the slow clients are not all closed and reconnected at once
+  // (the deadline itself is the test above).
+  p.read_timeout_s = 600.0;
+  Server server(p);
+  const DaemonState state = SampleState();
+  std::vector<std::unique_ptr<SlowClient>> slow;
+  for (int i = 0; i < 64; ++i) {
+    slow.push_back(std::make_unique<SlowClient>(server.port(), LongRequest()));
+  }
+  auto last_tick = std::chrono::steady_clock::now();
+  const auto tick = [&] {
+    if (std::chrono::steady_clock::now() - last_tick < std::chrono::milliseconds(20)) return;
+    last_tick = std::chrono::steady_clock::now();
+    for (auto& c : slow) c->Tick();
+  };
+  // Every slot taken by a slow client, each older than evict_after_s.
+  const auto full_since = std::chrono::steady_clock::now();
+  const auto deadline = full_since + kGiveUp;
+  while ((server.stats().accepted < 64 ||
+          std::chrono::steady_clock::now() - full_since < std::chrono::milliseconds(400)) &&
+         std::chrono::steady_clock::now() < deadline) {
+    (void)server.Poll(state);
+    tick();
+  }
+  ASSERT_GE(server.stats().accepted, 64u);
+  constexpr int kProbes = 17;
+  int answered = 0;
+  for (int i = 0; i < kProbes; ++i) {
+    Client probe(server.port(), Get("/status"));
+    (void)Drive(server, state, {&probe}, [&] {
+      tick();
+      return probe.done();
+    });
+    if (probe.status() == 200) ++answered;
+  }
+  const ServerStats& st = server.stats();
+  EXPECT_EQ(answered, kProbes) << "accepted " << st.accepted << ", rejected " << st.rejected
+                               << ", evicted " << st.evicted << ", timeouts " << st.timeouts;
+  EXPECT_EQ(st.rejected, 0u);
+}
+
+TEST(Server, OldestWaitingConnectionMakesRoomForANewOne) {
+  EndpointParams p = Loopback();
+  p.max_connections = 1;
+  p.evict_after_s = 0.0;
+  Server server(p);
+  const DaemonState state = SampleState();
+  Client idle(server.port(), "");
+  (void)Drive(server, state, {&idle}, [&] { return server.stats().accepted == 1; });
+  Client prompt(server.port(), Get("/status"));
+  (void)Drive(server, state, {&idle, &prompt}, [&] { return prompt.done() && idle.done(); });
+  EXPECT_EQ(prompt.status(), 200);
+  EXPECT_TRUE(idle.received().empty());
+  EXPECT_EQ(server.stats().evicted, 1u);
+  EXPECT_EQ(server.stats().rejected, 0u);
 }
 
 }  // namespace

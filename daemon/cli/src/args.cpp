@@ -5,6 +5,8 @@
 #include <cmath>
 #include <sstream>
 
+#include "mergemu/config/bounded_file.hpp"
+
 namespace mergemu::cli {
 
 Args::Args(const std::vector<std::string>& argv, const std::vector<FlagSpec>& specs,
@@ -57,7 +59,9 @@ std::optional<double> Args::GetDouble(const std::string& name, double lo, double
   const auto [ptr, ec] = std::from_chars(text->data(), end, v);
   if (ec != std::errc() || ptr != end || !std::isfinite(v) || v < lo || v > hi) {
     std::ostringstream out;
-    out << "--" << name << " = " << *text << ": expected a number in [" << lo << ", " << hi << "]";
+    out << "--" << name << " = " << config::Excerpt(*text, config::kQuotedLimitBytes / 2)
+        << ": expected a number in [" << lo << ", " << hi << "]";
+    if (ec == std::errc::result_out_of_range) out << " (it is out of range of a double)";
     throw UsageError(out.str());
   }
   return v;
@@ -71,8 +75,8 @@ std::optional<long> Args::GetLong(const std::string& name, long lo, long hi) con
   const auto [ptr, ec] = std::from_chars(text->data(), end, v);
   if (ec != std::errc() || ptr != end || v < lo || v > hi) {
     std::ostringstream out;
-    out << "--" << name << " = " << *text << ": expected an integer in [" << lo << ", " << hi
-        << "]";
+    out << "--" << name << " = " << config::Excerpt(*text, config::kQuotedLimitBytes / 2)
+        << ": expected an integer in [" << lo << ", " << hi << "]";
     throw UsageError(out.str());
   }
   return v;

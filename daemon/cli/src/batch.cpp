@@ -59,7 +59,8 @@ constexpr const char* kHelp =
     "per policy against the first: the paired mean difference over seeds with a seeded\n"
     "percentile-bootstrap 95 % interval), DIR/plots/ (gnuplot) and DIR/report.md + report.html\n"
     "(see mergemu report, which merges shard directories the same way).\n"
-    "SIGINT or SIGTERM is passed on to the running runs, which stop in order (complete: false);\n"
+    "SIGINT, SIGTERM or SIGHUP is passed on to the running runs, which stop in order (complete: "
+    "false);\n"
     "the outputs are written for what finished, marked partial; a rerun resumes.\n"
     "The runs are of the executable named by the environment variable MERGEMU_BINARY when set,\n"
     "else of this one.\n"
@@ -68,7 +69,7 @@ constexpr const char* kHelp =
 
 constexpr auto kPollInterval = std::chrono::milliseconds(20);
 
-// The last SIGINT or SIGTERM and how many arrived; the pool passes each on to the runs.
+// The last SIGINT, SIGTERM or SIGHUP and how many arrived; the pool passes each on to the runs.
 volatile std::sig_atomic_t g_signal = 0;
 volatile std::sig_atomic_t g_signal_count = 0;
 extern "C" void OnStopSignal(int signal) {
@@ -76,7 +77,8 @@ extern "C" void OnStopSignal(int signal) {
   g_signal_count = g_signal_count + 1;
 }
 
-// Installs OnStopSignal for SIGINT and SIGTERM for its lifetime, then restores what was there.
+// Installs OnStopSignal for SIGINT, SIGTERM and SIGHUP for its lifetime, then restores what was
+// there.
 class StopSignals {
  public:
   StopSignals() {
@@ -87,10 +89,12 @@ class StopSignals {
     sigemptyset(&action.sa_mask);
     ::sigaction(SIGINT, &action, &old_int_);
     ::sigaction(SIGTERM, &action, &old_term_);
+    ::sigaction(SIGHUP, &action, &old_hup_);
   }
   ~StopSignals() {
     ::sigaction(SIGINT, &old_int_, nullptr);
     ::sigaction(SIGTERM, &old_term_, nullptr);
+    ::sigaction(SIGHUP, &old_hup_, nullptr);
   }
   StopSignals(const StopSignals&) = delete;
   StopSignals& operator=(const StopSignals&) = delete;
@@ -98,6 +102,7 @@ class StopSignals {
  private:
   struct sigaction old_int_ {};
   struct sigaction old_term_ {};
+  struct sigaction old_hup_ {};
 };
 
 fs::path RunsBinary() {

@@ -3,6 +3,8 @@
 
 #include "args.hpp"
 #include "commands.hpp"
+#include "lines.hpp"
+#include "mergemu/config/bounded_file.hpp"
 #include "mergemu/config/json_reader.hpp"
 
 namespace mergemu::cli {
@@ -52,14 +54,16 @@ int Run(const std::vector<std::string>& args, Io io) {
     try {
       return c.run(rest, io);
     } catch (const UsageError& e) {
-      io.err << "mergemu " << c.name << ": " << e.what() << " (see mergemu " << c.name
-             << " --help)\n";
+      io.err << "mergemu " << c.name << ": " << config::Excerpt(e.what(), kMessageLimitBytes)
+             << " (see mergemu " << c.name << " --help)\n";
       return kExitBadInput;
     } catch (const config::ConfigError& e) {
-      io.err << "mergemu " << c.name << ": " << e.what() << "\n";
+      io.err << "mergemu " << c.name << ": " << config::Excerpt(e.what(), kMessageLimitBytes)
+             << "\n";
       return kExitBadInput;
     } catch (const std::exception& e) {
-      io.err << "mergemu " << c.name << ": " << e.what() << "\n";
+      io.err << "mergemu " << c.name << ": " << config::Excerpt(e.what(), kMessageLimitBytes)
+             << "\n";
       return kExitFailure;
     }
   }

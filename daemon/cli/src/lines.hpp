@@ -3,6 +3,7 @@
 // field and the value; exit code 2; the output lines before the bad one stay written).
 #pragma once
 
+#include <cstddef>
 #include <functional>
 #include <iosfwd>
 #include <memory>
@@ -15,11 +16,15 @@
 
 namespace mergemu::cli {
 
+// Error lines are cut to this many bytes, so no input can make one huge (a 10 MB number).
+inline constexpr std::size_t kMessageLimitBytes = 512;
+
 // The config from --config FILE over the defaults (or the defaults alone).
 [[nodiscard]] config::Config ConfigFromArgs(const Args& args);
 
-// The stream named by --input FILE, or `fallback` (standard input). Throws UsageError when the
-// file cannot be opened.
+// The stream named by --input FILE, or `fallback` (standard input). Throws config::ConfigError
+// naming --input when the file cannot be opened or is not a regular file within
+// config::kDataFileLimitBytes.
 class InputSource {
  public:
   InputSource(const Args& args, std::istream& fallback);

@@ -1,4 +1,8 @@
+#include <algorithm>
+#include <cmath>
 #include <ostream>
+#include <sstream>
+#include <vector>
 
 #include "args.hpp"
 #include "commands.hpp"
@@ -32,8 +36,67 @@ constexpr const char* kHelp =
     "seeded stream, else the record number); \"main_road\": {\"positions\", \"speeds\", \"mu\"}\n"
     "relative to the merge point adds its arrivals predicted by the closed loop. An output\n"
     "line's t_f and coefficients can be passed on as a later request's ramp_plans entry.\n"
-    "Infeasible requests are results (status \"infeasible\" with the reason), not errors.\n\n"
+    "Infeasible requests are results (status \"infeasible\" with the reason), not errors; a\n"
+    "ramp_plans entry a vehicle cannot drive (not finite, or outside the speed or acceleration\n"
+    "bounds between time and its t_f by more than 1e-3) is a bad input line.\n\n"
     "flags:\n";
+
+// How far a preceding plan may stray outside the bounds and still count as one the planner
+// wrote: its constants pass through JSON in absolute time, so re-expanding them about a later
+// request time loses some digits.
+constexpr double kPlanSpeedSlackMps = 1e-3;
+constexpr double kPlanAccelSlackMps2 = 1e-3;
+
+std::string Number(double v) {
+  std::ostringstream out;
+  out << v;
+  return out.str();
+}
+
+// A preceding ramp plan must be one a vehicle can drive: finite, and within the planner's speed
+// and acceleration bounds over what is left of it, [now, t_f] (speed is quadratic in t, so its
+// extremes are at the ends or the vertex; acceleration is linear). Empty when it is; else what
+// was found.
+std::string Unphysical(const coordinator::CubicTrajectory& c, double now_s,
+                       const coordinator::PlannerParams& p) {
+  // A plan whose t_f has passed is checked at t_f only: the planner extends it at that speed.
+  const double tf = c.end_time_s(), from = std::min(now_s, tf);
+  if (!std::isfinite(c.start_position_m()) || !std::isfinite(c.start_speed_mps()) ||
+      !std::isfinite(c.start_accel_mps2()) || !std::isfinite(c.jerk_mps3()) ||
+      !std::isfinite(c.Position(tf))) {
+    return "its position, speed or acceleration is not finite at t = " + Number(now_s) + " s";
+  }
+  std::vector<double> times{from, tf};
+  if (c.jerk_mps3() != 0.0) {
+    const double vertex = c.start_time_s() - c.start_accel_mps2() / c.jerk_mps3();
+    if (vertex > times[0] && vertex < times[1]) times.push_back(vertex);
+  }
+  for (const double t : times) {
+    const double v = c.Speed(t), a = c.Accel(t);
+    if (!std::isfinite(v) || v < p.min_speed_mps - kPlanSpeedSlackMps ||
+        v > p.max_speed_mps + kPlanSpeedSlackMps) {
+      return "its speed is " + Number(v) + " m/s at t = " + Number(t) + " s, outside [" +
+             Number(p.min_speed_mps) + ", " + Number(p.max_speed_mps) + "] m/s";
+    }
+    if (!std::isfinite(a) || a < p.min_accel_mps2 - kPlanAccelSlackMps2 ||
+        a > p.max_accel_mps2 + kPlanAccelSlackMps2) {
+      return "its acceleration is " + Number(a) + " m/s^2 at t = " + Number(t) + " s, outside [" +
+             Number(p.min_accel_mps2) + ", " + Number(p.max_accel_mps2) + "] m/s^2";
+    }
+  }
+  return "";
+}
+
+void CheckRampPlans(const coordinator::MergeRequest& request, const coordinator::PlannerParams& p,
+                    const nlohmann::json& line) {
+  for (std::size_t i = 0; i < request.ramp_plans.size(); ++i) {
+    const std::string why = Unphysical(request.ramp_plans[i], request.time_s, p);
+    if (why.empty()) continue;
+    throw config::ConfigError("ramp_plans[" + std::to_string(i) + "]",
+                              config::Show(line.at("ramp_plans").at(i)),
+                              "a plan a vehicle can drive (" + why + ")");
+  }
+}
 
 }  // namespace
 
@@ -50,6 +113,7 @@ int RunPlanMerge(const std::vector<std::string>& argv, Io io) {
   return ForEachJsonLine(input.stream(), io.err, "plan-merge", [&](const nlohmann::json& j) {
     config::PlanMergeInput in = config::ParsePlanMergeInput(j, cfg.controller, cfg.optimizer);
     coordinator::MergeRequest& request = in.request;
+    CheckRampPlans(request, params.planner, j);
     if (!in.terminal_speed_mps) {
       request.terminal_speed_mps = coordinator::ChooseTerminalSpeed(
           params.terminal_speed, params.planner.max_speed_mps, cfg.controller.desired_speed_mps,

@@ -16,6 +16,7 @@
 #include "mergemu/config/json_reader.hpp"
 #include "mergemu/config/model_json.hpp"
 #include "mergemu/config/net_json.hpp"
+#include "mergemu/config/output_set.hpp"
 #include "mergemu/config/run_json.hpp"
 #include "mergemu/coordinator/gain_policy.hpp"
 #include "mergemu/git_revision.hpp"
@@ -54,9 +55,11 @@ constexpr const char* kHelp =
     "Co-simulates with SUMO headless: main-road vehicles driven by the bidirectional cruise\n"
     "controller, ramp vehicles merged on cubic plans, gains reassigned at every merge by the\n"
     "policy. Flags override the config. Writes DIR/trajectories.csv, DIR/merges.jsonl and\n"
-    "DIR/summary.json atomically; a run that stops early is kept and marked complete: false.\n"
-    "SIGINT or SIGTERM finish the current step and stop in order; a second one exits at once\n"
-    "(files already complete stay intact). --listen (or the config's endpoint section) serves\n"
+    "DIR/summary.json as one set: into a staging folder beside DIR, which then replaces DIR\n"
+    "whole (no output of an earlier run stays); DIR.lock refuses a second run into DIR. A run\n"
+    "that stops early is kept and marked complete: false.\n"
+    "SIGINT, SIGTERM or SIGHUP finish the current step and stop in order; a second one exits\n"
+    "at once (DIR keeps its previous set). --listen (or the config's endpoint section) serves\n"
     "GET /status, GET /metrics, POST /policy, /pause, /resume, /stop between steps and prints\n"
     "'mergemu run: listening on http://HOST:PORT' to stderr.\n"
     "Exit codes: 0 complete, 1 failure, 2 bad config or flags, 3 SUMO lost mid-run.\n\nflags:\n";
@@ -241,17 +244,26 @@ RunPolicies LoadPolicies(config::Config& cfg, const std::optional<fs::path>& con
   return out;
 }
 
-fs::path CreateOutDir(const std::string& dir) {
-  const fs::path out_dir = dir;
-  std::error_code dir_error;
-  fs::create_directories(out_dir, dir_error);
-  if (dir_error || !fs::is_directory(out_dir)) {
-    throw config::ConfigError(
-        "run.out_dir", "\"" + out_dir.string() + "\"",
-        "a directory that can be created (" +
-            (dir_error ? dir_error.message() : std::string("a file is in the way")) + ")");
+// The output folder, locked against a second run and written as one set (output_set.hpp); a
+// folder that cannot be used is a bad run.out_dir (exit 2), before SUMO starts.
+struct Outputs {
+  std::optional<config::OutputLock> lock;
+  std::optional<config::OutputSet> set;
+};
+
+void OpenOutputs(const fs::path& dir, Outputs& outputs) {
+  try {
+    outputs.lock.emplace(dir);
+    outputs.set.emplace(
+        dir, std::vector<std::string>{"trajectories.csv", "merges.jsonl", "summary.json"});
+  } catch (const config::OutputError& e) {
+    using Kind = config::OutputError::Kind;
+    const std::string expected = e.kind() == Kind::kInUse     ? "a folder no other run is writing"
+                                 : e.kind() == Kind::kForeign ? "a folder of files only"
+                                                              : "a directory that can be created";
+    throw config::ConfigError("run.out_dir", "\"" + dir.string() + "\"",
+                              expected + " (" + e.reason() + ")");
   }
-  return out_dir;
 }
 
 runtime::SessionOptions SessionOptionsOf(const config::Config& cfg) {
@@ -353,8 +365,10 @@ int RunRun(const std::vector<std::string>& argv, Io io) {
   const std::string first_policy = policy.Name();
   const std::string first_label = policy.label();
 
-  const fs::path out_dir = CreateOutDir(cfg.run.out_dir);
-  OutputWriter writer(out_dir, cfg.run.write_trajectories);
+  const fs::path out_dir = cfg.run.out_dir;
+  Outputs outputs;
+  OpenOutputs(out_dir, outputs);
+  OutputWriter writer(outputs.set->staging(), cfg.run.write_trajectories);
   // Signals and the endpoint, bound before SUMO starts so a taken port costs nothing.
   std::optional<RunService> service;
   try {
@@ -369,8 +383,8 @@ int RunRun(const std::vector<std::string>& argv, Io io) {
     io.err.flush();
   }
 
-  // SIGINT / SIGTERM and the endpoint's requests: handled between steps on this thread (the
-  // loop finishes its step, then stops in order), so nothing runs concurrently with the
+  // SIGINT / SIGTERM / SIGHUP and the endpoint's requests: handled between steps on this thread
+  // (the loop finishes its step, then stops in order), so nothing runs concurrently with the
   // simulation state.
   std::optional<Progress> progress;
   runtime::SessionHooks hooks;
@@ -396,9 +410,20 @@ int RunRun(const std::vector<std::string>& argv, Io io) {
 
   config::RunSummary summary = SummaryOf(result, *service, policy);
   summary.meta = MetaOf(cfg, policies, first_policy, first_label, result);
-  writer.Commit();
-  config::WriteFileAtomically((out_dir / "summary.json").string(),
-                              config::ToJson(summary).dump(1) + "\n");
+  try {
+    writer.Commit();
+    config::WriteFileAtomically(outputs.set->Path("summary.json").string(),
+                                config::ToJson(summary).dump(1) + "\n");
+    outputs.set->Commit();
+  } catch (const config::OutputError& e) {
+    io.err << "mergemu run: " << e.what() << "\n";
+    return kExitFailure;
+  } catch (const std::runtime_error& e) {
+    // Nothing of this run reached out_dir: the staging folder is removed with the set.
+    io.err << "mergemu run: the outputs were not written: " << e.what() << "; " << out_dir.string()
+           << " is left as it was\n";
+    return kExitFailure;
+  }
 
   if (!quiet) PrintRunSummary(io.out, summary, policy.label(), out_dir);
   if (!result.outcome.complete && result.outcome.status.code == sumo::StatusCode::kConnectionLost) {

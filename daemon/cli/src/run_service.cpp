@@ -8,6 +8,8 @@
 #include <iomanip>
 #include <sstream>
 
+#include "mergemu/config/temporaries.hpp"
+
 namespace mergemu::cli {
 namespace {
 
@@ -17,6 +19,9 @@ constexpr std::size_t kMaxErrors = 16;         // last_errors keeps the most rec
 constexpr std::size_t kRateWindowSteps = 200;  // Steps per second over the last this many.
 constexpr std::chrono::milliseconds kPausedWait{100};
 constexpr std::chrono::milliseconds kShutdownWait{500};
+// Each stops the run in order: a terminal's Ctrl-C, kill's default, and a closed terminal or
+// SSH session (SIGHUP), which must not lose the run either.
+constexpr int kStopSignals[] = {SIGINT, SIGTERM, SIGHUP};
 
 // The step latency for /metrics: Prometheus buckets at the octave edges 1, 2, 4, ... us of the
 // loop's histogram (2^24 us is about 17 s).
@@ -32,18 +37,33 @@ endpoint::LatencyBuckets StepLatencyBuckets(const runtime::LatencyHistogram& h) 
   return b;
 }
 
-// After the first signal: a second one ends the process at once. _exit() is async-signal-safe
-// and runs no destructor, so an output not yet renamed stays a temporary (AtomicFile) and the
-// ones already renamed are complete.
-void ExitAtOnce(int number) { ::_exit(128 + number); }
+const char* SignalName(int number) {
+  switch (number) {
+    case SIGINT:
+      return "SIGINT";
+    case SIGTERM:
+      return "SIGTERM";
+    case SIGHUP:
+      return "SIGHUP";
+    default:
+      return "a signal";
+  }
+}
+
+// After the first signal: a second one ends the process at once. The temporaries (the staging
+// folder of the outputs, the lock) are removed with async-signal-safe calls and _exit() runs no
+// destructor, so the output folder keeps the previous set, whole.
+void ExitAtOnce(int number) {
+  config::RemoveTemporaries();
+  ::_exit(128 + number);
+}
 
 void InstallExitAtOnce() {
   struct sigaction action {};
   action.sa_handler = ExitAtOnce;
   action.sa_flags = SA_RESTART;
   ::sigemptyset(&action.sa_mask);
-  ::sigaction(SIGINT, &action, nullptr);
-  ::sigaction(SIGTERM, &action, nullptr);
+  for (const int number : kStopSignals) ::sigaction(number, &action, nullptr);
 }
 
 // Asio installs its signal handler without SA_RESTART, so a signal arriving while libtraci
@@ -88,9 +108,12 @@ RunService::RunService(const config::EndpointConfig& endpoint,
     own_io_ = std::make_unique<boost::asio::io_context>();
     io = own_io_.get();
   }
-  signals_ = std::make_unique<boost::asio::signal_set>(*io, SIGINT, SIGTERM);
-  RestartInterruptedCalls(SIGINT);
-  RestartInterruptedCalls(SIGTERM);
+  // The run writes files, not a stream, and its sockets (TraCI, the endpoint) must report a
+  // closed peer as an error to handle (a lost SUMO: exit 3), not end the process: SIGPIPE is
+  // ignored here, over main's handler that removes temporaries and dies.
+  ::signal(SIGPIPE, SIG_IGN);
+  signals_ = std::make_unique<boost::asio::signal_set>(*io, SIGINT, SIGTERM, SIGHUP);
+  for (const int number : kStopSignals) RestartInterruptedCalls(number);
   WaitForSignal();
 }
 
@@ -121,7 +144,7 @@ void RunService::OnSignal(int number) {
   if (signals_received_++ > 0) ExitAtOnce(number);
   // From now on a signal is not queued for the next poll but acted on at once.
   InstallExitAtOnce();
-  stop_reason_ = std::string("stopped by ") + (number == SIGINT ? "SIGINT" : "SIGTERM");
+  stop_reason_ = std::string("stopped by ") + SignalName(number);
   // A second signal that reached the signal_set before this handler ran.
   WaitForSignal();
 }

@@ -1,4 +1,4 @@
-// The service side of `mergemu run` (docs/service.md): SIGINT/SIGTERM, and the status and
+// The service side of `mergemu run` (docs/service.md): SIGINT/SIGTERM/SIGHUP, and the status and
 // control endpoint when enabled. Everything runs on the control loop's thread between steps:
 // BetweenSteps() polls the io_context that carries the signal_set and the HTTP server, applies
 // the control actions the requests asked for (policy switch, pause, resume, stop) and, while
@@ -29,7 +29,7 @@ namespace mergemu::cli {
 class RunService final : public runtime::RunObserver {
  public:
   // Binds the endpoint when enabled (throws boost::system::system_error when it cannot) and
-  // starts waiting for SIGINT and SIGTERM. `policy` and `outputs` must outlive the service.
+  // starts waiting for SIGINT, SIGTERM and SIGHUP. `policy` and `outputs` must outlive the service.
   RunService(const config::EndpointConfig& endpoint, runtime::SwitchableGainPolicy& policy,
              runtime::RunObserver& outputs);
   ~RunService() override;
@@ -48,7 +48,7 @@ class RunService final : public runtime::RunObserver {
   void Shutdown();
 
   [[nodiscard]] bool stopped() const { return !stop_reason_.empty(); }
-  // "stopped by SIGTERM", "stopped by POST /stop"; empty when not stopped.
+  // "stopped by SIGTERM" (SIGINT, SIGHUP), "stopped by POST /stop"; empty when not stopped.
   [[nodiscard]] const std::string& stop_reason() const { return stop_reason_; }
   [[nodiscard]] const endpoint::ServerStats* server_stats() const;
   // Wall time spent serving between steps (not counting the waits while paused).

@@ -40,7 +40,8 @@ constexpr const char* kHelp =
     "                     [--merge-widths LIST] [--seed S] [--feasible-only] [--config FILE]\n\n"
     "Trains the mu network (seed Section 3.2) on the optimiser's gains: MSE on the normalised\n"
     "gain, Adam, an 85 / 7.5 / 7.5 % train / validation / test split drawn from --seed, and\n"
-    "the weights of the epoch of least validation MSE kept. Prints the curve every 10 epochs\n"
+    "the weights of the epoch of least validation MSE kept; a data set that leaves fewer than 2\n"
+    "samples in validation or in test is refused. Prints the curve every 10 epochs\n"
     "and the test figures, writes the curve as CSV and (when gnuplot is installed) as PNG.\n"
     "The same data, flags and binary give the same weights file.\n\nflags:\n";
 
@@ -66,6 +67,30 @@ std::vector<int> ParseWidths(const std::string& text, const std::string& flag) {
   }
   if (out.empty()) throw UsageError("--" + flag + " = " + text + ": expected at least one width");
   return out;
+}
+
+// The fewest samples the validation and the test set may each hold: a mean squared error over
+// none (reported as 0) or one sample says nothing about how the network generalises.
+constexpr int kMinHeldOutSamples = 2;
+
+// Refuses a data set too small to leave kMinHeldOutSamples in validation and in test.
+void CheckSplit(std::size_t count, const net::TrainingOptions& options) {
+  const auto held_out = [&](int n) {
+    const net::Split s = net::SplitIndices(n, options);
+    return std::min(s.validation.size(), s.test.size());
+  };
+  const int n = static_cast<int>(std::min<std::size_t>(count, 1 << 30));
+  if (held_out(n) >= static_cast<std::size_t>(kMinHeldOutSamples)) return;
+  const net::Split s = net::SplitIndices(n, options);
+  int needed = n + 1;
+  while (needed < (1 << 20) && held_out(needed) < static_cast<std::size_t>(kMinHeldOutSamples)) {
+    ++needed;
+  }
+  throw UsageError(
+      "--data = " + std::to_string(count) + " samples, split " + std::to_string(s.train.size()) +
+      " / " + std::to_string(s.validation.size()) + " / " + std::to_string(s.test.size()) +
+      " (train / validation / test): expected at least " + std::to_string(kMinHeldOutSamples) +
+      " samples in validation and in test (at least " + std::to_string(needed) + " samples)");
 }
 
 // Draws the curve with gnuplot; returns a message saying what happened.
@@ -172,6 +197,7 @@ int RunTrain(const std::vector<std::string>& argv, Io io) {
       std::max(zone_rule.padding_spacing_m, 3.0 * cfg.controller.interaction_range_m);
 
   const NetData data = LoadNetData(*data_list, cfg, feasible_only);
+  CheckSplit(data.records.size(), options);
   // Opened before the run, so an unwritable path fails at once rather than after training.
   config::AtomicFile weights_out(*out_file);
   config::AtomicFile curve(curve_file);

@@ -1,8 +1,6 @@
 #include "mergemu/config/config.hpp"
 
-#include <fstream>
-#include <sstream>
-
+#include "mergemu/config/bounded_file.hpp"
 #include "mergemu/config/coordinator_json.hpp"
 #include "mergemu/config/json_reader.hpp"
 #include "mergemu/config/model_json.hpp"
@@ -27,11 +25,7 @@ void ApplyJson(const nlohmann::json& j, Config& config) {
 }
 
 Config LoadConfig(const std::string& file) {
-  std::ifstream in(file);
-  if (!in) throw ConfigError("config file", file, "a readable file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return ParseConfig(text.str(), file);
+  return ParseConfig(ReadBoundedFile("config file", file, kConfigFileLimitBytes), file);
 }
 
 Config ParseConfig(const std::string& text, const std::string& file) {
@@ -40,7 +34,7 @@ Config ParseConfig(const std::string& text, const std::string& file) {
     j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::exception& e) {
     // parse_error, and out_of_range for numbers beyond double (1e999).
-    throw ConfigError("config file", file, std::string("valid JSON (") + e.what() + ")");
+    throw ConfigError("config file", file, "valid JSON (" + Excerpt(e.what()) + ")");
   }
   Config config;
   ApplyJson(j, config);

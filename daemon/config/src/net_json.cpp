@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "mergemu/config/atomic_file.hpp"
+#include "mergemu/config/bounded_file.hpp"
 #include "mergemu/config/json_reader.hpp"
 #include "mergemu/config/model_json.hpp"
 
@@ -211,13 +212,13 @@ net::ZoneDistribution ZoneDistributionFromJson(const json& j, const std::string&
 }
 
 std::map<std::string, net::ZoneDistribution> LoadDistributions(const std::string& file) {
-  std::ifstream in(file);
-  if (!in) throw ConfigError("distributions file", file, "a readable file");
+  const std::string text =
+      ReadBoundedFile("distributions file", file, kDistributionsFileLimitBytes);
   json j;
   try {
-    j = json::parse(in);
+    j = json::parse(text);
   } catch (const json::exception& e) {
-    throw ConfigError("distributions file", file, std::string("valid JSON (") + e.what() + ")");
+    throw ConfigError("distributions file", file, "valid JSON (" + Excerpt(e.what()) + ")");
   }
   ObjectReader r(j, "");
   const json& version = Required(r, "version", "1");
@@ -391,11 +392,7 @@ NetFile NetFileFromJson(const json& j) {
 }
 
 NetFile LoadNetFile(const std::string& file) {
-  std::ifstream in(file);
-  if (!in) throw ConfigError("weights file", file, "a readable file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return ParseNetFile(text.str(), file);
+  return ParseNetFile(ReadBoundedFile("weights file", file, kWeightsFileLimitBytes), file);
 }
 
 NetFile ParseNetFile(const std::string& text, const std::string& file) {
@@ -404,7 +401,7 @@ NetFile ParseNetFile(const std::string& text, const std::string& file) {
     j = json::parse(text);
   } catch (const json::exception& e) {
     // parse_error, and out_of_range for numbers beyond double (1e999).
-    throw ConfigError("weights file", file, std::string("valid JSON (") + e.what() + ")");
+    throw ConfigError("weights file", file, "valid JSON (" + Excerpt(e.what()) + ")");
   }
   try {
     return NetFileFromJson(j);
@@ -533,21 +530,28 @@ void WriteDataSet(std::ostream& out, DataFormat format, const DataSet& data) {
 
 DataSet ReadDataSet(const std::string& file) {
   const DataFormat format = DataFormatFor(file, "data file");
-  std::ifstream in(file);
-  if (!in) throw ConfigError("data file", file, "a readable file");
+  BoundedFileStream in("data file", file, kDataFileLimitBytes);
   DataSet data;
   std::string line;
   long number = 0;
   auto where = [&] { return file + ":" + std::to_string(number); };
+  auto next_line = [&] {
+    const LineRead read = ReadLine(in, &line);
+    if (read == LineRead::kTooLong) {
+      throw ConfigError(file + ":" + std::to_string(number + 1), Excerpt(line, kQuotedLimitBytes),
+                        "a line of at most " + DescribeLimit(kInputLineLimitBytes));
+    }
+    return read == LineRead::kLine;
+  };
   if (format == DataFormat::kJsonLines) {
-    while (std::getline(in, line)) {
+    while (next_line()) {
       ++number;
       if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
       json j;
       try {
         j = json::parse(line);
       } catch (const json::exception& e) {
-        throw ConfigError(where(), "(line)", std::string("valid JSON (") + e.what() + ")");
+        throw ConfigError(where(), "(line)", "valid JSON (" + Excerpt(e.what()) + ")");
       }
       if (number == 1 && j.is_object() && j.contains("recipe")) {
         data.recipe = j["recipe"];
@@ -559,7 +563,7 @@ DataSet ReadDataSet(const std::string& file) {
   }
   std::vector<std::string> header;
   int n = -1;
-  while (std::getline(in, line)) {
+  while (next_line()) {
     ++number;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.empty()) continue;
@@ -567,8 +571,7 @@ DataSet ReadDataSet(const std::string& file) {
       try {
         data.recipe = json::parse(line.substr(2));
       } catch (const json::exception& e) {
-        throw ConfigError(where(), "(recipe comment)",
-                          std::string("valid JSON (") + e.what() + ")");
+        throw ConfigError(where(), "(recipe comment)", "valid JSON (" + Excerpt(e.what()) + ")");
       }
       continue;
     }

@@ -140,39 +140,55 @@ std::optional<HandlerResult> CheckToken(const Request& request, const HandlerOpt
 
 // The body of POST /policy: exactly {"policy": "fixed", "mu": M} with M finite and positive and
 // in the state's range, or {"policy": "learned"} (when available) / {"policy": "optimal"}.
+// A JSON value as quoted in an answer: at most kShownBytes of it, so an answer never echoes a
+// whole body.
+std::string Shown(const json& value) {
+  constexpr std::size_t kShownBytes = 60;
+  std::string text = value.dump(-1, ' ', false, json::error_handler_t::replace);
+  if (text.size() > kShownBytes) text = text.substr(0, kShownBytes) + "...";
+  return text;
+}
+
 HandlerResult SetPolicy(const std::string& body, const DaemonState& state) {
-  const json doc = json::parse(body, nullptr, false);
-  if (doc.is_discarded()) return Error(400, "body: expected a JSON object");
-  if (!doc.is_object()) return Error(422, "body = " + doc.dump() + ": expected a JSON object");
+  json doc;
+  try {
+    doc = json::parse(body);
+  } catch (const json::out_of_range&) {
+    // nlohmann reports a number beyond double (mu 1e309) as out_of_range.406.
+    return Error(400, "body: expected numbers within the range of a double (one is out of range)");
+  } catch (const json::exception&) {
+    return Error(400, "body: expected a JSON object");
+  }
+  if (!doc.is_object()) return Error(422, "body = " + Shown(doc) + ": expected a JSON object");
   for (const auto& [key, value] : doc.items()) {
     if (key != "policy" && key != "mu")
-      return Error(422, key + " = " + value.dump() + ": expected no such field (policy, mu)");
+      return Error(422, key + " = " + Shown(value) + ": expected no such field (policy, mu)");
   }
   const auto policy = doc.find("policy");
   if (policy == doc.end()) return Error(422, "policy: missing (fixed, learned or optimal)");
   if (!policy->is_string())
-    return Error(422, "policy = " + policy->dump() + ": expected fixed, learned or optimal");
+    return Error(422, "policy = " + Shown(*policy) + ": expected fixed, learned or optimal");
   const std::string name = policy->get<std::string>();
   ControlAction action{ActionKind::kSetPolicy};
   const auto mu = doc.find("mu");
   if (name == "fixed") {
     if (mu == doc.end()) return Error(422, "mu: missing (the fixed policy's gain)");
     if (!mu->is_number() || !std::isfinite(mu->get<double>()) || mu->get<double>() <= 0.0)
-      return Error(422, "mu = " + mu->dump() + ": expected a finite number > 0");
+      return Error(422, "mu = " + Shown(*mu) + ": expected a finite number > 0");
     if (mu->get<double>() < state.fixed_mu_min || mu->get<double>() > state.fixed_mu_max) {
-      return Error(422, "mu = " + mu->dump() + ": expected a gain in [" +
+      return Error(422, "mu = " + Shown(*mu) + ": expected a gain in [" +
                             Sample(state.fixed_mu_min) + ", " + Sample(state.fixed_mu_max) + "]");
     }
     action.policy = PolicyKind::kFixed;
     action.fixed_mu = mu->get<double>();
   } else if (name == "learned" || name == "optimal") {
     if (mu != doc.end())
-      return Error(422, "mu = " + mu->dump() + ": expected no mu with policy " + name);
+      return Error(422, "mu = " + Shown(*mu) + ": expected no mu with policy " + name);
     action.policy = name == "learned" ? PolicyKind::kLearned : PolicyKind::kOptimal;
     if (action.policy == PolicyKind::kLearned && !state.learned_unavailable.empty())
       return Error(409, "policy = \"learned\": unavailable (" + state.learned_unavailable + ")");
   } else {
-    return Error(422, "policy = " + policy->dump() + ": expected fixed, learned or optimal");
+    return Error(422, "policy = " + Shown(*policy) + ": expected fixed, learned or optimal");
   }
   json reply{{"accepted", "policy"}, {"policy", name}};
   if (action.policy == PolicyKind::kFixed) reply["mu"] = action.fixed_mu;

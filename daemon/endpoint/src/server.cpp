@@ -12,6 +12,7 @@
 
 #include <boost/asio/ip/address.hpp>
 #include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/steady_timer.hpp>
 #include <boost/beast/core/error.hpp>
 #include <boost/beast/core/flat_buffer.hpp>
 #include <boost/beast/core/tcp_stream.hpp>
@@ -47,6 +48,8 @@ bool EndpointParams::IsValid(std::string* message) const {
   if (!std::isfinite(read_timeout_s) || read_timeout_s <= 0.0)
     return FailField(message, "read_timeout_s", read_timeout_s, "a finite number > 0");
   if (max_connections == 0) return FailField(message, "max_connections", 0, ">= 1");
+  if (!std::isfinite(evict_after_s) || evict_after_s < 0.0)
+    return FailField(message, "evict_after_s", evict_after_s, "a finite number >= 0");
   if (max_handlers_per_poll == 0) return FailField(message, "max_handlers_per_poll", 0, ">= 1");
   if (!std::isfinite(poll_budget_s) || poll_budget_s <= 0.0)
     return FailField(message, "poll_budget_s", poll_budget_s, "a finite number > 0");
@@ -138,6 +141,10 @@ class Server::Impl {
 
   void Register(Connection* c) { connections_.insert(c); }
   void Unregister(Connection* c) { connections_.erase(c); }
+  // With max_connections open: closes the one waiting longest for its request when it has
+  // waited evict_after_s; false when none has (the newcomer is then turned away).
+  bool EvictOne();
+  [[nodiscard]] std::size_t OpenConnections() const;
 
   const EndpointParams& params() const { return params_; }
   ServerStats& stats() { return stats_; }
@@ -177,7 +184,7 @@ std::string Lower(beast::string_view s) {
 class Connection : public std::enable_shared_from_this<Connection> {
  public:
   Connection(tcp::socket socket, Server::Impl& server)
-      : stream_(std::move(socket)), server_(server) {
+      : stream_(std::move(socket)), server_(server), deadline_(stream_.get_executor()) {
     server_.Register(this);
   }
   ~Connection() { server_.Unregister(this); }
@@ -187,10 +194,21 @@ class Connection : public std::enable_shared_from_this<Connection> {
   void Start() { Read(); }
 
   void Close() {
+    if (closed_) return;
+    closed_ = true;
+    deadline_.cancel();
     boost::system::error_code ignored;
     stream_.socket().shutdown(tcp::socket::shutdown_both, ignored);
     stream_.close();
   }
+  [[nodiscard]] bool closed() const { return closed_; }
+  // Since when it has been waiting for a request; nullopt while it writes, drains or closed.
+  [[nodiscard]] std::optional<std::chrono::steady_clock::time_point> waiting_since() const {
+    if (closed_ || !reading_) return std::nullopt;
+    return read_started_;
+  }
+  // Draining after its last response: nothing left to serve, so it makes room first.
+  [[nodiscard]] bool lingering() const { return lingering_ && !closed_; }
 
  private:
   std::chrono::steady_clock::duration Timeout() const {
@@ -198,25 +216,37 @@ class Connection : public std::enable_shared_from_this<Connection> {
         std::chrono::duration<double>(server_.params().read_timeout_s));
   }
 
+  // One deadline per phase (reading a request, writing its answer, draining after an error),
+  // on a timer of our own: tcp_stream's timeout is checked only while a read waits, so a client
+  // whose next byte is always already there when the read starts would never meet it.
+  void ArmDeadline() {
+    const std::uint64_t phase = ++phase_;
+    deadline_.expires_after(Timeout());
+    deadline_.async_wait([self = shared_from_this(), phase](const boost::system::error_code& e) {
+      if (e || phase != self->phase_ || self->closed_) return;
+      ++self->server_.stats().timeouts;
+      self->Close();
+    });
+  }
+
   void Read() {
+    reading_ = true;
+    read_started_ = std::chrono::steady_clock::now();
     parser_.emplace();
     parser_->body_limit(server_.params().body_limit_bytes);
     parser_->header_limit(static_cast<std::uint32_t>(
         std::min<std::size_t>(server_.params().header_limit_bytes, UINT32_MAX)));
-    stream_.expires_after(Timeout());
+    ArmDeadline();
     http::async_read(
         stream_, buffer_, *parser_,
         [self = shared_from_this()](beast::error_code error, std::size_t) { self->OnRead(error); });
   }
 
   void OnRead(beast::error_code error) {
+    reading_ = false;
     if (error == http::error::end_of_stream || error == asio::error::operation_aborted) {
       Close();
       return;
-    }
-    if (error == beast::error::timeout) {
-      ++server_.stats().timeouts;
-      return;  // tcp_stream closed the socket.
     }
     if (error == http::error::body_limit) {
       Reject(413, "body: expected at most " + std::to_string(server_.params().body_limit_bytes) +
@@ -269,7 +299,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
     response_.body() = response.body;
     response_.keep_alive(keep_alive);
     response_.prepare_payload();
-    stream_.expires_after(Timeout());
+    ArmDeadline();
     ++server_.writes_in_flight();
     http::async_write(
         stream_, response_,
@@ -289,9 +319,10 @@ class Connection : public std::enable_shared_from_this<Connection> {
   // before the client reads it (a 413 sent while the body is still arriving): the sending side
   // is shut down and input discarded until the client closes, the timeout, or a byte cap.
   void Linger() {
+    lingering_ = true;
     boost::system::error_code ignored;
     stream_.socket().shutdown(tcp::socket::shutdown_send, ignored);
-    stream_.expires_after(Timeout());
+    ArmDeadline();
     Discard();
   }
 
@@ -316,6 +347,13 @@ class Connection : public std::enable_shared_from_this<Connection> {
   beast::flat_buffer buffer_;
   std::optional<http::request_parser<http::string_body>> parser_;
   http::response<http::string_body> response_;
+  // After stream_, whose executor it uses.
+  asio::steady_timer deadline_;
+  std::uint64_t phase_{0};  // Which ArmDeadline the pending wait belongs to.
+  bool closed_{false};
+  bool reading_{false};
+  bool lingering_{false};
+  std::chrono::steady_clock::time_point read_started_{};
 };
 
 }  // namespace
@@ -325,7 +363,7 @@ void Server::Impl::Accept() {
     if (error == asio::error::operation_aborted || !acceptor_.is_open()) return;
     if (!error) {
       ++stats_.accepted;
-      if (connections_.size() >= params_.max_connections) {
+      if (OpenConnections() >= params_.max_connections && !EvictOne()) {
         ++stats_.rejected;
         boost::system::error_code ignored;
         socket.close(ignored);
@@ -336,6 +374,36 @@ void Server::Impl::Accept() {
     // An accept error (too many open files) drops that client only; accepting goes on.
     Accept();
   });
+}
+
+std::size_t Server::Impl::OpenConnections() const {
+  return static_cast<std::size_t>(std::count_if(connections_.begin(), connections_.end(),
+                                                [](const Connection* c) { return !c->closed(); }));
+}
+
+bool Server::Impl::EvictOne() {
+  Connection* oldest = nullptr;
+  std::chrono::steady_clock::time_point oldest_since{};
+  for (Connection* c : connections_) {
+    if (c->lingering()) {
+      c->Close();
+      ++stats_.evicted;
+      return true;
+    }
+    const auto since = c->waiting_since();
+    if (since && (oldest == nullptr || *since < oldest_since)) {
+      oldest = c;
+      oldest_since = *since;
+    }
+  }
+  const auto waited = std::chrono::steady_clock::now() - oldest_since;
+  if (oldest == nullptr || waited < std::chrono::duration<double>(params_.evict_after_s)) {
+    return false;
+  }
+  // Its pending read completes as aborted on a later poll and releases it.
+  oldest->Close();
+  ++stats_.evicted;
+  return true;
 }
 
 void Server::Impl::Shutdown(std::chrono::milliseconds wait) {

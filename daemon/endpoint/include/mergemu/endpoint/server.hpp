@@ -33,10 +33,17 @@ struct EndpointParams {
   std::size_t body_limit_bytes{64 * 1024};   // Larger bodies are answered 413.
   std::size_t header_limit_bytes{8 * 1024};  // Larger headers are answered 431.
   // A connection whose request is not complete this long after it started reading (or after
-  // its previous response) is closed, so an idle client holds no more than one socket.
+  // its previous response) is closed, so an idle client holds no more than one socket. It is a
+  // deadline for the whole request, not for each read: a client trickling a byte at a time
+  // cannot stretch it; writing a response and draining after an error have the same bound.
   double read_timeout_s{5.0};
-  // Connections beyond this many are accepted and closed at once.
+  // At most this many connections are open at once.
   std::size_t max_connections{64};
+  // Fair accept: with max_connections open, a new client takes the place of the connection
+  // that has waited longest for its request, when that one has waited at least this long (a
+  // slow or idle client); otherwise the new one is closed at once. So slow clients filling
+  // every slot cannot keep a prompt one out (docs/service.md).
+  double evict_after_s{0.25};
   // Completion handlers one Poll() runs at most, and the wall time after which it runs no
   // further one: together they bound what a flood of clients takes from a step (at least one
   // handler runs per Poll, so clients are still served, more slowly). Measured under a flood in
@@ -60,7 +67,8 @@ struct EndpointParams {
 
 struct ServerStats {
   std::uint64_t accepted{0};
-  std::uint64_t rejected{0};      // Closed at once: max_connections reached.
+  std::uint64_t rejected{0};      // Closed at once: max_connections reached, none to evict.
+  std::uint64_t evicted{0};       // Closed to make room: waited longest, >= evict_after_s.
   std::uint64_t requests{0};      // Answered by the handler.
   std::uint64_t bad_requests{0};  // Answered 4xx by the server (unparseable, too large).
   std::uint64_t timeouts{0};

@@ -1,0 +1,64 @@
+// Reading input files with a size limit, from regular files only. Every file the daemon and its
+// subcommands read as input (config, weights, distributions, data sets, --input) goes through
+// here, so a device (/dev/zero), a FIFO or a directory given by mistake is refused by name at
+// once, instead of blocking forever or growing until memory runs out. The limits are documented
+// in docs/reliability.md ("Bounded inputs").
+#pragma once
+
+#include <cstddef>
+#include <istream>
+#include <memory>
+#include <streambuf>
+#include <string>
+#include <string_view>
+
+namespace mergemu::config {
+
+// The limits. The shipped weights file is ~150 KB and a config ~3 KB, so each limit leaves a
+// wide margin for real files while bounding what a wrong path can cost.
+inline constexpr std::size_t kConfigFileLimitBytes = std::size_t{1} << 20;         // 1 MiB
+inline constexpr std::size_t kWeightsFileLimitBytes = std::size_t{16} << 20;       // 16 MiB
+inline constexpr std::size_t kDistributionsFileLimitBytes = std::size_t{1} << 20;  // 1 MiB
+inline constexpr std::size_t kDataFileLimitBytes = std::size_t{1} << 30;           // 1 GiB
+inline constexpr std::size_t kInputLineLimitBytes = std::size_t{1} << 20;          // 1 MiB
+// Offending values and library messages are quoted up to this many bytes.
+inline constexpr std::size_t kQuotedLimitBytes = 120;
+
+// "1 MiB (1048576 bytes)".
+[[nodiscard]] std::string DescribeLimit(std::size_t bytes);
+
+// `text` whole when at most `max_bytes`, else its first max_bytes (cut on a UTF-8 character
+// boundary) followed by "... (N bytes)".
+[[nodiscard]] std::string Excerpt(std::string_view text, std::size_t max_bytes = kQuotedLimitBytes);
+
+// The contents of `file`. Throws ConfigError("<what> = <file>: expected ...") when it cannot be
+// opened (with the system's reason), is not a regular file (a directory, FIFO, device or socket,
+// named as such), or holds more than `limit_bytes`. `what` names the input: "config file".
+[[nodiscard]] std::string ReadBoundedFile(const std::string& what, const std::string& file,
+                                          std::size_t limit_bytes);
+
+// A regular file opened for reading as a stream, for inputs read line by line. Opening checks
+// as ReadBoundedFile does; reading more than `limit_bytes` (a file that grows while read) throws
+// ConfigError from the read that crosses it (the stream's exceptions include badbit).
+class BoundedFileStream : public std::istream {
+ public:
+  BoundedFileStream(const std::string& what, const std::string& file, std::size_t limit_bytes);
+  ~BoundedFileStream() override;
+  BoundedFileStream(const BoundedFileStream&) = delete;
+  BoundedFileStream& operator=(const BoundedFileStream&) = delete;
+
+  class Buffer;
+
+ private:
+  std::unique_ptr<Buffer> buffer_;
+};
+
+enum class LineRead { kLine, kEnd, kTooLong };
+
+// std::getline with a limit: reads up to '\n' (not stored; a trailing '\r' is kept) into *line.
+// kTooLong when the line holds more than `limit_bytes` (*line then holds its first limit_bytes
+// and the rest stays unread); kEnd when nothing was left to read.
+[[nodiscard]] LineRead ReadLine(std::istream& in, std::string* line,
+                                std::size_t limit_bytes = kInputLineLimitBytes);
+
+}  // namespace mergemu::config
