@@ -192,7 +192,7 @@ TEST_F(HardeningTest, RunWithoutTrajectoriesLeavesNoEarlierTrajectories) {
 }
 
 TEST_F(HardeningTest, FullDiskLeavesTheEarlierRunWholeAndSaysWhy) {
-  if (::geteuid() != 0 || ::mount("tmpfs", dir_.c_str(), "tmpfs", 0, "size=256k") != 0) {
+  if (::geteuid() != 0 || ::mount("tmpfs", dir_.c_str(), "tmpfs", 0, "size=32k") != 0) {
     GTEST_SKIP() << "mounting a small tmpfs needs root";
   }
   mounted_ = true;
@@ -200,7 +200,7 @@ TEST_F(HardeningTest, FullDiskLeavesTheEarlierRunWholeAndSaysWhy) {
   ASSERT_EQ(Run(out, {"--duration", "2", "--no-trajectories"}).code, kExitOk);
   std::ifstream summary_in(out / "summary.json");
   const nlohmann::json earlier = nlohmann::json::parse(summary_in);
-  // Two simulated minutes of trajectories do not fit in what is left of 256 KiB.
+  // Two simulated minutes of trajectories do not fit in what is left of 32 KiB.
   const Outcome o = Run(out, {"--duration", "120"});
   EXPECT_EQ(o.code, kExitFailure);
   EXPECT_NE(o.err.find("No space left on device"), std::string::npos) << o.err;
