@@ -302,6 +302,19 @@ bool GrownPast(const fs::path& dir, const std::string& prefix, std::uintmax_t by
   return false;
 }
 
+// A run writes into a staging folder beside its own, ".<run>.partial-<pid>", until it ends.
+bool StagingGrownPast(const fs::path& runs, const std::string& run, std::uintmax_t bytes) {
+  std::error_code error;
+  const std::string prefix = "." + run + ".partial-";
+  for (const auto& entry : fs::directory_iterator(runs, error)) {
+    if (entry.path().filename().string().rfind(prefix, 0) == 0 &&
+        GrownPast(entry.path(), "trajectories.csv", bytes)) {
+      return true;
+    }
+  }
+  return false;
+}
+
 TEST_F(BatchTest, StopSignalIsPassedOnToTheRunsAndTheOutputsArePartial) {
   // Seed 1 (the plot seed, so both runs write trajectories) under three policies, two at once,
   // long runs. SIGTERM to the batch once both runs are stepping (their trajectories grow): each
@@ -313,8 +326,8 @@ TEST_F(BatchTest, StopSignalIsPassedOnToTheRunsAndTheOutputsArePartial) {
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::minutes(1);
   constexpr std::uintmax_t kSomeRows = 4096;
   const auto stepping = [&] {
-    return GrownPast(dir_ / "runs" / "fixed-0.5-1", "trajectories.csv", kSomeRows) &&
-           GrownPast(dir_ / "runs" / "fixed-1.0-1", "trajectories.csv", kSomeRows);
+    return StagingGrownPast(dir_ / "runs", "fixed-0.5-1", kSomeRows) &&
+           StagingGrownPast(dir_ / "runs", "fixed-1.0-1", kSomeRows);
   };
   while (!stepping() && std::chrono::steady_clock::now() < deadline)
     std::this_thread::sleep_for(std::chrono::milliseconds(20));

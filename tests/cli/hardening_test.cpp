@@ -213,7 +213,10 @@ TEST_F(HardeningTest, FullDiskLeavesTheEarlierRunWholeAndSaysWhy) {
 
 TEST_F(HardeningTest, TrainRefusesASplitWithoutValidationOrTestSamples) {
   const std::string data = (dir_ / "one.csv").string();
-  ASSERT_EQ(RunWith({"dataset", "--samples", "1", "--seed", "3", "--out", data}).code, kExitOk);
+  const std::string distributions = std::string(MERGEMU_SOURCE_DIR) + "/config/distributions.json";
+  const Outcome made = RunWith({"dataset", "--samples", "1", "--seed", "3", "--distribution",
+                                "section4", "--distributions", distributions, "--out", data});
+  ASSERT_EQ(made.code, kExitOk) << made.err;
   const std::string weights = (dir_ / "w.json").string();
   const Outcome o = RunWith({"train", "--data", data, "--out", weights, "--epochs", "2"});
   EXPECT_EQ(o.code, kExitBadInput);
