@@ -32,7 +32,9 @@ namespace fs = std::filesystem;
 
 const std::vector<FlagSpec> kFlags = {
     {"config", "FILE", "the daemon config (default: built-in defaults, the Bronx scenario)"},
-    {"backend", "NAME", "libtraci (a sumo process over TraCI) or libsumo (in process)"},
+    {"backend", "NAME",
+     "libtraci (a sumo process over TraCI), libsumo (in process) or traci-batched (a sumo "
+     "process, one TraCI round trip a step)"},
     {"policy", "NAME", "gain policy at each merge: fixed, learned or optimal"},
     {"mu", "M", "the fixed policy's gain (implies --policy fixed unless --policy is given)"},
     {"seed", "S", "seed of SUMO and of the terminal-speed draws; recorded in the summary"},
@@ -46,7 +48,7 @@ const std::vector<FlagSpec> kFlags = {
 };
 
 constexpr const char* kHelp =
-    "usage: mergemu run [--config FILE] [--backend libtraci|libsumo]\n"
+    "usage: mergemu run [--config FILE] [--backend libtraci|libsumo|traci-batched]\n"
     "                   [--policy fixed|learned|optimal] [--mu M] [--seed S]\n"
     "                   [--duration SECONDS] [--out DIR] [--weights FILE]\n"
     "                   [--listen HOST:PORT]\n\n"
@@ -159,9 +161,12 @@ int RunRun(const std::vector<std::string>& argv, Io io) {
 
   if (const auto backend = args.Get("backend")) {
     const auto parsed = sumo::ParseBackend(*backend);
-    if (!parsed) throw UsageError("--backend = " + *backend + ": expected libtraci or libsumo");
+    if (!parsed) {
+      throw UsageError("--backend = " + *backend + ": expected libtraci, libsumo or traci-batched");
+    }
     cfg.sumo.backend = *parsed;
-    if (cfg.sumo.backend != sumo::Backend::kLibtraci) cfg.sumo.attach = false;
+    if (cfg.sumo.backend == sumo::Backend::kLibsumo) cfg.sumo.attach = false;
+    cfg.sumo.attach_options.backend = cfg.sumo.backend;
   }
   coordinator::GainPolicyParams& gain = cfg.coordinator.gain;
   if (const auto mu = args.GetDouble("mu", 1e-9, 1e9)) {
@@ -262,10 +267,15 @@ int RunRun(const std::vector<std::string>& argv, Io io) {
     io.err.flush();
   }
 
-  sumo::OpenResult opened = cfg.sumo.attach ? sumo::Attach(cfg.sumo.attach_options)
+  // A signal ends the attach and its retries (the attach polls the service): exit 1, nothing
+  // written. A peer that is not SUMO (kConnectionLost) is exit 3, like a SUMO lost mid-run.
+  sumo::OpenResult opened = cfg.sumo.attach ? sumo::Attach(cfg.sumo.attach_options,
+                                                           [&] { return service->StopRequested(); })
                                             : sumo::Launch(cfg.sumo.backend, cfg.sumo.launch);
   if (!opened.status.Ok()) {
-    io.err << "mergemu run: " << opened.status.message << "\n";
+    io.err << "mergemu run: " << (service->stopped() ? service->stop_reason() + ", " : "")
+           << opened.status.message << "\n";
+    if (opened.status.code == sumo::StatusCode::kConnectionLost) return kExitSimulationLost;
     return opened.status.code == sumo::StatusCode::kInvalidArgument ? kExitBadInput : kExitFailure;
   }
   sumo::Simulation& sim = *opened.simulation;
