@@ -23,6 +23,7 @@ add_library(mergemu_sumo
 target_include_directories(mergemu_sumo PUBLIC include PRIVATE src)
 target_include_directories(mergemu_sumo SYSTEM PRIVATE ${MERGEMU_LIBSUMO_INCLUDE_DIR})
 target_link_libraries(mergemu_sumo
+  PUBLIC mergemu_common
   PRIVATE ${MERGEMU_TRACICPP_LIBRARY} ${MERGEMU_SUMOCPP_LIBRARY} mergemu_model mergemu_warnings)
 
 # A scripted stand-in for SUMO, for unit tests of the loop's logic only; not part of the daemon.

@@ -235,8 +235,9 @@ int RunReport(const std::vector<std::string>& argv, Io io) {
     outputs.bootstrap.resamples = static_cast<std::size_t>(*r);
   if (const auto s = args.GetLong("bootstrap-seed", 0, 9223372036854775807L))
     outputs.bootstrap.seed = static_cast<std::uint64_t>(*s);
-  if (!outputs.bootstrap.IsValid(&message))
-    throw UsageError(dirs.front().string() + "/comparison.json: bootstrap." + message);
+  if (const auto error = outputs.bootstrap.Validate())
+    throw UsageError(dirs.front().string() +
+                     "/comparison.json: " + error->Under("bootstrap").Message());
 
   outputs.plot_seed = outputs.seeds.front();
   const json recorded_plot_seed = MetaOf(first, "plot_seed");

@@ -9,10 +9,10 @@
 #include "args.hpp"
 #include "commands.hpp"
 #include "lines.hpp"
+#include "mergemu/common/parallel.hpp"
 #include "mergemu/config/atomic_file.hpp"
 #include "mergemu/config/model_json.hpp"
 #include "mergemu/model/optimizer.hpp"
-#include "mergemu/model/parallel.hpp"
 #include "mergemu/model/sampling.hpp"
 #include "mergemu/model/statistics.hpp"
 #include "progress.hpp"
@@ -92,7 +92,7 @@ int RunReproduce(const std::vector<std::string>& argv, Io io) {
   std::vector<Sample> results(samples);
   Progress progress(io.err, "section4", samples, StderrIsTerminal());
   const auto start = std::chrono::steady_clock::now();
-  model::ParallelFor(
+  common::ParallelFor(
       samples, jobs,
       [&](std::size_t i) {
         const model::PlatoonState s = model::SampleBox(box, seed, i);

@@ -12,6 +12,7 @@
 #include "args.hpp"
 #include "commands.hpp"
 #include "lines.hpp"
+#include "mergemu/common/fnv1a.hpp"
 #include "mergemu/config/atomic_file.hpp"
 #include "mergemu/config/json_reader.hpp"
 #include "mergemu/config/model_json.hpp"
@@ -61,18 +62,6 @@ constexpr const char* kHelp =
     "Exit codes: 0 complete, 1 failure, 2 bad config or flags, 3 SUMO lost mid-run.\n\nflags:\n";
 
 constexpr int kExitSimulationLost = 3;
-
-// FNV-1a 64 over a canonical (sorted-key) dump, as the weights file's content hash.
-std::string Fnv1a(const std::string& text) {
-  std::uint64_t h = 0xcbf29ce484222325ULL;
-  for (unsigned char c : text) {
-    h ^= c;
-    h *= 0x100000001b3ULL;
-  }
-  std::ostringstream out;
-  out << "fnv1a64:" << std::hex << std::setw(16) << std::setfill('0') << h;
-  return out.str();
-}
 
 fs::path ExecutableDir() {
   std::error_code error;
@@ -166,15 +155,15 @@ int RunRun(const std::vector<std::string>& argv, Io io) {
   coordinator::GainPolicyParams& gain = cfg.coordinator.gain;
   if (const auto mu = args.GetDouble("mu", 1e-9, 1e9)) {
     gain.fixed_mu = *mu;
-    gain.kind = coordinator::GainPolicyKind::kFixed;
+    gain.policy = coordinator::GainPolicyKind::kFixed;
   }
   if (const auto policy = args.Get("policy")) {
     if (*policy == "fixed") {
-      gain.kind = coordinator::GainPolicyKind::kFixed;
+      gain.policy = coordinator::GainPolicyKind::kFixed;
     } else if (*policy == "learned") {
-      gain.kind = coordinator::GainPolicyKind::kLearned;
+      gain.policy = coordinator::GainPolicyKind::kLearned;
     } else if (*policy == "optimal") {
-      gain.kind = coordinator::GainPolicyKind::kOptimal;
+      gain.policy = coordinator::GainPolicyKind::kOptimal;
     } else {
       throw UsageError("--policy = " + *policy + ": expected fixed, learned or optimal");
     }
@@ -184,7 +173,7 @@ int RunRun(const std::vector<std::string>& argv, Io io) {
   }
   if (const auto d = args.GetDouble("duration", 1e-3, 1e7)) cfg.run.duration_s = *d;
   if (const auto out = args.Get("out")) cfg.run.out_dir = *out;
-  if (const auto w = args.Get("weights")) gain.weights_file = *w;
+  if (const auto w = args.Get("weights")) gain.weights = *w;
   if (args.Has("no-trajectories")) cfg.run.write_trajectories = false;
   const bool quiet = args.Has("quiet");
   if (const auto listen = args.Get("listen")) {
@@ -198,28 +187,28 @@ int RunRun(const std::vector<std::string>& argv, Io io) {
   cfg.coordinator.terminal_speed.seed = cfg.run.seed;
   cfg.sumo.launch.config_file = FindScenario(cfg.scenario, config_dir);
   runtime::RuntimeParams params{cfg.controller, cfg.coordinator, cfg.scenario.road, cfg.loop};
-  std::string message;
-  config::ThrowIfInvalid(params.IsValid(&message), "", message);
-  config::ThrowIfInvalid(cfg.sumo.launch.IsValid(&message), "sumo", message);
-  if (gain.kind == coordinator::GainPolicyKind::kFixed) {
+  cfg.sumo.attach_to.client_order = cfg.sumo.launch.client_order;
+  config::ThrowIfInvalid(params.Validate(), "");
+  config::ThrowIfInvalid(cfg.sumo.launch.Validate(), "sumo");
+  if (gain.policy == coordinator::GainPolicyKind::kFixed) {
     config::CheckMu(gain.fixed_mu, "coordinator.gain.fixed_mu", cfg.optimizer);
   }
   // A non-loopback address without a token names endpoint.token (exit 2).
-  config::ThrowIfInvalid(cfg.endpoint.params.IsValid(&message), "endpoint", message);
+  config::ThrowIfInvalid(cfg.endpoint.params.Validate(), "endpoint");
 
   // The policy: the network's weights are checked against the run's parameters before SUMO
   // starts, so a wrong file costs nothing. With the endpoint, the network is loaded whatever
   // the first policy, so that POST /policy can switch to it; if it cannot be, the learned
   // choice is answered 409 with the reason, and the run goes on.
-  const bool learned_first = gain.kind == coordinator::GainPolicyKind::kLearned;
+  const bool learned_first = gain.policy == coordinator::GainPolicyKind::kLearned;
   std::unique_ptr<net::MuNetwork> network;
   std::unique_ptr<coordinator::GainPolicy> learned;
   std::string learned_unavailable = "the network is loaded only for --policy learned or --listen";
   std::string weights_hash;
   if (learned_first || cfg.endpoint.enabled) {
-    gain.weights_file = Resolve(gain.weights_file, config_dir);
+    gain.weights = Resolve(gain.weights, config_dir);
     try {
-      const config::NetFile file = config::LoadNetFile(gain.weights_file);
+      const config::NetFile file = config::LoadNetFile(gain.weights);
       config::CheckTrainedFor(file.trained_for, cfg.controller, cfg.horizon,
                               cfg.acceleration_bounds, cfg.optimizer);
       weights_hash = file.content_hash;
@@ -231,7 +220,7 @@ int RunRun(const std::vector<std::string>& argv, Io io) {
     }
   }
   runtime::SwitchableGainPolicy policy(
-      gain.kind, gain.fixed_mu, cfg.optimizer.mu_min, cfg.optimizer.mu_max, std::move(learned),
+      gain.policy, gain.fixed_mu, cfg.optimizer.mu_min, cfg.optimizer.mu_max, std::move(learned),
       learned_unavailable,
       std::make_unique<coordinator::OptimizerGainPolicy>(cfg.controller, cfg.horizon,
                                                          cfg.acceleration_bounds, cfg.optimizer));
@@ -262,7 +251,7 @@ int RunRun(const std::vector<std::string>& argv, Io io) {
     io.err.flush();
   }
 
-  sumo::OpenResult opened = cfg.sumo.attach ? sumo::Attach(cfg.sumo.attach_options)
+  sumo::OpenResult opened = cfg.sumo.attach ? sumo::Attach(cfg.sumo.attach_to)
                                             : sumo::Launch(cfg.sumo.backend, cfg.sumo.launch);
   if (!opened.status.Ok()) {
     io.err << "mergemu run: " << opened.status.message << "\n";
@@ -304,23 +293,22 @@ int RunRun(const std::vector<std::string>& argv, Io io) {
   summary["stop_reason"] = stopped ? service->stop_reason() : outcome.stop_reason;
   summary["reached_time_s"] = loop.time_s();
   const nlohmann::json config_json = config::ToJson(cfg);
-  summary["meta"] = {
-      {"mergemu_git_revision", kGitRevision},
-      {"sumo_version", version},
-      {"backend", sumo::ToString(cfg.sumo.backend)},
-      {"attached", cfg.sumo.attach},
-      {"scenario", cfg.scenario.name},
-      {"sumocfg", cfg.sumo.launch.config_file},
-      {"config_hash", Fnv1a(config_json.dump())},
-      {"weights", network ? nlohmann::json(gain.weights_file) : nlohmann::json(nullptr)},
-      {"weights_hash",
-       weights_hash.empty() ? nlohmann::json(nullptr) : nlohmann::json(weights_hash)},
-      {"policy", first_policy},
-      {"policy_label", first_label},
-      {"seed", cfg.run.seed},
-      {"step_length_s", step_length},
-      {"duration_s", cfg.run.duration_s},
-      {"config", config_json}};
+  summary["meta"] = {{"mergemu_git_revision", kGitRevision},
+                     {"sumo_version", version},
+                     {"backend", sumo::ToString(cfg.sumo.backend)},
+                     {"attached", cfg.sumo.attach},
+                     {"scenario", cfg.scenario.name},
+                     {"sumocfg", cfg.sumo.launch.config_file},
+                     {"config_hash", common::Fnv1a64Text(config_json.dump())},
+                     {"weights", network ? nlohmann::json(gain.weights) : nlohmann::json(nullptr)},
+                     {"weights_hash", weights_hash.empty() ? nlohmann::json(nullptr)
+                                                           : nlohmann::json(weights_hash)},
+                     {"policy", first_policy},
+                     {"policy_label", first_label},
+                     {"seed", cfg.run.seed},
+                     {"step_length_s", step_length},
+                     {"duration_s", cfg.run.duration_s},
+                     {"config", config_json}};
   summary["metrics"] = config::ToJson(m);
   // Every POST /policy that changed the policy, so the merges' gains can be told apart.
   nlohmann::json switches = nlohmann::json::array();

@@ -329,8 +329,8 @@ MergeTimeCheck CheckMergeTime(const PlannerParams& p, const MergeRequest& r, dou
 }
 
 MergePlan PlanMerge(const PlannerParams& p, const MergeRequest& r) {
-  if (std::string message; !p.IsValid(&message)) {
-    return Fail(PlanStatus::kInvalidInput, Infeasibility::kNone, message);
+  if (const auto error = p.Validate()) {
+    return Fail(PlanStatus::kInvalidInput, Infeasibility::kNone, error->Message());
   }
   for (const auto& [name, value] : {std::pair{"time", r.time_s},
                                     {"position", r.position_m},

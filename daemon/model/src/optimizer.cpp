@@ -60,11 +60,12 @@ MuSearchResult OptimizeMu(const ControllerParams& p, const HorizonOptions& horiz
                           const AccelBounds& bounds, const OptimizerOptions& options,
                           const PlatoonState& initial) {
   MuSearchResult result;
-  std::string message;
-  if (!p.IsValid(&message) || !horizon.IsValid(&message) || !bounds.IsValid(&message) ||
-      !options.IsValid(&message)) {
-    result.message = message;
-    return result;
+  for (const auto& error :
+       {p.Validate(), horizon.Validate(), bounds.Validate(), options.Validate()}) {
+    if (error) {
+      result.message = error->Message();
+      return result;
+    }
   }
   if (const StateProblem problem = CheckState(p, initial); !problem.Ok()) {
     result.message = problem.field + ": expected " + problem.expected;

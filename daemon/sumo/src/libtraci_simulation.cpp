@@ -108,7 +108,7 @@ class LibtraciSimulation final : public BackendBase<TraciApi> {
     std::string message;
     const int port = FindFreePort(&message);
     if (port < 0) return {StatusCode::kLaunchFailed, message};
-    std::string output = options.sumo_output_file;
+    std::string output = options.output_file;
     if (output.empty()) {
       // Kept only to quote sumo's own error when the launch fails; removed with this object.
       // In the system's temporary directory (TMPDIR), not a fixed path.

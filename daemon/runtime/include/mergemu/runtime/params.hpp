@@ -3,9 +3,12 @@
 // scenario's edge names).
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "mergemu/common/field_error.hpp"
+#include "mergemu/common/name_value.hpp"
 #include "mergemu/coordinator/params.hpp"
 #include "mergemu/model/params.hpp"
 
@@ -19,7 +22,15 @@ struct RoadLayout {
   std::vector<std::string> ramp_edges{"ramp"};
   std::string merge_edge{"main_down"};
 
-  [[nodiscard]] bool IsValid(std::string* message) const;
+  // Every edge id non-empty, merge_edge on the main road after its first edge, no ramp edge on
+  // the main road.
+  template <class Archive>
+  void Serialize(Archive* a) {
+    a->Visit(MERGEMU_NVP(main_edges));
+    a->Visit(MERGEMU_NVP(ramp_edges));
+    a->Visit(MERGEMU_NVP(merge_edge));
+  }
+  [[nodiscard]] std::optional<common::FieldError> Validate() const;
 };
 
 struct LoopParams {
@@ -48,7 +59,17 @@ struct LoopParams {
   // the model has left its state space, which only a disturbance can cause).
   double fallback_decel_mps2{-9.0};
 
-  [[nodiscard]] bool IsValid(std::string* message) const;
+  template <class Archive>
+  void Serialize(Archive* a) {
+    a->Visit(MERGEMU_NVP(initial_mu));
+    a->Visit(MERGEMU_NVP(replan_interval_s));
+    a->Visit(MERGEMU_NVP(merged_window_s));
+    a->Visit(MERGEMU_NVP(terminal_speed_step_mps));
+    a->Visit(MERGEMU_NVP(hold_distance_m));
+    a->Visit(MERGEMU_NVP(hold_margin_m));
+    a->Visit(MERGEMU_NVP(fallback_decel_mps2));
+  }
+  [[nodiscard]] std::optional<common::FieldError> Validate() const;
 };
 
 struct RuntimeParams {
@@ -57,7 +78,9 @@ struct RuntimeParams {
   RoadLayout road;
   LoopParams loop;
 
-  [[nodiscard]] bool IsValid(std::string* message) const;
+  // Each part's Validate (fields under "controller.", "coordinator.", "road.", "loop."), then
+  // the planner's v_max against the controller's.
+  [[nodiscard]] std::optional<common::FieldError> Validate() const;
 };
 
 }  // namespace mergemu::runtime
