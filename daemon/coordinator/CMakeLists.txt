@@ -8,7 +8,9 @@ add_library(mergemu_coordinator
   src/arrivals.cpp
   src/terminal_speed.cpp
   src/zone.cpp
-  src/gain_policy.cpp)
+  src/gain_policy.cpp
+  src/cooperation.cpp
+  src/cooperative_planner.cpp)
 target_include_directories(mergemu_coordinator PUBLIC include)
 target_link_libraries(mergemu_coordinator
   PUBLIC mergemu_model Eigen3::Eigen Boost::headers

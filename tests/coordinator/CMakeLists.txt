@@ -2,5 +2,6 @@ mergemu_test(coordinator_tests
   cubic_test.cpp
   planner_test.cpp
   arrivals_test.cpp
-  policies_test.cpp)
+  policies_test.cpp
+  cooperation_test.cpp)
 target_link_libraries(coordinator_tests PRIVATE mergemu_coordinator)

@@ -96,7 +96,8 @@ bool GainPolicyParams::IsValid(std::string* message) const {
 bool CoordinatorParams::IsValid(std::string* message) const {
   if (!Section(planner, "planner", message) || !Section(zone, "zone", message) ||
       !Section(terminal_speed, "terminal_speed", message) || !Section(gain, "gain", message) ||
-      !Section(prediction, "prediction", message)) {
+      !Section(prediction, "prediction", message) ||
+      !Section(cooperation, "cooperation", message)) {
     return false;
   }
   // A policy that can only produce infeasible terminal speeds is a config error, not a run-time

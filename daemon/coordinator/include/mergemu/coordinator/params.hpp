@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <string>
 
+#include "mergemu/coordinator/cooperation_params.hpp"
 #include "mergemu/model/params.hpp"
 
 namespace mergemu::coordinator {
@@ -91,6 +92,8 @@ struct CoordinatorParams {
   GainPolicyParams gain;
   // Forward integration of the main road for its predicted arrivals at the merge point.
   model::HorizonOptions prediction{PredictionDefaults()};
+  // The main road making room for planned ramp vehicles (cooperation.hpp).
+  CooperationParams cooperation;
 
   // Each section's IsValid, then the checks across them (the terminal speeds inside the
   // planner's speed bounds). Field names are prefixed with their section ("planner.t_min ...").
