@@ -4,7 +4,8 @@ add_library(mergemu_runtime
   src/road.cpp
   src/control_loop.cpp
   src/network_policy.cpp
-  src/switchable_policy.cpp)
+  src/switchable_policy.cpp
+  src/served_demand.cpp)
 target_include_directories(mergemu_runtime PUBLIC include)
 target_link_libraries(mergemu_runtime
   PUBLIC mergemu_coordinator mergemu_net mergemu_sumo

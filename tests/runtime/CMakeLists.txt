@@ -4,5 +4,6 @@ mergemu_test(runtime_tests
   road_test.cpp
   control_loop_test.cpp
   switchable_policy_test.cpp
-  network_policy_test.cpp)
+  network_policy_test.cpp
+  served_demand_test.cpp)
 target_link_libraries(runtime_tests PRIVATE mergemu_runtime mergemu_sumo_testing)

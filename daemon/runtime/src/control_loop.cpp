@@ -43,7 +43,11 @@ CheckedCommand CheckCommand(double speed_mps, double accel_mps2, double step_len
 
 ControlLoop::ControlLoop(RuntimeParams params, sumo::Simulation& simulation,
                          const coordinator::GainPolicy& policy, RunObserver* observer)
-    : params_(std::move(params)), sim_(simulation), policy_(policy), observer_(observer) {}
+    : params_(std::move(params)),
+      sim_(simulation),
+      policy_(policy),
+      observer_(observer),
+      served_(params_.controller.desired_speed_mps, params_.coordinator.zone.downstream_m) {}
 
 sumo::Status ControlLoop::Initialise() {
   std::vector<sumo::PathSegment> main, ramp;
@@ -119,6 +123,7 @@ void ControlLoop::OnCrossing(const std::string& id, double time_s, bool from_ram
         std::min(metrics_.min_merge_time_gap_s, *p.record.gap_to_follower_s);
   }
   crossings_.push_back({time_s, id});
+  served_.OnCrossing(id, time_s, from_ramp);
   if (!from_ramp) return;
 
   ++metrics_.merges;
@@ -216,6 +221,9 @@ void ControlLoop::Observe(const sumo::StepData& data, double dt) {
     t.road = place.road;
     t.position_m = place.position_m;
     t.seen_before = true;
+    if (place.road == Road::kMain && t.metrics.first_road == Road::kMain) {
+      served_.OnMainStep(v.id, place.position_m, v.speed_mps, dt);
+    }
     (place.road == Road::kMain ? main : ramp).emplace_back(place.position_m, v.id);
   }
 
@@ -278,37 +286,174 @@ void ControlLoop::ReassignGains(const std::string& merged_id) {
   }
 }
 
+std::vector<coordinator::VirtualVehicle> ControlLoop::VirtualVehicles() const {
+  std::vector<coordinator::VirtualVehicle> out;
+  if (!params_.coordinator.cooperation.enabled) return out;
+  for (const std::string& id : ramp_order_) {
+    const Tracked& t = tracked_.at(id);
+    if (!t.plan) continue;
+    int slot = 0;  // The vehicle ahead of the slot left the network: everyone is behind.
+    if (!t.slot_ahead.empty()) {
+      const auto it = std::find(main_order_.begin(), main_order_.end(), t.slot_ahead);
+      if (it != main_order_.end()) slot = static_cast<int>(it - main_order_.begin()) + 1;
+    }
+    out.push_back({*t.plan, slot, t.cooperation_start_s});
+  }
+  // ramp_order_ is downstream first, which is first in, first out within a slot.
+  std::stable_sort(out.begin(), out.end(),
+                   [](const auto& a, const auto& b) { return a.slot < b.slot; });
+  return out;
+}
+
+void ControlLoop::NoteZoneEntry(const std::string& id, Tracked& t, double now_s, double speed_mps) {
+  // The free-flow time of the served-demand figures: the earliest merge from here with nothing
+  // else on either road.
+  t.zone_entered = true;
+  const coordinator::PlannerParams& planner = params_.coordinator.planner;
+  coordinator::MergeRequest request;
+  request.time_s = now_s;
+  request.position_m = t.position_m;
+  request.speed_mps = std::max(speed_mps, planner.min_speed_mps + kStandstillSpeed);
+  request.terminal_speed_mps =
+      coordinator::ChooseTerminalSpeed(params_.coordinator.terminal_speed, planner.max_speed_mps,
+                                       params_.controller.desired_speed_mps, t.ordinal);
+  const coordinator::MergePlan free = coordinator::PlanMerge(planner, request);
+  const double free_s = free.Planned() ? free.merge_time_s() - now_s
+                                       : -t.position_m / std::max(request.speed_mps, 1.0);
+  served_.OnRampEntered(id, now_s, free_s);
+}
+
+bool ControlLoop::PlanOne(const std::string& id, double now_s, const model::PlatoonState& road,
+                          const Eigen::VectorXd& mu, const std::vector<double>& arrivals,
+                          const coordinator::CooperativePrediction& base,
+                          const std::vector<double>& recent_crossings) {
+  const std::vector<std::optional<double>>& road_arrivals = base.arrival_time_s;
+  const coordinator::PlannerParams& planner = params_.coordinator.planner;
+  const coordinator::CooperationParams& coop = params_.coordinator.cooperation;
+  Tracked& t = tracked_.at(id);
+  coordinator::MergeRequest request;
+  request.time_s = now_s;
+  request.position_m = t.position_m;
+  // The planner needs v0 > v_min strictly; a held vehicle at rest starts its plan at
+  // v_min + kStandstillSpeed, which the first command realises within one step.
+  double speed = 0.0;
+  for (const sumo::VehicleState& v : sim_.Current().vehicles) {
+    if (v.id == id) speed = v.speed_mps;
+  }
+  request.speed_mps = std::max(speed, planner.min_speed_mps + kStandstillSpeed);
+  t.drawn_terminal_speed_mps =
+      coordinator::ChooseTerminalSpeed(params_.coordinator.terminal_speed, planner.max_speed_mps,
+                                       params_.controller.desired_speed_mps, t.ordinal);
+  for (const std::string& other : ramp_order_) {
+    const Tracked& o = tracked_.at(other);
+    if (o.plan && &o != &t) request.ramp_plans.push_back(*o.plan);
+  }
+  ++metrics_.plans;
+  auto accept = [&](const coordinator::CubicTrajectory& plan, double v_f, int slot) {
+    t.plan = plan;
+    t.plan_time_s = now_s;
+    t.terminal_speed_mps = v_f;
+    t.slot_ahead = slot > 0 ? main_order_[static_cast<std::size_t>(slot - 1)] : std::string();
+    t.cooperation_start_s = now_s;
+    if (v_f != t.drawn_terminal_speed_mps) ++metrics_.terminal_speed_fallbacks;
+  };
+  // The drawn terminal speed first, then the grid nearest to it.
+  std::vector<double> candidates{t.drawn_terminal_speed_mps};
+  if (params_.loop.terminal_speed_step_mps > 0.0) {
+    std::vector<double> grid;
+    const double lowest =
+        std::max(planner.min_speed_mps, params_.coordinator.terminal_speed.uniform_min_mps);
+    for (double v = planner.max_speed_mps; v >= lowest - 1e-9;
+         v -= params_.loop.terminal_speed_step_mps) {
+      grid.push_back(v);
+    }
+    std::sort(grid.begin(), grid.end(), [&](double a, double b) {
+      return std::abs(a - t.drawn_terminal_speed_mps) < std::abs(b - t.drawn_terminal_speed_mps);
+    });
+    candidates.insert(candidates.end(), grid.begin(), grid.end());
+  }
+  // With cooperation: the earliest merge the main road can make room for.
+  if (coop.enabled && road.position_m.size() > 0) {
+    coordinator::CooperativeRequest cr;
+    cr.merge = request;
+    cr.merge.terminal_speed_mps = t.drawn_terminal_speed_mps;
+    cr.merge.main_arrival_times_s = recent_crossings;
+    cr.terminal_speeds_mps.assign(candidates.begin() + 1, candidates.end());
+    cr.road = road;
+    cr.mu = mu;
+    cr.scheduled = VirtualVehicles();
+    cr.base = base;
+    const coordinator::CooperativePlan cp = coordinator::PlanCooperativeMerge(
+        planner, coop, params_.controller, params_.coordinator.prediction, cr);
+    metrics_.cooperation_predictions += cp.closed_loop_runs;
+    if (cp.plan.Planned()) {
+      accept(cp.plan.trajectory, cp.terminal_speed_mps, cp.vehicle.slot);
+      if (!cp.natural) ++metrics_.cooperative_plans;
+      return true;
+    }
+  }
+  // In the main road's gaps.
+  request.main_arrival_times_s = arrivals;
+  coordinator::MergePlan plan;
+  for (double v_f : candidates) {
+    request.terminal_speed_mps = v_f;
+    plan = coordinator::PlanMerge(planner, request);
+    // Reasons that no terminal speed can cure end the search at once.
+    if (plan.Planned() || plan.reason == coordinator::Infeasibility::kInitialSpeed ||
+        plan.reason == coordinator::Infeasibility::kInitialGap ||
+        plan.reason == coordinator::Infeasibility::kOutsideZone ||
+        plan.status == coordinator::PlanStatus::kInvalidInput) {
+      break;
+    }
+  }
+  if (plan.Planned()) {
+    accept(plan.trajectory, request.terminal_speed_mps,
+           coordinator::SlotFor(road, road_arrivals, plan.merge_time_s()));
+    return true;
+  }
+  ++metrics_.infeasible_plans;
+  ++metrics_.infeasible_reasons[coordinator::ToString(plan.reason)];
+  t.next_plan_time_s = now_s + params_.loop.replan_interval_s;
+  return false;
+}
+
 void ControlLoop::PlanRampVehicles(double now_s) {
   const coordinator::PlannerParams& planner = params_.coordinator.planner;
+  const coordinator::CooperationParams& coop = params_.coordinator.cooperation;
   auto in_zone = [&](const Tracked& t) {
     return t.position_m >= -planner.ramp_zone_length_m && t.position_m < 0.0;
   };
+  std::map<std::string, double> speed;
+  for (const sumo::VehicleState& v : sim_.Current().vehicles) speed[v.id] = v.speed_mps;
   bool wants_plan = false;
   bool has_plans = false;
+  std::int64_t held = 0;
   for (const std::string& id : ramp_order_) {
-    const Tracked& t = tracked_.at(id);
+    Tracked& t = tracked_.at(id);
     if (!in_zone(t)) continue;
+    if (!t.zone_entered) NoteZoneEntry(id, t, now_s, speed.at(id));
     if (t.plan) {
       has_plans = true;
-    } else if (now_s >= t.next_plan_time_s) {
-      wants_plan = true;
+    } else {
+      ++held;
+      if (now_s >= t.next_plan_time_s) wants_plan = true;
     }
   }
+  served_.OnQueue(held);
   // A main-road vehicle that entered after a plan was made was not in its prediction: the
   // plans are checked against the new prediction then.
   const bool recheck = main_changed_ && has_plans;
   main_changed_ = false;
   if (!wants_plan && !recheck) return;
 
-  // The main road's predicted crossings, from the model with every vehicle's own gain, plus
-  // the crossings of the last t_min seconds, which still constrain a merge that comes soon.
+  // The main road's predicted crossings, from the model with every vehicle's own gain and the
+  // planned ramp vehicles as virtual vehicles (cooperation.hpp), plus the crossings of the last
+  // t_min seconds, which still constrain a merge that comes soon.
   const auto n = static_cast<Eigen::Index>(main_order_.size());
   model::PlatoonState road;
   road.position_m.resize(n);
   road.speed_mps.resize(n);
   Eigen::VectorXd mu(n);
-  std::map<std::string, double> speed;
-  for (const sumo::VehicleState& v : sim_.Current().vehicles) speed[v.id] = v.speed_mps;
   for (Eigen::Index i = 0; i < n; ++i) {
     const Tracked& t = tracked_.at(main_order_[static_cast<std::size_t>(i)]);
     road.position_m(i) = t.position_m;
@@ -317,24 +462,28 @@ void ControlLoop::PlanRampVehicles(double now_s) {
     mu(i) = std::isnan(t.mu) ? params_.loop.initial_mu : t.mu;
   }
   std::vector<double> arrivals;
+  coordinator::CooperativePrediction prediction;
   if (n > 0) {
-    const coordinator::ArrivalPrediction prediction = coordinator::PredictArrivals(
-        params_.controller, params_.coordinator.prediction, road, mu, now_s);
+    prediction = coordinator::PredictCooperativeArrivals(
+        params_.controller, coop, planner.min_time_gap_s, params_.coordinator.prediction, road, mu,
+        VirtualVehicles(), now_s, std::numeric_limits<double>::infinity());
     if (prediction.status == coordinator::PredictionStatus::kInvalidInput) {
       ++metrics_.infeasible_reasons["main_road_prediction"];
       return;
     }
     arrivals = prediction.KnownTimes();
   }
+  std::vector<double> recent;
   for (const Crossing& c : crossings_) {
-    if (c.time_s > now_s - planner.min_time_gap_s) arrivals.push_back(c.time_s);
+    if (c.time_s > now_s - planner.min_time_gap_s) recent.push_back(c.time_s);
   }
+  arrivals.insert(arrivals.end(), recent.begin(), recent.end());
 
   // First in, first out: a vehicle is planned only once every ramp vehicle ahead of it in the
   // zone has a plan, so no plan ignores a vehicle ahead that is still unscheduled. A plan that
   // now conflicts with a predicted main-road crossing is dropped with every plan behind it.
   bool dropping = false;
-  std::vector<const std::string*> to_plan;
+  std::vector<std::string> to_plan;
   for (const std::string& id : ramp_order_) {
     Tracked& t = tracked_.at(id);
     if (!in_zone(t)) continue;
@@ -352,66 +501,12 @@ void ControlLoop::PlanRampVehicles(double now_s) {
     }
     if (t.plan) continue;
     if (now_s < t.next_plan_time_s && !dropping) break;
-    to_plan.push_back(&id);
+    to_plan.push_back(id);
   }
-
-  for (const std::string* id : to_plan) {
-    Tracked& t = tracked_.at(*id);
-    coordinator::MergeRequest request;
-    request.time_s = now_s;
-    request.position_m = t.position_m;
-    // The planner needs v0 > v_min strictly; a held vehicle at rest starts its plan at
-    // v_min + kStandstillSpeed, which the first command realises within one step.
-    request.speed_mps = std::max(speed.at(*id), planner.min_speed_mps + kStandstillSpeed);
-    t.drawn_terminal_speed_mps =
-        coordinator::ChooseTerminalSpeed(params_.coordinator.terminal_speed, planner.max_speed_mps,
-                                         params_.controller.desired_speed_mps, t.ordinal);
-    request.main_arrival_times_s = arrivals;
-    for (const std::string& other : ramp_order_) {
-      const Tracked& o = tracked_.at(other);
-      if (o.plan && &o != &t) request.ramp_plans.push_back(*o.plan);
-    }
-    // The drawn terminal speed first, then the grid nearest to it.
-    std::vector<double> candidates{t.drawn_terminal_speed_mps};
-    if (params_.loop.terminal_speed_step_mps > 0.0) {
-      std::vector<double> grid;
-      const double lowest =
-          std::max(planner.min_speed_mps, params_.coordinator.terminal_speed.uniform_min_mps);
-      for (double v = planner.max_speed_mps; v >= lowest - 1e-9;
-           v -= params_.loop.terminal_speed_step_mps) {
-        grid.push_back(v);
-      }
-      std::sort(grid.begin(), grid.end(), [&](double a, double b) {
-        return std::abs(a - t.drawn_terminal_speed_mps) < std::abs(b - t.drawn_terminal_speed_mps);
-      });
-      candidates.insert(candidates.end(), grid.begin(), grid.end());
-    }
-    ++metrics_.plans;
-    coordinator::MergePlan plan;
-    for (double v_f : candidates) {
-      request.terminal_speed_mps = v_f;
-      plan = coordinator::PlanMerge(planner, request);
-      // Reasons that no terminal speed can cure end the search at once.
-      if (plan.Planned() || plan.reason == coordinator::Infeasibility::kInitialSpeed ||
-          plan.reason == coordinator::Infeasibility::kInitialGap ||
-          plan.reason == coordinator::Infeasibility::kOutsideZone ||
-          plan.status == coordinator::PlanStatus::kInvalidInput) {
-        break;
-      }
-    }
-    if (plan.Planned()) {
-      t.plan = plan.trajectory;
-      t.plan_time_s = now_s;
-      t.terminal_speed_mps = request.terminal_speed_mps;
-      if (request.terminal_speed_mps != t.drawn_terminal_speed_mps) {
-        ++metrics_.terminal_speed_fallbacks;
-      }
-    } else {
-      ++metrics_.infeasible_plans;
-      ++metrics_.infeasible_reasons[coordinator::ToString(plan.reason)];
-      t.next_plan_time_s = now_s + params_.loop.replan_interval_s;
-      break;  // Those behind wait for this one (first in, first out).
-    }
+  for (const std::string& id : to_plan) {
+    if (!PlanOne(id, now_s, road, mu, arrivals, prediction, recent)) break;
+    // A new virtual vehicle changes the main road's prediction: the next one waits a step.
+    if (coop.enabled) break;
   }
 }
 
@@ -449,20 +544,30 @@ void ControlLoop::CommandVehicles(double now_s, double dt) {
   };
 
   rows_.clear();
-  const std::size_t n = main_order_.size();
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::string& id = main_order_[i];
+  // F_i of seed eq. (2) for the whole main road, the planned ramp vehicles in their neighbours'
+  // interaction terms (cooperation.hpp; without them this is the seed's controller).
+  const auto n = static_cast<Eigen::Index>(main_order_.size());
+  Eigen::VectorXd x(n), vel(n), mu(n), accel(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const std::string& id = main_order_[static_cast<std::size_t>(i)];
     Tracked& t = tracked_.at(id);
-    const double ahead =
-        i > 0 ? tracked_.at(main_order_[i - 1]).position_m - t.position_m : model::kNoNeighbour;
-    const double behind =
-        i + 1 < n ? t.position_m - tracked_.at(main_order_[i + 1]).position_m : model::kNoNeighbour;
     if (std::isnan(t.mu)) t.mu = params_.loop.initial_mu;
-    const double v = speed.at(id);
-    const double a =
-        model::CruiseAcceleration(p, std::min(v, p.max_speed_mps), t.mu, ahead, behind);
-    send(id, t, v, a);
-    rows_.push_back({now_s, id, Road::kMain, t.position_m, v, t.commanded_accel_mps2, t.mu});
+    x(i) = t.position_m;
+    vel(i) = speed.at(id);
+    mu(i) = t.mu;
+  }
+  const coordinator::CooperationParams& coop = params_.coordinator.cooperation;
+  std::vector<coordinator::VirtualState> virtuals;
+  for (const coordinator::VirtualVehicle& w : VirtualVehicles()) {
+    virtuals.push_back(coordinator::StateAt(coop, w, now_s));
+  }
+  coordinator::CooperativeAccelerations(p, coop, params_.coordinator.planner.min_time_gap_s, x, vel,
+                                        mu, virtuals, accel);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const std::string& id = main_order_[static_cast<std::size_t>(i)];
+    Tracked& t = tracked_.at(id);
+    send(id, t, vel(i), accel(i));
+    rows_.push_back({now_s, id, Road::kMain, t.position_m, vel(i), t.commanded_accel_mps2, t.mu});
   }
   const coordinator::PlannerParams& planner = params_.coordinator.planner;
   double ahead_m = std::numeric_limits<double>::infinity();  // The ramp vehicle ahead's position.
@@ -547,6 +652,7 @@ LoopOutcome ControlLoop::Run(double end_time_s, const std::function<bool()>& bet
   }
   FlushMerges();
   metrics_.simulated_s = time_s_ - start_s;
+  metrics_.served = served_.Figures(metrics_.simulated_s);
   metrics_.wall_s += std::chrono::duration<double>(Clock::now() - start).count();
   const sumo::Counters& c = sim_.counters();
   metrics_.vanished_commands = std::max(metrics_.vanished_commands, c.vanished_commands);

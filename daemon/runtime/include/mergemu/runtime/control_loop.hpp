@@ -20,11 +20,13 @@
 #include <string>
 #include <vector>
 
+#include "mergemu/coordinator/cooperation.hpp"
 #include "mergemu/coordinator/cubic.hpp"
 #include "mergemu/coordinator/gain_policy.hpp"
 #include "mergemu/runtime/params.hpp"
 #include "mergemu/runtime/records.hpp"
 #include "mergemu/runtime/road.hpp"
+#include "mergemu/runtime/served_demand.hpp"
 #include "mergemu/sumo/simulation.hpp"
 
 namespace mergemu::runtime {
@@ -93,6 +95,11 @@ class ControlLoop {
     double terminal_speed_mps{kNone};
     double drawn_terminal_speed_mps{kNone};
     double next_plan_time_s{0.0};
+    // Cooperation: the last main-road vehicle ahead of the planned merge slot ("" when none)
+    // and when the plan (and so the main road's cooperation) began.
+    std::string slot_ahead;
+    double cooperation_start_s{0.0};
+    bool zone_entered{false};
     bool speed_mode_sent{false};
     double speed_mode_time_s{0.0};
     double commanded_accel_mps2{kNone};  // Sent in the previous step.
@@ -117,6 +124,15 @@ class ControlLoop {
   void PlanRampVehicles(double now_s);
   void CommandVehicles(double now_s, double dt);
   void FinishMerge(int index);
+  // The planned ramp vehicles as virtual vehicles on the main road (cooperation.hpp), ordered
+  // by slot, then first in first out.
+  [[nodiscard]] std::vector<coordinator::VirtualVehicle> VirtualVehicles() const;
+  // Plans one ramp vehicle; false when no plan was found.
+  bool PlanOne(const std::string& id, double now_s, const model::PlatoonState& road,
+               const Eigen::VectorXd& mu, const std::vector<double>& arrivals,
+               const coordinator::CooperativePrediction& base,
+               const std::vector<double>& recent_crossings);
+  void NoteZoneEntry(const std::string& id, Tracked& t, double now_s, double speed_mps);
   void Forget(const std::string& id);
 
   RuntimeParams params_;
@@ -136,6 +152,7 @@ class ControlLoop {
   double time_s_{0.0};
   RunMetrics metrics_;
   double merged_peak_sum_{0.0};
+  ServedDemand served_;
 };
 
 }  // namespace mergemu::runtime

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "mergemu/runtime/road.hpp"
+#include "mergemu/runtime/served_demand.hpp"
 
 namespace mergemu::runtime {
 
@@ -80,6 +81,8 @@ struct RunMetrics {
   std::int64_t replans{0};  // Plans dropped because a main-road vehicle entered in conflict.
   std::int64_t terminal_speed_fallbacks{0};  // Plans made with another than the drawn v_f.
   std::int64_t held_vehicle_steps{0};        // Steps an unplanned ramp vehicle was held back.
+  std::int64_t cooperative_plans{0};  // Plans whose gap the main road opens (not a natural one).
+  std::int64_t cooperation_predictions{0};  // Closed-loop predictions spent by those searches.
   std::int64_t collision_reports{0};  // Vehicles SUMO reported in a collision (real overlaps).
   std::int64_t teleports{0};
   std::int64_t vanished{0};
@@ -101,6 +104,7 @@ struct RunMetrics {
   double output_wall_s{0.0};      //   the observer (writing outputs),
   double command_wall_s{0.0};     //   sending commands (a TraCI round trip each on libtraci).
   double controller_max_step_s{0.0};
+  ServedDemandFigures served;  // Filled at the end of Run.
 };
 
 }  // namespace mergemu::runtime

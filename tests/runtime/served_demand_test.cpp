@@ -1,0 +1,62 @@
+#include "mergemu/runtime/served_demand.hpp"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+namespace mergemu::runtime {
+namespace {
+
+constexpr double kExact = 1e-12;
+
+TEST(ServedDemand, NothingSeenLeavesTheDelaysUndefined) {
+  const ServedDemand d(30.0, 300.0);
+  const ServedDemandFigures f = d.Figures(600.0);
+  EXPECT_EQ(f.ramp_entered, 0);
+  EXPECT_TRUE(std::isnan(f.ramp_delay_median_s));
+  EXPECT_TRUE(std::isnan(f.main_delay_mean_s));
+  EXPECT_EQ(f.throughput_vph, 0.0);
+}
+
+TEST(ServedDemand, RampDelayIsTimeInZoneMinusFreeFlow) {
+  ServedDemand d(30.0, 300.0);
+  // Delays 0, 1, 2, ..., 19 s: median 9.5, p95 (type 7) 18.05.
+  for (int k = 0; k < 20; ++k) {
+    const std::string id = "r" + std::to_string(k);
+    d.OnRampEntered(id, 10.0 * k, 8.0);
+    d.OnRampEntered(id, 10.0 * k + 5.0, 99.0);  // Seen again: the first entry counts.
+    d.OnCrossing(id, 10.0 * k + 8.0 + k, true);
+  }
+  d.OnRampEntered("stuck", 500.0, 8.0);
+  const ServedDemandFigures f = d.Figures(600.0);
+  EXPECT_EQ(f.ramp_entered, 21);
+  EXPECT_EQ(f.ramp_merged, 20);
+  EXPECT_EQ(f.ramp_unserved, 1);
+  EXPECT_NEAR(f.ramp_delay_median_s, 9.5, kExact);
+  EXPECT_NEAR(f.ramp_delay_p95_s, 18.05, 1e-9);
+  EXPECT_NEAR(f.ramp_delay_max_s, 19.0, kExact);
+  EXPECT_EQ(f.crossings, 20);
+  EXPECT_NEAR(f.throughput_vph, 120.0, kExact);  // 20 crossings in 600 s.
+}
+
+TEST(ServedDemand, MainDelayIsLostTimeAgainstTheDesiredSpeed) {
+  ServedDemand d(30.0, 300.0);
+  // 10 s at 15 m/s loses 5 s; readings past 300 m do not count.
+  for (int k = 0; k < 100; ++k) d.OnMainStep("m", -100.0 + 1.5 * k, 15.0, 0.1);
+  d.OnMainStep("m", 301.0, 0.0, 100.0);
+  d.OnMainStep("fast", 0.0, 30.0, 10.0);  // At v*: no delay.
+  const ServedDemandFigures f = d.Figures(600.0);
+  EXPECT_EQ(f.main_vehicles, 2);
+  EXPECT_NEAR(f.main_delay_mean_s, 2.5, 1e-9);
+}
+
+TEST(ServedDemand, QueueIsTheHeldVehiclesPerStep) {
+  ServedDemand d(30.0, 300.0);
+  for (int k = 0; k < 10; ++k) d.OnQueue(k % 2 == 0 ? 0 : 3);
+  const ServedDemandFigures f = d.Figures(1.0);
+  EXPECT_NEAR(f.ramp_queue_mean, 1.5, kExact);
+  EXPECT_EQ(f.ramp_queue_max, 3);
+}
+
+}  // namespace
+}  // namespace mergemu::runtime
