@@ -40,6 +40,8 @@ const std::vector<FlagSpec> kFlags = {
     {"jobs", "N", "runs at once (default: the core count)"},
     {"out", "DIR", "output directory (default: batch)"},
     {"duration", "SECONDS", "simulated time of each run (default: the config's)"},
+    {"main-flow", "VPS", "every run's main-road Poisson rate in veh/s (mergemu run --main-flow)"},
+    {"ramp-flow", "VPS", "every run's ramp Poisson rate in veh/s (mergemu run --ramp-flow)"},
     {"shard", "i/N", "run only shard i of N (1 <= i <= N) of the (seed, policy) pairs"},
     {"plot-seed", "S", "the seed whose runs write trajectories for the plots (default: the first)"},
     {"resamples", "N", "bootstrap resamples (default 10000)"},
@@ -49,6 +51,7 @@ const std::vector<FlagSpec> kFlags = {
 constexpr const char* kHelp =
     "usage: mergemu batch --config FILE --seeds 1-50 --policies fixed:0.5,learned[,optimal]\n"
     "                     [--jobs N] [--out DIR] [--duration SECONDS] [--shard i/N]\n"
+    "                     [--main-flow VPS] [--ramp-flow VPS]\n"
     "                     [--plot-seed S] [--resamples N] [--bootstrap-seed S]\n\n"
     "Runs `mergemu run` once per (seed, policy), each in its own process, up to N at once, into\n"
     "DIR/runs/<policy>-<seed>/ (the run's stderr in stderr.log there); only the plot seed's runs\n"
@@ -111,7 +114,7 @@ fs::path RunsBinary() {
 std::vector<std::string> ChildArgs(const fs::path& binary, const std::string& config,
                                    const batch::PolicySpec& policy, std::uint64_t seed,
                                    const fs::path& dir, const std::optional<std::string>& duration,
-                                   bool trajectories) {
+                                   const std::vector<std::string>& demand, bool trajectories) {
   std::vector<std::string> a = {binary.string(), "run",        "--config", config,
                                 "--policy",      policy.kind,  "--seed",   std::to_string(seed),
                                 "--out",         dir.string(), "--quiet"};
@@ -122,6 +125,7 @@ std::vector<std::string> ChildArgs(const fs::path& binary, const std::string& co
     a.insert(a.end(), {"--mu", mu.str()});
   }
   if (duration) a.insert(a.end(), {"--duration", *duration});
+  a.insert(a.end(), demand.begin(), demand.end());
   return a;
 }
 
@@ -179,6 +183,15 @@ int RunBatch(const std::vector<std::string>& argv, Io io) {
   const auto jobs = static_cast<std::size_t>(args.GetLong("jobs", 1, 4096).value_or(hardware));
   std::optional<std::string> duration;
   if (const auto d = args.GetDouble("duration", 1e-3, 1e7)) duration = *args.Get("duration");
+  // Passed to every run, which checks them against the scenario's insertion limit. The config
+  // hash stays the config file's, so batches at several demand levels (distinct seeds) can be
+  // merged by mergemu report into one demand curve.
+  std::vector<std::string> demand;
+  for (const char* flag : {"main-flow", "ramp-flow"}) {
+    if (const auto v = args.GetDouble(flag, 0.0, 1e6)) {
+      demand.insert(demand.end(), {std::string("--") + flag, *args.Get(flag)});
+    }
+  }
   batch::BootstrapParams bootstrap;
   if (const auto r = args.GetLong("resamples", 1, 10000000))
     bootstrap.resamples = static_cast<std::size_t>(*r);
@@ -247,7 +260,7 @@ int RunBatch(const std::vector<std::string>& argv, Io io) {
       fs::create_directories(run.dir);
       fs::remove(run.dir / "summary.json");
       const batch::PolicySpec& policy = (*policies)[run.policy];
-      running[Spawn(ChildArgs(binary, config_path, policy, run.seed, run.dir, duration,
+      running[Spawn(ChildArgs(binary, config_path, policy, run.seed, run.dir, duration, demand,
                               run.seed == plot_seed),
                     run.dir / "stderr.log")] = pending[next - 1];
     }

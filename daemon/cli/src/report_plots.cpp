@@ -457,6 +457,75 @@ Figure MuFigure(const BatchOutputs& b, const fs::path& dir) {
   return f;
 }
 
+// Figure (d): throughput through the merge and ramp delay against the main road's demand, a
+// point per run and the mean per demand level (several batches at different --main-flow, with
+// distinct seeds, merged by mergemu report).
+Figure DemandFigure(const BatchOutputs& b, const fs::path& dir) {
+  Figure f{"demand", "Throughput and ramp delay against main-road demand", "", false, ""};
+  const char* const columns[] = {"main_flow_vps", "throughput_vph", "ramp_delay_median_s",
+                                 "ramp_delay_p95_s", "ramp_served_fraction"};
+  std::ostringstream data;
+  data << "# policy index (1 = " << b.policies.front().label << "), seed";
+  for (const char* c : columns) data << ", " << c;
+  data << "\n";
+  bool any = false;
+  for (std::size_t p = 0; p < b.policies.size(); ++p) {
+    data << (p ? "\n\n" : "") << "# " << b.policies[p].label << "\n";
+    std::vector<std::pair<double, std::string>> rows;  // Sorted by demand for the mean lines.
+    for (const BatchRun& run : b.runs) {
+      if (!run.summary || run.policy != p) continue;
+      const json& values = (*run.summary)["metrics"];
+      const auto flow = values.find("main_flow_vps");
+      if (flow == values.end() || !flow->is_number()) continue;
+      any = true;
+      std::ostringstream row;
+      row << run.policy + 1 << " " << run.seed;
+      for (const char* c : columns) {
+        const auto it = values.find(c);
+        row << " " << (it != values.end() && it->is_number() ? Num(it->get<double>()) : "?");
+      }
+      rows.emplace_back(flow->get<double>(), row.str());
+    }
+    std::stable_sort(rows.begin(), rows.end(),
+                     [](const auto& a, const auto& b) { return a.first < b.first; });
+    for (const auto& [x, row] : rows) data << row << "\n";
+  }
+  if (!any) {
+    f.absent_reason = "no run records its demand (main_flow_vps)";
+    return f;
+  }
+  config::WriteFileAtomically((dir / "demand.dat").string(), data.str());
+  std::ostringstream gp;
+  gp << OpenLoop("demand", 2 * kPanelWidthPx, kPanelHeightPx) << "  set multiplot layout 1,2 title "
+     << Quote(f.title) << "\n  set grid\n  set key top left\n"
+     << "  set xlabel 'main-road demand (veh/s)'\n";
+  const std::pair<int, std::string> panels[] = {{4, "throughput through the merge (veh/h)"},
+                                                {5, "ramp delay, median (dots, line) and p95 (x)"}};
+  for (const auto& [col, label] : panels) {
+    gp << "  set ylabel " << Quote(label) << "\n  plot ";
+    for (std::size_t p = 0; p < b.policies.size(); ++p) {
+      const std::string colour = Quote(Colour(p));
+      gp << (p ? ", \\\n       " : "") << "'demand.dat' index " << p << " using 3:" << col
+         << " with points pt 7 ps 0.5 lc rgb " << colour
+         << " notitle, \\\n       'demand.dat' index " << p << " using 3:" << col
+         << " smooth unique with lines lw 2 lc rgb " << colour << " title "
+         << Quote(b.policies[p].label);
+      if (col == 5) {
+        gp << ", \\\n       'demand.dat' index " << p
+           << " using 3:6 with points pt 2 ps 0.6 lc rgb " << colour << " notitle";
+      }
+    }
+    gp << "\n";
+  }
+  gp << "  unset multiplot\n" << kCloseLoop;
+  config::WriteFileAtomically((dir / "demand.gp").string(), gp.str());
+  f.caption =
+      "A point per run; lines: the mean per demand level and policy. Delay: merge time minus "
+      "entry into the ramp's control zone minus the free-flow time (docs/daemon.md).";
+  f.drawn = true;
+  return f;
+}
+
 bool NonEmpty(const fs::path& file) {
   std::error_code error;
   return fs::is_regular_file(file, error) && fs::file_size(file, error) > 0;
@@ -497,6 +566,8 @@ PlotsResult WritePlots(const BatchOutputs& b, const batch::Comparison& compariso
   result.figures.push_back(MergeFigure(b, dir, &result.meta));
   result.figures.push_back(MetricsFigure(b, MainMetrics(comparison), dir));
   result.figures.push_back(MuFigure(b, dir));
+  // Only where the runs record their demand (every run since demand is configurable).
+  if (Figure demand = DemandFigure(b, dir); demand.drawn) result.figures.push_back(demand);
 
   const fs::path log = dir / "gnuplot.log";
   std::error_code error;

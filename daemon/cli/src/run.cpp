@@ -13,6 +13,7 @@
 #include "commands.hpp"
 #include "lines.hpp"
 #include "mergemu/config/atomic_file.hpp"
+#include "mergemu/config/demand.hpp"
 #include "mergemu/config/json_reader.hpp"
 #include "mergemu/config/model_json.hpp"
 #include "mergemu/config/net_json.hpp"
@@ -40,6 +41,9 @@ const std::vector<FlagSpec> kFlags = {
     {"out", "DIR", "output directory (trajectories.csv, merges.jsonl, summary.json)"},
     {"weights", "FILE", "the mu network's weights (learned policy)"},
     {"no-trajectories", "", "do not write trajectories.csv"},
+    {"main-flow", "VPS",
+     "main-road Poisson rate in veh/s (sparse 0.2, moderate 0.3, peak 0.4-0.5; docs/daemon.md)"},
+    {"ramp-flow", "VPS", "ramp Poisson rate in veh/s (the scenario's own when absent)"},
     {"quiet", "", "no progress bar and no closing summary"},
     {"listen", "HOST:PORT",
      "serve the status and control endpoint there (port 0: an ephemeral one; docs/service.md)"},
@@ -49,7 +53,7 @@ constexpr const char* kHelp =
     "usage: mergemu run [--config FILE] [--backend libtraci|libsumo]\n"
     "                   [--policy fixed|learned|optimal] [--mu M] [--seed S]\n"
     "                   [--duration SECONDS] [--out DIR] [--weights FILE]\n"
-    "                   [--listen HOST:PORT]\n\n"
+    "                   [--main-flow VPS] [--ramp-flow VPS] [--listen HOST:PORT]\n\n"
     "Co-simulates with SUMO headless: main-road vehicles driven by the bidirectional cruise\n"
     "controller, ramp vehicles merged on cubic plans, gains reassigned at every merge by the\n"
     "policy. Flags override the config. Writes DIR/trajectories.csv, DIR/merges.jsonl and\n"
@@ -145,6 +149,22 @@ std::string Fixed(double v, int digits) {
   return out.str();
 }
 
+// --main-flow / --ramp-flow: any number, so that the message of a bad one names the flag and
+// says what was expected (negative, not finite, above the insertion limit; config/demand.hpp).
+void ApplyFlowFlag(const Args& args, const std::string& flag, std::optional<double>& rate,
+                   std::string& source) {
+  const auto text = args.Get(flag);
+  if (!text) return;
+  char* end = nullptr;
+  const double v = std::strtod(text->c_str(), &end);
+  source = "--" + flag;
+  if (end == text->c_str() || *end != '\0') {
+    throw config::ConfigError(source, *text, "a rate in veh/s");
+  }
+  config::CheckFlowValue(v, source);
+  rate = v;
+}
+
 }  // namespace
 
 int RunRun(const std::vector<std::string>& argv, Io io) {
@@ -186,6 +206,8 @@ int RunRun(const std::vector<std::string>& argv, Io io) {
   if (const auto out = args.Get("out")) cfg.run.out_dir = *out;
   if (const auto w = args.Get("weights")) gain.weights_file = *w;
   if (args.Has("no-trajectories")) cfg.run.write_trajectories = false;
+  ApplyFlowFlag(args, "main-flow", cfg.demand.main_flow_vps, cfg.demand.main_flow_source);
+  ApplyFlowFlag(args, "ramp-flow", cfg.demand.ramp_flow_vps, cfg.demand.ramp_flow_source);
   const bool quiet = args.Has("quiet");
   if (const auto listen = args.Get("listen")) {
     std::string why;
@@ -197,6 +219,9 @@ int RunRun(const std::vector<std::string>& argv, Io io) {
   cfg.sumo.launch.seed = cfg.run.seed;
   cfg.coordinator.terminal_speed.seed = cfg.run.seed;
   cfg.sumo.launch.config_file = FindScenario(cfg.scenario, config_dir);
+  // The demand is checked against the scenario's insertion limit before anything starts.
+  const std::optional<config::RunDemand> demand =
+      config::PrepareDemand(cfg.sumo.launch.config_file, cfg.demand);
   runtime::RuntimeParams params{cfg.controller, cfg.coordinator, cfg.scenario.road, cfg.loop};
   std::string message;
   config::ThrowIfInvalid(params.IsValid(&message), "", message);
@@ -246,6 +271,13 @@ int RunRun(const std::vector<std::string>& argv, Io io) {
         "run.out_dir", "\"" + out_dir.string() + "\"",
         "a directory that can be created (" +
             (dir_error ? dir_error.message() : std::string("a file is in the way")) + ")");
+  }
+  if (demand) {
+    // SUMO's --route-files on the command line replaces the .sumocfg's.
+    const std::string routes = (out_dir / "routes.rou.xml").string();
+    config::WriteFileAtomically(routes, demand->route_text);
+    cfg.sumo.launch.extra_args.insert(cfg.sumo.launch.extra_args.end(),
+                                      {"--route-files", fs::absolute(routes).string()});
   }
   OutputWriter writer(out_dir, cfg.run.write_trajectories);
   // Signals and the endpoint, bound before SUMO starts so a taken port costs nothing.
@@ -322,6 +354,20 @@ int RunRun(const std::vector<std::string>& argv, Io io) {
       {"duration_s", cfg.run.duration_s},
       {"config", config_json}};
   summary["metrics"] = config::ToJson(m);
+  summary["demand"] =
+      demand ? config::ToJson(*demand, start_s, cfg.run.duration_s) : nlohmann::json(nullptr);
+  if (demand) {
+    // The demand beside the served figures, so that batches and reports see both.
+    nlohmann::json& mj = summary["metrics"];
+    const double ramp_due = config::RunDemand::Due(demand->ramp, start_s, cfg.run.duration_s);
+    mj["main_flow_vps"] = demand->main.rate_vps;
+    mj["ramp_flow_vps"] = demand->ramp.rate_vps;
+    mj["main_due"] = config::RunDemand::Due(demand->main, start_s, cfg.run.duration_s);
+    mj["ramp_due"] = ramp_due;
+    mj["ramp_served_fraction"] =
+        ramp_due > 0.0 ? nlohmann::json(static_cast<double>(m.served.ramp_merged) / ramp_due)
+                       : nlohmann::json(nullptr);
+  }
   // Every POST /policy that changed the policy, so the merges' gains can be told apart.
   nlohmann::json switches = nlohmann::json::array();
   for (const runtime::PolicySwitch& w : policy.switches()) {

@@ -23,6 +23,7 @@ void ApplyJson(const nlohmann::json& j, Config& config) {
   if (const auto* v = r.Find("loop")) FromJson(*v, "loop", config.loop);
   if (const auto* v = r.Find("run")) FromJson(*v, "run", config.run);
   if (const auto* v = r.Find("endpoint")) FromJson(*v, "endpoint", config.endpoint);
+  if (const auto* v = r.Find("demand")) FromJson(*v, "demand", config.demand);
   r.Finish();
 }
 
@@ -57,7 +58,8 @@ nlohmann::json ToJson(const Config& config) {
           {"sumo", ToJson(config.sumo)},
           {"loop", ToJson(config.loop)},
           {"run", ToJson(config.run)},
-          {"endpoint", ToJson(config.endpoint)}};
+          {"endpoint", ToJson(config.endpoint)},
+          {"demand", ToJson(config.demand)}};
 }
 
 }  // namespace mergemu::config

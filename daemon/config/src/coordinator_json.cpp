@@ -127,6 +127,21 @@ void FromJson(const json& j, const std::string& path, coordinator::GainPolicyPar
   ValidateSection(out, path);
 }
 
+void FromJson(const json& j, const std::string& path, coordinator::CooperationParams& out) {
+  ObjectReader r(j, path);
+  r.Read("enabled", out.enabled);
+  r.Read("max_push_mps2", out.max_push_mps2);
+  r.Read("width_m", out.width_m);
+  r.Read("time_margin_s", out.time_margin_s);
+  r.Read("ramp_in_s", out.ramp_in_s);
+  r.Read("check_margin_s", out.check_margin_s);
+  r.Read("candidate_step_s", out.candidate_step_s);
+  r.Read("max_candidates", out.max_candidates);
+  r.Read("time_step_s", out.time_step_s);
+  r.Finish();
+  ValidateSection(out, path);
+}
+
 void FromJson(const json& j, const std::string& path, coordinator::CoordinatorParams& out) {
   ObjectReader r(j, path);
   if (const json* v = r.Find("planner")) FromJson(*v, JoinPath(path, "planner"), out.planner);
@@ -137,6 +152,9 @@ void FromJson(const json& j, const std::string& path, coordinator::CoordinatorPa
   if (const json* v = r.Find("gain")) FromJson(*v, JoinPath(path, "gain"), out.gain);
   if (const json* v = r.Find("prediction")) {
     FromJson(*v, JoinPath(path, "prediction"), out.prediction);
+  }
+  if (const json* v = r.Find("cooperation")) {
+    FromJson(*v, JoinPath(path, "cooperation"), out.cooperation);
   }
   r.Finish();
   ValidateSection(out, path);
@@ -169,12 +187,22 @@ json ToJson(const coordinator::GainPolicyParams& g) {
           {"weights", g.weights_file}};
 }
 
+json ToJson(const coordinator::CooperationParams& c) {
+  return {{"enabled", c.enabled},
+          {"max_push_mps2", c.max_push_mps2},
+          {"width_m", c.width_m},
+          {"time_margin_s", c.time_margin_s},
+          {"ramp_in_s", c.ramp_in_s},
+          {"check_margin_s", c.check_margin_s},
+          {"candidate_step_s", c.candidate_step_s},
+          {"max_candidates", c.max_candidates},
+          {"time_step_s", c.time_step_s}};
+}
+
 json ToJson(const coordinator::CoordinatorParams& c) {
-  return {{"planner", ToJson(c.planner)},
-          {"zone", ToJson(c.zone)},
-          {"terminal_speed", ToJson(c.terminal_speed)},
-          {"gain", ToJson(c.gain)},
-          {"prediction", ToJson(c.prediction)}};
+  return {{"planner", ToJson(c.planner)}, {"cooperation", ToJson(c.cooperation)},
+          {"zone", ToJson(c.zone)},       {"terminal_speed", ToJson(c.terminal_speed)},
+          {"gain", ToJson(c.gain)},       {"prediction", ToJson(c.prediction)}};
 }
 
 PlanMergeInput ParsePlanMergeInput(const json& j, const model::ControllerParams& controller,

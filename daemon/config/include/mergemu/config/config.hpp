@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "mergemu/config/demand.hpp"
 #include "mergemu/config/endpoint_json.hpp"
 #include "mergemu/config/run_json.hpp"
 #include "mergemu/coordinator/params.hpp"
@@ -26,6 +27,7 @@ struct Config {
   SumoConfig sumo;
   runtime::LoopParams loop;
   RunOptions run;
+  DemandConfig demand;  // The scenario's flow rates (docs/daemon.md, "Demand").
   EndpointConfig endpoint;  // The status and control endpoint (docs/service.md).
 };
 

@@ -22,6 +22,8 @@ void FromJson(const nlohmann::json& j, const std::string& path, coordinator::Zon
 void FromJson(const nlohmann::json& j, const std::string& path,
               coordinator::TerminalSpeedPolicy& out);
 void FromJson(const nlohmann::json& j, const std::string& path, coordinator::GainPolicyParams& out);
+void FromJson(const nlohmann::json& j, const std::string& path,
+              coordinator::CooperationParams& out);
 // {"planner": {...}, "zone": {...}, "terminal_speed": {...}, "gain": {...},
 //  "prediction": {horizon keys}}, then the cross-section checks of CoordinatorParams::IsValid.
 void FromJson(const nlohmann::json& j, const std::string& path,
@@ -31,6 +33,7 @@ void FromJson(const nlohmann::json& j, const std::string& path,
 [[nodiscard]] nlohmann::json ToJson(const coordinator::ZoneParams& z);
 [[nodiscard]] nlohmann::json ToJson(const coordinator::TerminalSpeedPolicy& t);
 [[nodiscard]] nlohmann::json ToJson(const coordinator::GainPolicyParams& g);
+[[nodiscard]] nlohmann::json ToJson(const coordinator::CooperationParams& c);
 [[nodiscard]] nlohmann::json ToJson(const coordinator::CoordinatorParams& c);
 
 // One input line of `mergemu plan-merge`:
