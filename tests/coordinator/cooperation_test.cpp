@@ -219,7 +219,7 @@ TEST(PlanCooperativeMerge, OpensAGapInADensePlatoon) {
   const CooperationParams p;
   const model::ControllerParams c;
   // Headway 2.5 s (0.4 veh/s): no natural gap.
-  CooperativeRequest r = RampAt(0.0, Platoon(8, 2.5, -20.0));
+  CooperativeRequest r = RampAt(0.0, Platoon(16, 2.5, -20.0));  // 1.1 km: no gap behind.
   r.terminal_speeds_mps = Grid();
   MergeRequest natural = r.merge;
   const ArrivalPrediction arrivals = PredictArrivals(c, Horizon(60), r.road, r.mu, r.merge.time_s);
