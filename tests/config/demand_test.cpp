@@ -41,7 +41,7 @@ class DemandFiles : public ::testing::Test {
   }
   std::string Cfg() const { return (dir_ / "s.sumocfg").string(); }
 
-  static constexpr const char* kRoutes = R"(<routes>
+  static constexpr const char* kRoutes = R"xml(<routes>
   <vType id="main_car" length="5.00" minGap="45.00" tau="0.1" speedFactor="normc(1.0,0.04,0.9,1.1)"/>
   <vType id="ramp_car" length="5.00" minGap="15.00" tau="1.0" speedFactor="normc(0.9,0.04,0.8,1.0)"/>
   <route id="main" edges="main_up main_down"/>
@@ -51,7 +51,7 @@ class DemandFiles : public ::testing::Test {
   <flow id="ramp" type="ramp_car" route="ramp" begin="100" end="3600" period="exp(0.08)"
         departLane="0" departSpeed="desired"/>
 </routes>
-)";
+)xml";
   fs::path dir_;
 };
 
