@@ -2,6 +2,7 @@
 add_library(mergemu_runtime
   src/params.cpp
   src/road.cpp
+  src/describe_roads.cpp
   src/control_loop.cpp
   src/network_policy.cpp
   src/switchable_policy.cpp

@@ -16,6 +16,7 @@ endif()
 add_library(mergemu_sumo
   src/options.cpp
   src/road_path.cpp
+  src/scenario_files.cpp
   src/factory.cpp
   src/process.cpp
   src/libtraci_simulation.cpp
@@ -23,7 +24,8 @@ add_library(mergemu_sumo
 target_include_directories(mergemu_sumo PUBLIC include PRIVATE src)
 target_include_directories(mergemu_sumo SYSTEM PRIVATE ${MERGEMU_LIBSUMO_INCLUDE_DIR})
 target_link_libraries(mergemu_sumo
-  PRIVATE ${MERGEMU_TRACICPP_LIBRARY} ${MERGEMU_SUMOCPP_LIBRARY} mergemu_model mergemu_warnings)
+  PRIVATE ${MERGEMU_TRACICPP_LIBRARY} ${MERGEMU_SUMOCPP_LIBRARY} mergemu_model mergemu_warnings
+    Boost::headers)
 
 # A scripted stand-in for SUMO, for unit tests of the loop's logic only; not part of the daemon.
 add_library(mergemu_sumo_testing testing/src/fake_simulation.cpp)

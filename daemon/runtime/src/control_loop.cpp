@@ -10,6 +10,7 @@
 #include "mergemu/coordinator/terminal_speed.hpp"
 #include "mergemu/coordinator/zone.hpp"
 #include "mergemu/model/controller.hpp"
+#include "mergemu/runtime/describe_roads.hpp"
 
 namespace mergemu::runtime {
 
@@ -46,14 +47,10 @@ ControlLoop::ControlLoop(RuntimeParams params, sumo::Simulation& simulation,
     : params_(std::move(params)), sim_(simulation), policy_(policy), observer_(observer) {}
 
 sumo::Status ControlLoop::Initialise() {
-  std::vector<sumo::PathSegment> main, ramp;
-  sumo::Status s = sim_.DescribeRoute(params_.road.main_edges, &main);
-  if (!s.Ok()) return {s.code, "road.main_edges: " + s.message};
-  s = sim_.DescribeRoute(RoadMap::RampChain(params_.road), &ramp);
-  if (!s.Ok()) return {s.code, "road.ramp_edges: " + s.message};
-  std::string message;
-  road_map_ = RoadMap::Make(params_.road, std::move(main), std::move(ramp), &message);
-  if (!road_map_) return {sumo::StatusCode::kInvalidArgument, "road: " + message};
+  DescribedRoads roads;
+  const sumo::Status s = DescribeRoads(sim_, params_.road, &roads);
+  if (!s.Ok()) return s;
+  road_map_ = std::move(roads.map);
   time_s_ = sim_.Current().time_s;
   return {};
 }
@@ -415,10 +412,30 @@ void ControlLoop::PlanRampVehicles(double now_s) {
   }
 }
 
+void ControlLoop::CountBoundViolation(double accel_mps2) {
+  const coordinator::PlannerParams& p = params_.coordinator.planner;
+  auto excess = [&](double a) { return std::max(p.min_accel_mps2 - a, a - p.max_accel_mps2); };
+  if (!(excess(accel_mps2) > kAccelBoundTolerance)) return;
+  ++metrics_.accel_bound_violations;
+  double& worst = metrics_.accel_bound_worst_mps2;
+  if (std::isnan(worst) || excess(accel_mps2) > excess(worst)) worst = accel_mps2;
+}
+
 void ControlLoop::CommandVehicles(double now_s, double dt) {
   const model::ControllerParams& p = params_.controller;
   std::map<std::string, double> speed;
-  for (const sumo::VehicleState& v : sim_.Current().vehicles) speed[v.id] = v.speed_mps;
+  std::map<std::string, const sumo::VehicleState*> state;
+  for (const sumo::VehicleState& v : sim_.Current().vehicles) {
+    speed[v.id] = v.speed_mps;
+    state[v.id] = &v;
+  }
+  // The row of a vehicle, with SUMO's own view of where it is.
+  auto row = [&](const std::string& id, Road road, const Tracked& t, double mu) {
+    const sumo::VehicleState& s = *state.at(id);
+    return TrajectoryRow{
+        now_s, id,        road,         t.position_m,      s.speed_mps, t.commanded_accel_mps2,
+        mu,    s.road_id, s.lane_index, s.lane_position_m, s.x_m,       s.y_m};
+  };
 
   auto send = [&](const std::string& id, Tracked& t, double v, double a) {
     const CheckedCommand c =
@@ -431,6 +448,7 @@ void ControlLoop::CommandVehicles(double now_s, double dt) {
     } timer{start, metrics_.command_wall_s};
     metrics_.clamped_commands += c.clamped ? 1 : 0;
     metrics_.fallback_commands += c.fallback ? 1 : 0;
+    CountBoundViolation(std::isfinite(a) ? a : c.accel_mps2);
     if (!t.speed_mode_sent) {
       if (sim_.SetSpeedMode(id, sumo::kSpeedModeAllChecksOff) == sumo::CommandStatus::kVanished) {
         ++metrics_.vanished_commands;
@@ -462,7 +480,7 @@ void ControlLoop::CommandVehicles(double now_s, double dt) {
     const double a =
         model::CruiseAcceleration(p, std::min(v, p.max_speed_mps), t.mu, ahead, behind);
     send(id, t, v, a);
-    rows_.push_back({now_s, id, Road::kMain, t.position_m, v, t.commanded_accel_mps2, t.mu});
+    rows_.push_back(row(id, Road::kMain, t, t.mu));
   }
   const coordinator::PlannerParams& planner = params_.coordinator.planner;
   double ahead_m = std::numeric_limits<double>::infinity();  // The ramp vehicle ahead's position.
@@ -489,7 +507,7 @@ void ControlLoop::CommandVehicles(double now_s, double dt) {
       ++metrics_.held_vehicle_steps;
     }
     ahead_m = t.position_m;
-    rows_.push_back({now_s, id, Road::kRamp, t.position_m, v, t.commanded_accel_mps2, kNone});
+    rows_.push_back(row(id, Road::kRamp, t, kNone));
   }
   if (observer_) {
     const auto start = Clock::now();

@@ -116,6 +116,7 @@ class ControlLoop {
   void ReassignGains(const std::string& merged_id);
   void PlanRampVehicles(double now_s);
   void CommandVehicles(double now_s, double dt);
+  void CountBoundViolation(double accel_mps2);
   void FinishMerge(int index);
   void Forget(const std::string& id);
 
