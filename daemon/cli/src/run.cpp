@@ -26,13 +26,14 @@
 #include "progress.hpp"
 #include "run_service.hpp"
 #include "scenario_files.hpp"
+#include "sumo_flags.hpp"
 
 namespace mergemu::cli {
 namespace {
 
 namespace fs = std::filesystem;
 
-const std::vector<FlagSpec> kFlags = {
+const std::vector<FlagSpec> kRunFlags = {
     {"config", "FILE", "the daemon config (default: built-in defaults, the Bronx scenario)"},
     {"backend", "NAME", "libtraci (a sumo process over TraCI) or libsumo (in process)"},
     {"policy", "NAME", "gain policy at each merge: fixed, learned or optimal"},
@@ -47,11 +48,19 @@ const std::vector<FlagSpec> kFlags = {
      "serve the status and control endpoint there (port 0: an ephemeral one; docs/service.md)"},
 };
 
+// The run's own flags and those that reach SUMO (sumo_flags.hpp).
+const std::vector<FlagSpec> kFlags = [] {
+  std::vector<FlagSpec> all = kRunFlags;
+  all.insert(all.end(), SumoFlagSpecs().begin(), SumoFlagSpecs().end());
+  return all;
+}();
+
 constexpr const char* kHelp =
     "usage: mergemu run [--config FILE] [--backend libtraci|libsumo]\n"
     "                   [--policy fixed|learned|optimal] [--mu M] [--seed S]\n"
     "                   [--duration SECONDS] [--out DIR] [--weights FILE]\n"
-    "                   [--listen HOST:PORT]\n\n"
+    "                   [--listen HOST:PORT] [--gui] [--fcd-output FILE]\n"
+    "                   [--tripinfo-output FILE] [--emission-output FILE]\n\n"
     "Co-simulates with SUMO headless: main-road vehicles driven by the bidirectional cruise\n"
     "controller, ramp vehicles merged on cubic plans, gains reassigned at every merge by the\n"
     "policy. Flags override the config. Writes DIR/trajectories.csv, DIR/merges.jsonl and\n"
@@ -145,6 +154,7 @@ void ApplyRunFlags(const Args& args, config::Config& cfg) {
     if (!endpoint::ParseListen(*listen, &cfg.endpoint.params, &why)) throw UsageError("--" + why);
     cfg.endpoint.enabled = true;
   }
+  ApplySumoFlags(args, cfg);
 }
 
 // Fills what follows from the rest (the seed everywhere, the scenario's file) and checks the
@@ -220,8 +230,9 @@ fs::path CreateOutDir(const std::string& dir) {
   return out_dir;
 }
 
-runtime::SessionOptions SessionOptionsOf(const config::Config& cfg) {
+runtime::SessionOptions SessionOptionsOf(const config::Config& cfg, bool gui) {
   runtime::SessionOptions options;
+  options.colour_by_role = gui;
   options.backend = cfg.sumo.backend;
   if (cfg.sumo.attach) options.attach = cfg.sumo.attach_options;
   options.launch = cfg.sumo.launch;
@@ -358,7 +369,7 @@ int RunRun(const std::vector<std::string>& argv, Io io) {
     service->Shutdown();
   };
   const runtime::RunResult result =
-      runtime::RunSession(params, SessionOptionsOf(cfg), policy, &*service, hooks);
+      runtime::RunSession(params, SessionOptionsOf(cfg, args.Has("gui")), policy, &*service, hooks);
   if (!result.started) {
     io.err << "mergemu run: " << result.status.message << "\n";
     return ExitCodeOf(result.status);

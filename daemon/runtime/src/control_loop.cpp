@@ -421,6 +421,14 @@ void ControlLoop::CountBoundViolation(double accel_mps2) {
   if (std::isnan(worst) || excess(accel_mps2) > excess(worst)) worst = accel_mps2;
 }
 
+void ControlLoop::Paint(const std::string& id, Tracked& t, Role role) {
+  if (!colour_by_role_) return;
+  const model::OptimizerOptions range;  // The gains' range, for the shade.
+  const sumo::Color c = RoleColour(role, t.mu, range.mu_min, range.mu_max);
+  if (t.painted && t.painted->r == c.r && t.painted->g == c.g && t.painted->b == c.b) return;
+  if (sim_.SetColor(id, c) == sumo::CommandStatus::kOk) t.painted = c;
+}
+
 void ControlLoop::CommandVehicles(double now_s, double dt) {
   const model::ControllerParams& p = params_.controller;
   std::map<std::string, double> speed;
@@ -480,6 +488,7 @@ void ControlLoop::CommandVehicles(double now_s, double dt) {
     const double a =
         model::CruiseAcceleration(p, std::min(v, p.max_speed_mps), t.mu, ahead, behind);
     send(id, t, v, a);
+    Paint(id, t, t.metrics.merged ? Role::kMerged : Role::kMain);
     rows_.push_back(row(id, Road::kMain, t, t.mu));
   }
   const coordinator::PlannerParams& planner = params_.coordinator.planner;
@@ -492,6 +501,7 @@ void ControlLoop::CommandVehicles(double now_s, double dt) {
       // terminal speed is held.
       const double t_next = std::min(now_s + dt, t.plan->end_time_s());
       send(id, t, v, (t.plan->Speed(t_next) - v) / dt);
+      Paint(id, t, Role::kRampPlanned);
     } else if (t.position_m >= -planner.ramp_zone_length_m) {
       // Held: keep the speed until braking at -v^2 / (2 d) is needed to stop d before the stop
       // line (hold_margin before the merge point, or s_bar behind the vehicle ahead).
@@ -504,7 +514,10 @@ void ControlLoop::CommandVehicles(double now_s, double dt) {
       double a = d > 0.0 ? -v * v / (2.0 * d) : planner.min_accel_mps2;
       a = a < kStartBraking ? std::max(a, planner.min_accel_mps2) : 0.0;
       send(id, t, v, a);
+      Paint(id, t, Role::kRampHeld);
       ++metrics_.held_vehicle_steps;
+    } else {
+      Paint(id, t, Role::kRampSumo);
     }
     ahead_m = t.position_m;
     rows_.push_back(row(id, Road::kRamp, t, kNone));

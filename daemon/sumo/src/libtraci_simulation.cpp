@@ -129,6 +129,8 @@ class LibtraciSimulation final : public BackendBase<TraciApi> {
         temporary_output_ = output = name;
       }
     }
+    const std::string found = FindOnPath(options.sumo_binary);
+    binary_ = found.empty() ? options.sumo_binary : found;
     child_ = std::make_unique<ChildProcess>();
     if (!child_->Start(SumoArguments(options, port), output, &message)) {
       return {StatusCode::kLaunchFailed, message};
@@ -144,7 +146,7 @@ class LibtraciSimulation final : public BackendBase<TraciApi> {
                                     : child_->Describe();
         child_->WaitOrKill(0.0);
         return {StatusCode::kLaunchFailed,
-                "sumo -c " + options.config_file + " " + how + ": " + Tail(output, 3)};
+                binary_ + " -c " + options.config_file + " " + how + ": " + Tail(output, 3)};
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
@@ -269,9 +271,9 @@ class LibtraciSimulation final : public BackendBase<TraciApi> {
     if (child_) {
       const std::string how = child_->WaitOrKill(2.0);
       if (child_->ExitedCleanly()) {
-        return {StatusCode::kSimulationEnded, "sumo " + how + " (" + what + ")"};
+        return {StatusCode::kSimulationEnded, binary_ + " " + how + " (" + what + ")"};
       }
-      return {StatusCode::kConnectionLost, "sumo " + how + ": " + what};
+      return {StatusCode::kConnectionLost, binary_ + " " + how + ": " + what};
     }
     return {StatusCode::kConnectionLost, what};
   }
@@ -338,6 +340,7 @@ class LibtraciSimulation final : public BackendBase<TraciApi> {
   }
 
   std::string label_;
+  std::string binary_{"sumo"};  // The program launched, as found on PATH (for messages).
   std::unique_ptr<ChildProcess> child_;
   std::string temporary_output_;
 };

@@ -22,6 +22,7 @@
 
 #include "mergemu/coordinator/cubic.hpp"
 #include "mergemu/coordinator/gain_policy.hpp"
+#include "mergemu/runtime/colours.hpp"
 #include "mergemu/runtime/params.hpp"
 #include "mergemu/runtime/records.hpp"
 #include "mergemu/runtime/road.hpp"
@@ -71,6 +72,10 @@ class ControlLoop {
   // false. Finishes the pending merge records.
   [[nodiscard]] LoopOutcome Run(double end_time_s, const std::function<bool()>& between_steps = {});
 
+  // Colours every vehicle by its role, shaded by mu (runtime/colours.hpp), for sumo-gui: one
+  // SetColor per vehicle whenever its colour changes. Off by default.
+  void ColourByRole(bool on) { colour_by_role_ = on; }
+
   // Writes the merge records still waiting for their window (at the end of a run).
   void FlushMerges();
 
@@ -97,6 +102,7 @@ class ControlLoop {
     double speed_mode_time_s{0.0};
     double commanded_accel_mps2{kNone};  // Sent in the previous step.
     int pending_merge{-1};               // Index into pending_ while the merge window runs.
+    std::optional<sumo::Color> painted;  // The colour last sent (ColourByRole).
     VehicleMetrics metrics;
   };
 
@@ -117,6 +123,7 @@ class ControlLoop {
   void PlanRampVehicles(double now_s);
   void CommandVehicles(double now_s, double dt);
   void CountBoundViolation(double accel_mps2);
+  void Paint(const std::string& id, Tracked& t, Role role);
   void FinishMerge(int index);
   void Forget(const std::string& id);
 
@@ -137,6 +144,7 @@ class ControlLoop {
   double time_s_{0.0};
   RunMetrics metrics_;
   double merged_peak_sum_{0.0};
+  bool colour_by_role_{false};
 };
 
 }  // namespace mergemu::runtime
