@@ -15,3 +15,5 @@ foreach(target cli_tests cli_sumo_tests)
     MERGEMU_SCENARIO_DIR="${MERGEMU_SCENARIO_DIR}" MERGEMU_BINARY="$<TARGET_FILE:mergemu>")
   add_dependencies(${target} mergemu mergemu_scenarios)
 endforeach()
+# figure_merge_test.cpp tests the report's pure figure selection, a private part of mergemu_cli.
+target_include_directories(cli_tests PRIVATE ${PROJECT_SOURCE_DIR}/daemon/cli/src)

@@ -21,12 +21,12 @@
 
 #include "cli_support.hpp"
 #include "mergemu/cli/cli.hpp"
+#include "mergemu/config/batch_json.hpp"
 
 namespace mergemu::cli {
 namespace {
 
 using testing::Outcome;
-using testing::ReadCsv;
 using testing::RunWith;
 
 namespace fs = std::filesystem;
@@ -161,19 +161,18 @@ TEST_F(BatchTest, RunsPairsWritesOutputsAndResumesOnlyWhatIsMissing) {
   ASSERT_EQ(first.code, kExitOk) << first.out << first.err;
   EXPECT_NE(first.out.find("0 already complete, 4 to run"), std::string::npos) << first.out;
 
-  const auto rows = ReadCsv(dir_ / "runs.csv");
-  ASSERT_EQ(rows.size(), 5u);
-  ASSERT_GE(rows[0].size(), 5u);
-  EXPECT_EQ(rows[0][0], "seed");
-  EXPECT_EQ(rows[0][2], "status");
-  const auto merges_col = std::find(rows[0].begin(), rows[0].end(), "merges") - rows[0].begin();
-  ASSERT_LT(static_cast<std::size_t>(merges_col), rows[0].size());
-  for (std::size_t i = 1; i < rows.size(); ++i) {
-    EXPECT_EQ(rows[i].size(), rows[0].size());
-    EXPECT_EQ(rows[i][2], "ok");
+  // runs.csv through the reader next to its writer.
+  const auto rows = config::ReadRunsCsv((dir_ / "runs.csv").string());
+  ASSERT_EQ(rows.size(), 4u);
+  for (const config::RunsCsvRow& row : rows) {
+    EXPECT_EQ(row.status, "ok");
+    EXPECT_EQ(row.metrics.count("merges"), 1u);
+    EXPECT_EQ(row.metrics.count("collision_reports"), 1u);
   }
 
   const nlohmann::json c = Comparison();
+  EXPECT_EQ(c["format_version"], 2);
+  EXPECT_EQ(c["runs_csv_format_version"], 2);
   EXPECT_EQ(c["baseline"], "fixed:0.5");
   EXPECT_EQ(c["meta"]["seeds"], nlohmann::json({1, 2}));
   EXPECT_EQ(c["runs"]["failed"], 0);
@@ -186,8 +185,8 @@ TEST_F(BatchTest, RunsPairsWritesOutputsAndResumesOnlyWhatIsMissing) {
   EXPECT_GE(d["ci_high"].get<double>(), d["mean_difference"].get<double>());
   // The CSV and the comparison agree: the baseline's mean merges is the mean of its rows.
   double sum = 0.0;
-  for (std::size_t i = 1; i < rows.size(); ++i)
-    if (rows[i][1] == "fixed:0.5") sum += std::stod(rows[i][static_cast<std::size_t>(merges_col)]);
+  for (const config::RunsCsvRow& row : rows)
+    if (row.policy == "fixed:0.5") sum += row.metrics.at("merges");
   EXPECT_DOUBLE_EQ(merges["per_policy"]["fixed:0.5"]["mean"].get<double>(), sum / 2.0);
 
   // Only the plot seed's (the first seed's) runs wrote trajectories.
@@ -218,13 +217,14 @@ TEST_F(BatchTest, FailingRunIsRecordedAndTheBatchGoesOn) {
   EXPECT_EQ(o.code, kExitFailure);
   EXPECT_NE(o.err.find("fixed:99 seed 1 failed (exit 2)"), std::string::npos) << o.err;
   EXPECT_NE(o.err.find("1 of 2 runs failed"), std::string::npos) << o.err;
-  const auto rows = ReadCsv(dir_ / "runs.csv");
-  ASSERT_EQ(rows.size(), 3u);
-  EXPECT_EQ(rows[1][1], "fixed:0.5");
-  EXPECT_EQ(rows[1][2], "ok");
-  EXPECT_EQ(rows[2][1], "fixed:99");
-  EXPECT_EQ(rows[2][2], "failed");
-  EXPECT_EQ(rows[2][3], "2");
+  const auto rows = config::ReadRunsCsv((dir_ / "runs.csv").string());
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[0].policy, "fixed:0.5");
+  EXPECT_EQ(rows[0].status, "ok");
+  EXPECT_EQ(rows[1].policy, "fixed:99");
+  EXPECT_EQ(rows[1].status, "failed");
+  EXPECT_EQ(rows[1].exit_code, 2);
+  EXPECT_TRUE(rows[1].metrics.empty());
   const nlohmann::json c = Comparison();
   ASSERT_EQ(c["failures"].size(), 1u);
   EXPECT_EQ(c["failures"][0]["exit_code"], 2);
@@ -242,12 +242,12 @@ TEST_F(BatchTest, ShardRunsItsSliceOnly) {
   const Outcome o = RunWith(args);
   EXPECT_EQ(o.code, kExitFailure);
   EXPECT_NE(o.out.find("2 runs in shard 2/2"), std::string::npos) << o.out;
-  const auto rows = ReadCsv(dir_ / "runs.csv");
-  ASSERT_EQ(rows.size(), 3u);
-  EXPECT_EQ(rows[1][0], "1");
-  EXPECT_EQ(rows[1][1], "fixed:99");
-  EXPECT_EQ(rows[2][0], "2");
-  EXPECT_EQ(rows[2][1], "fixed:99");
+  const auto rows = config::ReadRunsCsv((dir_ / "runs.csv").string());
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[0].seed, 1u);
+  EXPECT_EQ(rows[0].policy, "fixed:99");
+  EXPECT_EQ(rows[1].seed, 2u);
+  EXPECT_EQ(rows[1].policy, "fixed:99");
   EXPECT_FALSE(fs::exists(dir_ / "runs" / "fixed-0.5-1"));
   EXPECT_EQ(Comparison()["meta"]["shard"], "2/2");
 }

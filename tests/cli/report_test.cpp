@@ -16,6 +16,7 @@
 
 #include "cli_support.hpp"
 #include "mergemu/cli/cli.hpp"
+#include "mergemu/config/batch_json.hpp"
 
 namespace mergemu::cli {
 namespace {
@@ -98,6 +99,13 @@ TEST_F(ReportTest, RejectsNoDirectoriesNoOutAndADirectoryThatIsNoBatch) {
   const Outcome not_batch = RunWith({"report", dir_.string(), "--out", (dir_ / "o").string()});
   EXPECT_EQ(not_batch.code, kExitBadInput);
   EXPECT_NE(not_batch.err.find("comparison.json: cannot read"), std::string::npos) << not_batch.err;
+  // A batch directory of an earlier build (no format_version): refused, naming the key.
+  fs::create_directories(dir_ / "old" / "runs");
+  std::ofstream(dir_ / "old" / "comparison.json")
+      << R"({"meta": {"policies": ["fixed:0.5"], "seeds": [1]}})";
+  const Outcome old = RunWith({"report", (dir_ / "old").string(), "--out", (dir_ / "o").string()});
+  EXPECT_EQ(old.code, kExitBadInput);
+  EXPECT_NE(old.err.find("format_version"), std::string::npos) << old.err;
 }
 
 TEST_F(ReportTest, ShardsMergedEqualTheUnshardedBatchAndDisagreeingOnesAreRefused) {
@@ -157,6 +165,9 @@ TEST_F(ReportTest, ShardsMergedEqualTheUnshardedBatchAndDisagreeingOnesAreRefuse
   EXPECT_EQ(Count(html, "src=\"data:image/png;base64,"), 3u);
   const std::string md = ReadText(merged / "report.md");
   EXPECT_NE(md.find("learned lowers the merging vehicles' mean peak |a|"), std::string::npos) << md;
+  // Two seeds: the report says the intervals rest on too few.
+  EXPECT_NE(md.find("**Caution:** The intervals rest on 2 paired seeds"), std::string::npos) << md;
+  EXPECT_EQ(cb["warnings"].size(), 1u);
 
   // One shard alone: the other shard's runs are missing and the report is partial.
   const Outcome half =
@@ -257,17 +268,17 @@ TEST_F(ReportTest, FailingRunsAreReportedTheBatchGoesOnAndTheReportHasItsPlots) 
   EXPECT_EQ(o.code, kExitFailure) << o.out << o.err;
   EXPECT_NE(o.err.find("2 of 4 runs failed"), std::string::npos) << o.err;
 
-  const auto rows = ReadCsv(out / "runs.csv");
-  ASSERT_EQ(rows.size(), 5u);
+  const auto rows = config::ReadRunsCsv((out / "runs.csv").string());
+  ASSERT_EQ(rows.size(), 4u);
   // Seed-major: (1, 0.5), (1, 1.0), (2, 0.5), (2, 1.0).
-  EXPECT_EQ(rows[1][2], "ok");
-  EXPECT_EQ(rows[2][2], "ok");
-  EXPECT_EQ(rows[3][1], "fixed:0.5");
-  EXPECT_EQ(rows[3][2], "failed");
-  EXPECT_EQ(rows[3][3], "3");
-  EXPECT_EQ(rows[4][1], "fixed:1.0");
-  EXPECT_EQ(rows[4][2], "failed");
-  EXPECT_EQ(rows[4][3], "2");
+  EXPECT_EQ(rows[0].status, "ok");
+  EXPECT_EQ(rows[1].status, "ok");
+  EXPECT_EQ(rows[2].policy, "fixed:0.5");
+  EXPECT_EQ(rows[2].status, "failed");
+  EXPECT_EQ(rows[2].exit_code, 3);
+  EXPECT_EQ(rows[3].policy, "fixed:1.0");
+  EXPECT_EQ(rows[3].status, "failed");
+  EXPECT_EQ(rows[3].exit_code, 2);
   const json killed = ReadJson(out / "runs" / "fixed-0.5-2" / "summary.json");
   EXPECT_FALSE(killed["complete"].get<bool>());
 

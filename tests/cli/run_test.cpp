@@ -10,6 +10,7 @@
 
 #include "cli_support.hpp"
 #include "mergemu/cli/cli.hpp"
+#include "mergemu/config/run_json.hpp"
 
 namespace mergemu::cli {
 namespace {
@@ -90,7 +91,7 @@ TEST_F(RunTest, LearnedPolicyRecordsItsWeights) {
   const nlohmann::json s = Summary("learned");
   EXPECT_EQ(s["meta"]["policy"], "learned");
   EXPECT_EQ(s["meta"]["weights_hash"].get<std::string>().rfind("fnv1a64:", 0), 0u);
-  EXPECT_EQ(s["metrics"]["collisions"].get<int>(), 0);
+  EXPECT_EQ(s["metrics"]["collision_reports"].get<int>(), 0);
   for (const auto& r : Merges("learned")) {
     EXPECT_EQ(r["gain_status"], "assigned");
     for (const auto& mu : r["assigned_mu"]) {
@@ -106,19 +107,28 @@ TEST_F(RunTest, BronxRunMergesSafelyAndRealisesTheCommands) {
   ASSERT_EQ(o.code, kExitOk) << o.err;
   const nlohmann::json s = Summary("bronx");
   EXPECT_TRUE(s["complete"].get<bool>());
+  EXPECT_EQ(s["format_version"], 2);
+  EXPECT_EQ(s["trajectories_format_version"], 2);
   EXPECT_EQ(s["meta"]["seed"], 7);
   EXPECT_EQ(s["meta"]["backend"], "libtraci");
   EXPECT_NE(s["meta"]["sumo_version"].get<std::string>().find("1."), std::string::npos);
   const nlohmann::json& m = s["metrics"];
   EXPECT_GT(m["merges"].get<int>(), 3);
-  EXPECT_EQ(m["collisions"].get<int>(), 0);
+  EXPECT_EQ(m["collision_reports"].get<int>(), 0);
   EXPECT_EQ(m["teleports"].get<int>(), 0);
   EXPECT_EQ(m["unplanned_merges"].get<int>(), 0);
-  EXPECT_LE(m["max_command_error"].get<double>(), kRealisedTolerance);
+  EXPECT_LE(m["max_command_error_mps2"].get<double>(), kRealisedTolerance);
   EXPECT_GT(m["min_spacing_m"].get<double>(), 5.0);
   EXPECT_GE(m["min_merge_time_gap_s"].get<double>(), kMinTimeGap - kMergeGapTolerance);
   const auto merges = Merges("bronx");
   EXPECT_EQ(merges.size(), m["merges"].get<std::size_t>());
+  // The typed reader the plots use takes every record back.
+  const auto records = config::ReadMergeRecords((dir_ / "bronx" / "merges.jsonl").string());
+  ASSERT_EQ(records.size(), merges.size());
+  for (std::size_t i = 0; i < records.size(); ++i) {
+    EXPECT_EQ(records[i].vehicle, merges[i]["vehicle"]);
+    EXPECT_EQ(records[i].actual_merge_time_s, merges[i]["actual_merge_time_s"].get<double>());
+  }
   for (const auto& r : merges) {
     EXPECT_TRUE(r["planned"].get<bool>());
     for (const char* key : {"gap_to_leader_s", "gap_to_follower_s"}) {
@@ -132,20 +142,15 @@ TEST_F(RunTest, BronxRunMergesSafelyAndRealisesTheCommands) {
   std::ifstream csv(dir_ / "bronx" / "trajectories.csv");
   std::string header;
   std::getline(csv, header);
-  EXPECT_EQ(header, "t,vehicle,road,position,speed,accel_cmd,mu");
+  EXPECT_EQ(header, "time_s,vehicle,road,position_m,speed_mps,accel_cmd_mps2,mu");
   bool saw_ramp = false, saw_main_after = false;
-  for (std::string line; std::getline(csv, line);) {
-    std::stringstream row(line);
-    std::string t, id, road, position;
-    std::getline(row, t, ',');
-    std::getline(row, id, ',');
-    std::getline(row, road, ',');
-    std::getline(row, position, ',');
-    if (road == "ramp") {
+  for (const runtime::TrajectoryRow& row :
+       config::ReadTrajectoryCsv((dir_ / "bronx" / "trajectories.csv").string())) {
+    if (row.road == runtime::Road::kRamp) {
       saw_ramp = true;
-      ASSERT_LT(std::stod(position), 0.0) << line;
+      ASSERT_LT(row.position_m, 0.0) << row.vehicle << " at " << row.time_s;
     }
-    if (road == "main" && std::stod(position) > 0.0) saw_main_after = true;
+    if (row.road == runtime::Road::kMain && row.position_m > 0.0) saw_main_after = true;
   }
   EXPECT_TRUE(saw_ramp && saw_main_after);
 }
@@ -160,7 +165,7 @@ TEST_F(RunTest, SwappingTheScenarioIsAConfigChange) {
   EXPECT_NE(s["meta"]["sumocfg"].get<std::string>().find("generic_onramp.sumocfg"),
             std::string::npos);
   EXPECT_GT(s["metrics"]["merges"].get<int>(), 3);
-  EXPECT_EQ(s["metrics"]["collisions"].get<int>(), 0);
+  EXPECT_EQ(s["metrics"]["collision_reports"].get<int>(), 0);
   EXPECT_FALSE(fs::exists(dir_ / "generic" / "trajectories.csv"));
 }
 
@@ -175,7 +180,7 @@ TEST_F(RunTest, LibsumoAndLibtraciGiveTheSameRun) {
   auto b = Merges("libsumo");
   ASSERT_FALSE(a.empty());
   for (auto* list : {&a, &b}) {
-    for (auto& r : *list) r.erase("policy_latency_us");
+    for (auto& r : *list) r.erase("policy_latency_s");
   }
   EXPECT_EQ(a, b);
   std::ifstream ta(dir_ / "libtraci" / "trajectories.csv"),

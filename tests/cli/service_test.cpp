@@ -455,7 +455,7 @@ TEST_F(ServiceTest, OneSignalStopsInOrderAndKeepsEveryOutput) {
   std::ifstream csv(Out() / "trajectories.csv");
   std::string header, row;
   ASSERT_TRUE(std::getline(csv, header));
-  EXPECT_EQ(header, "t,vehicle,road,position,speed,accel_cmd,mu");
+  EXPECT_EQ(header, "time_s,vehicle,road,position_m,speed_mps,accel_cmd_mps2,mu");
   EXPECT_TRUE(std::getline(csv, row));
 }
 

@@ -134,7 +134,7 @@ trips = sum(1 for _ in ET.parse(os.path.join(out, "sumo-tripinfo.xml")).getroot(
 seen, arrived, vanished = m["vehicles_seen"], m["vehicles_arrived"], m["vanished"]
 left_in = seen - arrived - vanished
 print(f"  simulated {s['reached_time_s']:.0f} s, complete {s['complete']}; merges {m['merges']}, "
-      f"collisions {m['collisions']}, teleports {m['teleports']}")
+      f"collisions {m['collision_reports']}, teleports {m['teleports']}")
 print(f"  daemon: seen {seen} = arrived {arrived} + vanished {vanished} + in the network at the end {left_in}")
 print(f"  SUMO:   inserted {stats['inserted']}, trips ended {trips}, running at the end {stats['running']}, "
       f"waiting to enter {stats['waiting']}")

@@ -12,6 +12,7 @@
 #include "commands.hpp"
 #include "mergemu/batch/plan.hpp"
 #include "mergemu/batch/report.hpp"
+#include "mergemu/config/batch_json.hpp"
 #include "mergemu/git_revision.hpp"
 #include "report_outputs.hpp"
 
@@ -52,6 +53,11 @@ json ReadComparison(const fs::path& dir) {
     if (!j.is_object() || !j.contains("meta") || !j["meta"].is_object() ||
         !j["meta"].contains("policies") || !j["meta"].contains("seeds"))
       throw UsageError(file.string() + ": expected an object with meta.policies and meta.seeds");
+    if (j.value("format_version", 0) != config::kComparisonFormatVersion)
+      throw UsageError(file.string() + ": format_version = " +
+                       (j.contains("format_version") ? j["format_version"].dump() : "absent") +
+                       ": expected " + std::to_string(config::kComparisonFormatVersion) +
+                       " (a batch of an earlier mergemu, with other metric names; rerun it)");
     return j;
   } catch (const json::exception& e) {
     throw UsageError(file.string() + ": not JSON: " + e.what());

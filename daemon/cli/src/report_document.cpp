@@ -1,5 +1,6 @@
 #include "report_document.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -159,60 +160,61 @@ std::string ReadBytes(const fs::path& file) {
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
-}  // namespace
+// Fewer paired seeds than this and a percentile bootstrap's interval is too narrow to trust.
+constexpr std::size_t kMinBootstrapPairs = 10;
 
-void WriteReport(const BatchOutputs& b, const batch::Comparison& comparison,
-                 const PlotsResult& plots, const OutputsWritten& written, const fs::path& out_dir) {
-  const std::vector<MainMetric> main = MainMetrics(comparison);
-  const std::string baseline = b.policies.front().label;
-
-  // Headline sentences: every main metric of every policy against the baseline.
+// Headline sentences: every main metric of every policy against the baseline, in words.
+std::vector<std::string> Sentences(const std::vector<MainMetric>& main,
+                                   const batch::Comparison& comparison, double confidence) {
   std::vector<std::string> sentences;
   for (const MainMetric& m : main) {
     for (const batch::MetricComparison& c : comparison.metrics) {
       if (c.metric != m.name) continue;
       for (const batch::PolicyDifference& d : c.vs_baseline)
-        sentences.push_back(
-            m.name + ": " +
-            batch::ChangeSentence(d.policy, m.subject, d.difference, b.bootstrap.confidence));
+        sentences.push_back(m.title + ": " +
+                            batch::ChangeSentence(d.policy, m.subject, d.difference, confidence));
     }
   }
+  return sentences;
+}
 
-  const std::string level = Fmt(100.0 * b.bootstrap.confidence, "%.0f") + " % CI";
-  const Row header = {"metric",
-                      "policy",
-                      "n",
-                      "mean",
-                      "median",
-                      "sd",
-                      "IQR",
-                      "difference vs " + baseline + " [" + level + "]",
-                      "change % [" + level + "]"};
-  Table main_table{header, {}};
+// The caveat when a main metric's intervals rest on fewer than kMinBootstrapPairs paired seeds;
+// empty otherwise.
+std::string BootstrapWarning(const std::vector<MainMetric>& main,
+                             const batch::Comparison& comparison) {
+  std::size_t fewest = 0;
+  bool any = false;
   for (const MainMetric& m : main)
     for (const batch::MetricComparison& c : comparison.metrics)
-      if (c.metric == m.name) AddMetricRows(c, m.name + " (" + m.unit + ")", &main_table);
-  Table other_table{header, {}};
-  for (const batch::MetricComparison& c : comparison.metrics) {
-    bool is_main = batch::IsWallClockMetric(c.metric);
-    for (const MainMetric& m : main) is_main = is_main || m.name == c.metric;
-    if (!is_main) AddMetricRows(c, c.metric, &other_table);
-  }
+      if (c.metric == m.name)
+        for (const batch::PolicyDifference& d : c.vs_baseline) {
+          fewest = any ? std::min(fewest, d.difference.pairs) : d.difference.pairs;
+          any = true;
+        }
+  if (!any || fewest >= kMinBootstrapPairs) return "";
+  return "The intervals rest on " + std::to_string(fewest) + " paired seed" +
+         (fewest == 1 ? "" : "s") + ", fewer than " + std::to_string(kMinBootstrapPairs) +
+         ": a percentile bootstrap over so few seeds gives intervals that are too narrow and "
+         "move with every seed added; read them as indications, not as evidence (run more "
+         "seeds, e.g. --seeds 1-30).";
+}
 
-  Table failures{{"seed", "policy", "status", "exit code", "reason (stderr tail)"}, {}};
-  for (const BatchRun& r : b.runs) {
-    if (r.summary) continue;
-    std::string reason = r.reason;
-    for (char& c : reason)
-      if (c == '\n') c = ' ';
-    failures.rows.push_back({std::to_string(r.seed), b.policies[r.policy].label, r.status,
-                             std::to_string(r.exit_code), reason});
-  }
+struct Tables {
+  Table main, other, failures, meta;
+};
 
+Table MetricsTable(const std::string& baseline, double confidence) {
+  const std::string level = Fmt(100.0 * confidence, "%.0f") + " % CI";
+  return Table{{"metric", "policy", "n", "mean", "median", "sd", "IQR",
+                "difference vs " + baseline + " [" + level + "]", "change % [" + level + "]"},
+               {}};
+}
+
+Table MetaTable(const BatchOutputs& b) {
   const json& meta = b.meta;
   const auto get = [&](const char* key) { return meta.contains(key) ? meta[key] : json(); };
-  Table meta_table{{"", ""}, {}};
-  meta_table.rows = {
+  Table t{{"", ""}, {}};
+  t.rows = {
       {"mergemu git revision", MetaText(get("mergemu_git_revision"))},
       {"SUMO version", MetaText(get("sumo_version"))},
       {"config", MetaText(get("config"))},
@@ -231,31 +233,60 @@ void WriteReport(const BatchOutputs& b, const batch::Comparison& comparison,
       {"runs' own wall time, summed (s)", MetaText(get("runs_wall_s"))},
       {"plot seed", std::to_string(b.plot_seed)},
   };
+  return t;
+}
 
-  std::string status_line =
-      std::to_string(written.complete) + " of " + std::to_string(b.runs.size()) + " runs complete";
-  if (written.not_complete > 0)
-    status_line += "; " + std::to_string(written.not_complete) +
-                   " not (listed under Failures; the statistics cover the complete ones)";
+Tables MakeTables(const BatchOutputs& b, const batch::Comparison& comparison,
+                  const std::vector<MainMetric>& main) {
+  Tables t;
+  t.main = MetricsTable(b.policies.front().label, b.bootstrap.confidence);
+  t.other = t.main;
+  for (const MainMetric& m : main)
+    for (const batch::MetricComparison& c : comparison.metrics)
+      if (c.metric == m.name) AddMetricRows(c, m.name + " (" + m.unit + ")", &t.main);
+  for (const batch::MetricComparison& c : comparison.metrics) {
+    bool is_main = batch::IsWallClockMetric(c.metric);
+    for (const MainMetric& m : main) is_main = is_main || m.name == c.metric;
+    if (!is_main) AddMetricRows(c, c.metric, &t.other);
+  }
+  t.failures = Table{{"seed", "policy", "status", "exit code", "reason (stderr tail)"}, {}};
+  for (const BatchRun& r : b.runs) {
+    if (r.summary) continue;
+    std::string reason = r.reason;
+    for (char& c : reason)
+      if (c == '\n') c = ' ';
+    t.failures.rows.push_back({std::to_string(r.seed), b.policies[r.policy].label, r.status,
+                               std::to_string(r.exit_code), reason});
+  }
+  t.meta = MetaTable(b);
+  return t;
+}
+
+// What both renderings say, in the same order.
+struct Document {
+  std::string partial;
+  std::string status_line;
+  std::string bootstrap_warning;
+  std::vector<std::string> sentences;
+  std::string baseline;
+  Tables tables;
+  const PlotsResult* plots{nullptr};
   std::string choice;
-  if (plots.meta.contains("merge_choice"))
-    choice = "Merge shown: " + plots.meta["merge_vehicle"].get<std::string>() + ", chosen as the " +
-             plots.meta["merge_choice"].get<std::string>() +
-             " (same seed, same demand, so the same vehicle merges under every policy; its "
-             "leader and follower are each policy's own).";
+};
 
-  // Markdown.
+std::string MarkdownText(const Document& d) {
   std::ostringstream md;
   md << "# mergemu batch report\n\n";
-  if (!b.partial_reason.empty()) md << "**Partial:** " << b.partial_reason << "\n\n";
-  md << status_line << ".\n\n";
-  for (const std::string& s : sentences) md << "- " << s << "\n";
+  if (!d.partial.empty()) md << "**Partial:** " << d.partial << "\n\n";
+  md << d.status_line << ".\n\n";
+  if (!d.bootstrap_warning.empty()) md << "**Caution:** " << d.bootstrap_warning << "\n\n";
+  for (const std::string& s : d.sentences) md << "- " << s << "\n";
   md << "\n## Main metrics\n\n"
-     << (main_table.rows.empty() ? "None.\n" : Markdown(main_table))
-     << "\nDifferences are paired by seed (policy minus " << baseline
+     << (d.tables.main.rows.empty() ? "None.\n" : Markdown(d.tables.main))
+     << "\nDifferences are paired by seed (policy minus " << d.baseline
      << "), with seeded percentile-bootstrap intervals.\n\n## Plots\n\n";
-  if (!plots.note.empty()) md << "*" << plots.note << "*\n\n";
-  for (const Figure& f : plots.figures) {
+  if (!d.plots->note.empty()) md << "*" << d.plots->note << "*\n\n";
+  for (const Figure& f : d.plots->figures) {
     md << "### " << f.title << "\n\n";
     if (f.drawn) {
       md << "![" << f.title << "](plots/" << f.name << ".png)\n\n"
@@ -264,33 +295,39 @@ void WriteReport(const BatchOutputs& b, const batch::Comparison& comparison,
       md << "*Absent: " << f.absent_reason << ".*\n\n";
     }
   }
-  if (!choice.empty()) md << choice << "\n\n";
+  if (!d.choice.empty()) md << d.choice << "\n\n";
   md << "## Other metrics\n\n"
-     << (other_table.rows.empty() ? "None.\n" : Markdown(other_table))
+     << (d.tables.other.rows.empty() ? "None.\n" : Markdown(d.tables.other))
      << "\nWall-clock metrics (wall_s, *_us_per_step, steps_per_second) are in comparison.json "
         "and runs.csv only.\n\n## Failures\n\n"
-     << (failures.rows.empty() ? "None.\n" : Markdown(failures)) << "\n## Metadata\n\n"
-     << Markdown(meta_table);
-  config::WriteFileAtomically((out_dir / "report.md").string(), md.str());
+     << (d.tables.failures.rows.empty() ? "None.\n" : Markdown(d.tables.failures))
+     << "\n## Metadata\n\n"
+     << Markdown(d.tables.meta);
+  return md.str();
+}
 
-  // HTML, self-contained.
+// Self-contained: the PNGs inlined.
+std::string HtmlText(const Document& d, const fs::path& out_dir) {
   std::ostringstream html;
   html << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
        << "<title>mergemu batch report</title>\n<style>\n"
        << "body{font-family:sans-serif;max-width:1400px;margin:2em auto;padding:0 1em}\n"
        << "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:2px "
           "6px;text-align:right}td:first-child,td:nth-child(2){text-align:left}\n"
-       << "img{max-width:100%}.partial{color:#a00;font-weight:bold}\n</style>\n</head>\n<body>\n"
-       << "<h1>mergemu batch report</h1>\n";
-  if (!b.partial_reason.empty())
-    html << "<p class=\"partial\">Partial: " << Escape(b.partial_reason) << "</p>\n";
-  html << "<p>" << Escape(status_line) << ".</p>\n<ul>\n";
-  for (const std::string& s : sentences) html << "<li>" << Escape(s) << "</li>\n";
+       << "img{max-width:100%}.partial,.caution{color:#a00;font-weight:bold}\n</style>\n"
+       << "</head>\n<body>\n<h1>mergemu batch report</h1>\n";
+  if (!d.partial.empty()) html << "<p class=\"partial\">Partial: " << Escape(d.partial) << "</p>\n";
+  html << "<p>" << Escape(d.status_line) << ".</p>\n";
+  if (!d.bootstrap_warning.empty())
+    html << "<p class=\"caution\">Caution: " << Escape(d.bootstrap_warning) << "</p>\n";
+  html << "<ul>\n";
+  for (const std::string& s : d.sentences) html << "<li>" << Escape(s) << "</li>\n";
   html << "</ul>\n<h2>Main metrics</h2>\n"
-       << Html(main_table) << "<p>Differences are paired by seed (policy minus " << Escape(baseline)
-       << "), with seeded percentile-bootstrap intervals.</p>\n<h2>Plots</h2>\n";
-  if (!plots.note.empty()) html << "<p><em>" << Escape(plots.note) << "</em></p>\n";
-  for (const Figure& f : plots.figures) {
+       << Html(d.tables.main) << "<p>Differences are paired by seed (policy minus "
+       << Escape(d.baseline) << "), with seeded percentile-bootstrap intervals.</p>\n"
+       << "<h2>Plots</h2>\n";
+  if (!d.plots->note.empty()) html << "<p><em>" << Escape(d.plots->note) << "</em></p>\n";
+  for (const Figure& f : d.plots->figures) {
     html << "<h3>" << Escape(f.title) << "</h3>\n";
     if (f.drawn) {
       html << "<figure><img alt=\"" << Escape(f.title) << "\" src=\"data:image/png;base64,"
@@ -300,12 +337,44 @@ void WriteReport(const BatchOutputs& b, const batch::Comparison& comparison,
       html << "<p><em>Absent: " << Escape(f.absent_reason) << ".</em></p>\n";
     }
   }
-  if (!choice.empty()) html << "<p>" << Escape(choice) << "</p>\n";
+  if (!d.choice.empty()) html << "<p>" << Escape(d.choice) << "</p>\n";
   html << "<h2>Other metrics</h2>\n"
-       << Html(other_table) << "<h2>Failures</h2>\n"
-       << (failures.rows.empty() ? "<p>None.</p>\n" : Html(failures)) << "<h2>Metadata</h2>\n"
-       << Html(meta_table) << "</body>\n</html>\n";
-  config::WriteFileAtomically((out_dir / "report.html").string(), html.str());
+       << Html(d.tables.other) << "<h2>Failures</h2>\n"
+       << (d.tables.failures.rows.empty() ? "<p>None.</p>\n" : Html(d.tables.failures))
+       << "<h2>Metadata</h2>\n"
+       << Html(d.tables.meta) << "</body>\n</html>\n";
+  return html.str();
+}
+
+}  // namespace
+
+std::vector<std::string> ReportWarnings(const batch::Comparison& comparison) {
+  const std::string w = BootstrapWarning(MainMetrics(comparison), comparison);
+  return w.empty() ? std::vector<std::string>{} : std::vector<std::string>{w};
+}
+
+void WriteReport(const BatchOutputs& b, const batch::Comparison& comparison,
+                 const PlotsResult& plots, const OutputsWritten& written, const fs::path& out_dir) {
+  const std::vector<MainMetric> main = MainMetrics(comparison);
+  Document d;
+  d.partial = b.partial_reason;
+  d.baseline = b.policies.front().label;
+  d.sentences = Sentences(main, comparison, b.bootstrap.confidence);
+  d.bootstrap_warning = BootstrapWarning(main, comparison);
+  d.tables = MakeTables(b, comparison, main);
+  d.plots = &plots;
+  d.status_line =
+      std::to_string(written.complete) + " of " + std::to_string(b.runs.size()) + " runs complete";
+  if (written.not_complete > 0)
+    d.status_line += "; " + std::to_string(written.not_complete) +
+                     " not (listed under Failures; the statistics cover the complete ones)";
+  if (plots.meta.contains("merge_choice"))
+    d.choice = "Merge shown: " + plots.meta["merge_vehicle"].get<std::string>() +
+               ", chosen as the " + plots.meta["merge_choice"].get<std::string>() +
+               " (same seed, same demand, so the same vehicle merges under every policy; its "
+               "leader and follower are each policy's own).";
+  config::WriteFileAtomically((out_dir / "report.md").string(), MarkdownText(d));
+  config::WriteFileAtomically((out_dir / "report.html").string(), HtmlText(d, out_dir));
 }
 
 }  // namespace mergemu::cli

@@ -4,12 +4,18 @@
 #pragma once
 
 #include <filesystem>
+#include <string>
+#include <vector>
 
 #include "mergemu/batch/statistics.hpp"
 #include "report_outputs.hpp"
 #include "report_plots.hpp"
 
 namespace mergemu::cli {
+
+// The cautions the report opens with (e.g. intervals over fewer than 10 paired seeds), also
+// listed under "warnings" in comparison.json.
+[[nodiscard]] std::vector<std::string> ReportWarnings(const batch::Comparison& comparison);
 
 void WriteReport(const BatchOutputs& batch, const batch::Comparison& comparison,
                  const PlotsResult& plots, const OutputsWritten& written,

@@ -9,6 +9,7 @@
 
 #include "mergemu/config/atomic_file.hpp"
 #include "mergemu/config/batch_json.hpp"
+#include "mergemu/config/run_json.hpp"
 #include "report_document.hpp"
 #include "report_plots.hpp"
 
@@ -21,19 +22,14 @@ using nlohmann::json;
 constexpr std::size_t kTailLines = 3;
 constexpr std::size_t kTailChars = 600;
 
-std::string CsvNumber(const json& v) {
-  if (v.is_number_integer() || v.is_number_unsigned()) return v.dump();
-  std::ostringstream out;
-  out << std::setprecision(12) << v.get<double>();
-  return out.str();
-}
-
-std::map<std::string, json> NumericMetrics(const json& summary) {
-  std::map<std::string, json> metrics;
-  for (const auto& [name, value] : summary["metrics"].items()) {
-    if (value.is_number()) metrics[name] = value;
+// A run's row of runs.csv: its metrics, the numeric values of its summary's "metrics".
+config::RunsCsvRow RowOf(const BatchRun& run, const std::string& label) {
+  config::RunsCsvRow row{run.seed, label, run.status, run.exit_code, {}};
+  if (run.summary) {
+    for (const auto& [name, value] : (*run.summary)["metrics"].items())
+      if (value.is_number()) row.metrics[name] = value.get<double>();
   }
-  return metrics;
+  return row;
 }
 
 }  // namespace
@@ -51,7 +47,8 @@ std::optional<json> ReadSummary(const fs::path& file) {
 }
 
 bool IsComplete(const std::optional<json>& summary) {
-  return summary && summary->value("complete", false) && summary->contains("metrics") &&
+  return summary && summary->value("format_version", 0) == config::kSummaryFormatVersion &&
+         summary->value("complete", false) && summary->contains("metrics") &&
          (*summary)["metrics"].is_object();
 }
 
@@ -85,22 +82,20 @@ OutputsWritten WriteBatchOutputs(const BatchOutputs& b, const fs::path& out_dir,
   for (const batch::PolicySpec& p : b.policies) labels.push_back(p.label);
 
   OutputsWritten written;
-  std::set<std::string> metric_names;
+  std::vector<config::RunsCsvRow> rows;
   std::vector<batch::RunResult> results;
   json failures = json::array();
   std::map<std::string, std::size_t> by_status;
   for (const BatchRun& run : b.runs) {
+    rows.push_back(RowOf(run, labels[run.policy]));
     batch::RunResult r;
     r.seed = run.seed;
     r.policy = labels[run.policy];
     r.complete = run.summary.has_value();
+    r.metrics = rows.back().metrics;
     ++by_status[run.status];
     if (run.summary) {
       ++written.complete;
-      for (const auto& [name, value] : NumericMetrics(*run.summary)) {
-        metric_names.insert(name);
-        r.metrics[name] = value.get<double>();
-      }
     } else {
       ++written.not_complete;
       failures.push_back({{"seed", run.seed},
@@ -111,28 +106,16 @@ OutputsWritten WriteBatchOutputs(const BatchOutputs& b, const fs::path& out_dir,
     }
     results.push_back(std::move(r));
   }
-
-  std::ostringstream csv;
-  csv << "seed,policy,status,exit_code";
-  for (const std::string& name : metric_names) csv << "," << name;
-  csv << "\n";
-  for (const BatchRun& run : b.runs) {
-    csv << run.seed << "," << labels[run.policy] << "," << run.status << "," << run.exit_code;
-    const std::map<std::string, json> metrics =
-        run.summary ? NumericMetrics(*run.summary) : std::map<std::string, json>{};
-    for (const std::string& name : metric_names) {
-      const auto it = metrics.find(name);
-      csv << "," << (it == metrics.end() ? "" : CsvNumber(it->second));
-    }
-    csv << "\n";
-  }
-  config::WriteFileAtomically((out_dir / "runs.csv").string(), csv.str());
+  config::WriteFileAtomically((out_dir / "runs.csv").string(), config::RunsCsv(rows));
 
   const batch::Comparison comparison = batch::Compare(results, labels, b.bootstrap);
-  const PlotsResult plots = WritePlots(b, comparison, out_dir / "plots", err);
+  const PlotsResult plots = WritePlots(b, comparison, rows, out_dir / "plots", err);
   written.plots_drawn = plots.drawn;
 
   json c = config::ToJson(comparison);
+  c["format_version"] = config::kComparisonFormatVersion;
+  c["runs_csv_format_version"] = config::kRunsCsvFormatVersion;
+  c["warnings"] = ReportWarnings(comparison);
   c["bootstrap"] = config::ToJson(b.bootstrap);
   c["meta"] = b.meta;
   c["partial"] = !b.partial_reason.empty();

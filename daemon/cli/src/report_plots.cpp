@@ -1,27 +1,10 @@
 #include "report_plots.hpp"
 
-#include <fcntl.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <algorithm>
-#include <cerrno>
-#include <cmath>
-#include <cstdlib>
-#include <cstring>
-#include <fstream>
-#include <iomanip>
-#include <limits>
-#include <map>
 #include <ostream>
-#include <set>
-#include <sstream>
 
-#include "mergemu/batch/report.hpp"
-#include "mergemu/config/atomic_file.hpp"
-
-extern char** environ;
+#include "figure_merge.hpp"
+#include "figure_mu.hpp"
 
 namespace mergemu::cli {
 namespace {
@@ -29,500 +12,68 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-constexpr double kBeforeMergeS = 10.0;
-constexpr double kAfterMergeS = 30.0;  // The window over which merges.jsonl rates a merge.
-constexpr int kPanelWidthPx = 560;
-constexpr int kPanelHeightPx = 360;
-
-// A gnuplot single-quoted string.
-std::string Quote(const std::string& text) {
-  std::string q = "'";
-  for (char c : text) q += c == '\'' ? std::string("''") : std::string(1, c);
-  return q + "'";
-}
-
-enum class GnuplotOutcome { kOk, kMissing, kFailed };
-
-// Runs `gnuplot SCRIPT` (or $MERGEMU_GNUPLOT) with its output into LOG and waits for it.
-GnuplotOutcome RunGnuplot(const fs::path& script, const fs::path& log) {
-  const char* env = std::getenv("MERGEMU_GNUPLOT");
-  const std::string binary = env && *env ? env : "gnuplot";
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
-  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log.c_str(),
-                                   O_WRONLY | O_CREAT | O_APPEND, 0644);
-  posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
-  // The scripts name their data files relative to their own directory.
-  std::string cd = "cd " + Quote(script.parent_path().string());
-  const std::string script_text = script.string();
-  std::vector<char*> argv = {const_cast<char*>(binary.c_str()), const_cast<char*>("-e"), cd.data(),
-                             const_cast<char*>(script_text.c_str()), nullptr};
-  pid_t pid = 0;
-  const int error = posix_spawnp(&pid, binary.c_str(), &actions, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  if (error == ENOENT || error == EACCES) return GnuplotOutcome::kMissing;
-  if (error != 0) return GnuplotOutcome::kFailed;
-  int status = 0;
-  while (::waitpid(pid, &status, 0) < 0) {
-    if (errno != EINTR) return GnuplotOutcome::kFailed;
-  }
-  if (WIFEXITED(status) && WEXITSTATUS(status) == 127) return GnuplotOutcome::kMissing;
-  return WIFEXITED(status) && WEXITSTATUS(status) == 0 ? GnuplotOutcome::kOk
-                                                       : GnuplotOutcome::kFailed;
-}
-
-std::string Num(double v) {
-  if (!std::isfinite(v)) return "?";
-  std::ostringstream out;
-  out << std::setprecision(10) << v;
-  return out.str();
-}
-
-// The preamble of a script that draws NAME.png and NAME.svg from the same commands.
-std::string OpenLoop(const std::string& name, int width, int height) {
-  std::ostringstream s;
-  s << "# Drawn by mergemu report; rerun with: gnuplot " << name << ".gp (in this directory)\n"
-    << "set datafile missing '?'\n"
-    << "do for [fmt in 'png svg'] {\n"
-    << "  if (fmt eq 'png') { set terminal pngcairo noenhanced size " << width << "," << height
-    << " font 'Sans,10' } else { set terminal svg noenhanced size " << width << "," << height
-    << " font 'Sans,10' dynamic }\n"
-    << "  set output '" << name << ".'.fmt\n";
-  return s.str();
-}
-constexpr const char* kCloseLoop = "  set output\n}\n";
-
-const char* const kColours[] = {"#1b6ac9", "#d1495b", "#2a9d8f", "#e9a23b", "#6d597a"};
-std::string Colour(std::size_t i) { return kColours[i % std::size(kColours)]; }
-
-std::vector<json> ReadJsonLines(const fs::path& file) {
-  std::vector<json> lines;
-  std::ifstream in(file);
-  for (std::string line; std::getline(in, line);) {
-    if (line.empty()) continue;
-    try {
-      json j = json::parse(line);
-      if (j.is_object()) lines.push_back(std::move(j));
-    } catch (const json::exception&) {
-      // A torn last line of an interrupted run: the records before it still count.
-    }
-  }
-  return lines;
-}
-
-// A number of a merge record under either of its names (with or without a unit suffix).
-double Field(const json& record, std::initializer_list<const char*> names) {
-  for (const char* name : names) {
-    const auto it = record.find(name);
-    if (it != record.end() && it->is_number()) return it->get<double>();
-  }
-  return std::numeric_limits<double>::quiet_NaN();
-}
-double PeakAfter(const json& r) {
-  return Field(r, {"peak_abs_accel_after_mps2", "peak_abs_accel_after"});
-}
-double MergeTime(const json& r) { return Field(r, {"actual_merge_time_s", "actual_t_f"}); }
-std::string Text(const json& r, const char* name) {
-  const auto it = r.find(name);
-  return it != r.end() && it->is_string() ? it->get<std::string>() : std::string();
-}
-
-struct Sample {
-  double t_rel{0.0};
-  double accel{0.0};
-  double speed{0.0};
-};
-
-// Per wanted vehicle, (t - t_merge, realised acceleration, speed) over the window.
-std::map<std::string, std::vector<Sample>> ReadWindow(const fs::path& file,
-                                                      const std::set<std::string>& vehicles,
-                                                      double t_merge) {
-  std::map<std::string, std::vector<Sample>> out;
-  std::ifstream in(file);
-  std::string line;
-  if (!std::getline(in, line)) return out;
-  std::vector<std::string> header;
-  {
-    std::istringstream cells(line);
-    for (std::string cell; std::getline(cells, cell, ',');) header.push_back(cell);
-  }
-  const auto column = [&](const std::string& name) {
-    return static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin());
-  };
-  const std::size_t t_col = column("t");
-  const std::size_t vehicle_col = column("vehicle");
-  const std::size_t speed_col = column("speed");
-  if (t_col >= header.size() || vehicle_col >= header.size() || speed_col >= header.size())
-    return out;
-  std::map<std::string, std::pair<double, double>> previous;  // vehicle -> (t, v).
-  std::vector<std::string> cells;
-  while (std::getline(in, line)) {
-    cells.clear();
-    std::istringstream fields(line);
-    for (std::string cell; std::getline(fields, cell, ',');) cells.push_back(cell);
-    if (cells.size() <= std::max({t_col, vehicle_col, speed_col})) continue;
-    const std::string& vehicle = cells[vehicle_col];
-    if (!vehicles.count(vehicle)) continue;
-    const double t = std::strtod(cells[t_col].c_str(), nullptr);
-    const double v = std::strtod(cells[speed_col].c_str(), nullptr);
-    const auto prev = previous.find(vehicle);
-    if (prev != previous.end() && t > prev->second.first) {
-      const double rel = t - t_merge;
-      if (rel >= -kBeforeMergeS && rel <= kAfterMergeS)
-        out[vehicle].push_back({rel, (v - prev->second.second) / (t - prev->second.first), v});
-    }
-    previous[vehicle] = {t, v};
-  }
-  return out;
-}
-
-struct PolicyMerge {
-  bool found{false};
-  std::string reason;
-  double t_merge{0.0};
-  double peak_after{0.0};
-  std::vector<std::pair<std::string, std::string>> vehicles;  // (role, id), merging first.
-  std::map<std::string, std::vector<Sample>> samples;
-};
-
-const BatchRun* RunOf(const BatchOutputs& b, std::uint64_t seed, std::size_t policy) {
-  for (const BatchRun& r : b.runs)
-    if (r.seed == seed && r.policy == policy && r.summary) return &r;
-  return nullptr;
-}
-
-// Figure (a). Returns the figure with drawn = false when it has nothing to draw.
-Figure MergeFigure(const BatchOutputs& b, const fs::path& dir, json* meta) {
-  Figure f{"merge", "", "", false, ""};
-  f.title = "Seed " + std::to_string(b.plot_seed) +
-            ": acceleration and speed of a merging vehicle and its neighbours";
-  // The reference merge: under the baseline, else the first policy with a complete run.
-  std::optional<std::size_t> reference;
-  for (std::size_t p = 0; p < b.policies.size() && !reference; ++p)
-    if (RunOf(b, b.plot_seed, p)) reference = p;
-  if (!reference) {
-    f.absent_reason = "no complete run of seed " + std::to_string(b.plot_seed);
-    return f;
-  }
-  const std::vector<json> reference_merges =
-      ReadJsonLines(RunOf(b, b.plot_seed, *reference)->dir / "merges.jsonl");
-  std::vector<double> peaks;
-  for (const json& r : reference_merges) peaks.push_back(PeakAfter(r));
-  const auto chosen = batch::LargestPeakMerge(peaks);
-  if (!chosen) {
-    f.absent_reason = "no merge with a peak acceleration in seed " + std::to_string(b.plot_seed) +
-                      " under " + b.policies[*reference].label;
-    return f;
-  }
-  const std::string vehicle = Text(reference_merges[*chosen], "vehicle");
-  (*meta)["merge_vehicle"] = vehicle;
-  (*meta)["merge_chosen_under"] = b.policies[*reference].label;
-  (*meta)["merge_choice"] = "largest peak |a| of the merged vehicle after its merge under " +
-                            b.policies[*reference].label +
-                            "; the same vehicle id under the other policies";
-
-  std::vector<PolicyMerge> merges(b.policies.size());
-  double a_lo = 0.0, a_hi = 0.0, v_lo = std::numeric_limits<double>::infinity(), v_hi = 0.0;
-  json per_policy = json::object();
-  for (std::size_t p = 0; p < b.policies.size(); ++p) {
-    PolicyMerge& m = merges[p];
-    const BatchRun* run = RunOf(b, b.plot_seed, p);
-    if (!run) {
-      m.reason = "no complete run";
-    } else if (!fs::exists(run->dir / "trajectories.csv")) {
-      m.reason = "no trajectories.csv";
-    } else {
-      for (const json& r : ReadJsonLines(run->dir / "merges.jsonl")) {
-        if (Text(r, "vehicle") != vehicle) continue;
-        m.found = true;
-        m.t_merge = MergeTime(r);
-        m.peak_after = PeakAfter(r);
-        m.vehicles.push_back({"merging", vehicle});
-        if (!Text(r, "leader").empty()) m.vehicles.push_back({"leader", Text(r, "leader")});
-        if (!Text(r, "follower").empty()) m.vehicles.push_back({"follower", Text(r, "follower")});
-        break;
-      }
-      if (!m.found) m.reason = vehicle + " did not merge";
-    }
-    json pm = {{"found", m.found}};
-    if (m.found) {
-      std::set<std::string> ids;
-      for (const auto& [role, id] : m.vehicles) ids.insert(id);
-      m.samples = ReadWindow(run->dir / "trajectories.csv", ids, m.t_merge);
-      for (const auto& [id, samples] : m.samples) {
-        for (const Sample& s : samples) {
-          a_lo = std::min(a_lo, s.accel);
-          a_hi = std::max(a_hi, s.accel);
-          v_lo = std::min(v_lo, s.speed);
-          v_hi = std::max(v_hi, s.speed);
-        }
-      }
-      pm["merge_time_s"] = m.t_merge;
-      pm["peak_abs_accel_after_mps2"] = std::isfinite(m.peak_after) ? json(m.peak_after) : json();
-      for (const auto& [role, id] : m.vehicles) pm[role] = id;
-    } else {
-      pm["reason"] = m.reason;
-    }
-    per_policy[b.policies[p].label] = pm;
-  }
-  (*meta)["merge_per_policy"] = per_policy;
-  if (!std::isfinite(v_lo)) {
-    f.absent_reason = "no trajectory rows of " + vehicle + " around its merge";
-    return f;
-  }
-  const double a_pad = 0.08 * std::max(a_hi - a_lo, 0.5);
-  const double v_pad = 0.08 * std::max(v_hi - v_lo, 1.0);
-
-  const std::size_t columns = b.policies.size();
-  std::ostringstream gp;
-  gp << OpenLoop("merge", kPanelWidthPx * static_cast<int>(columns), 2 * kPanelHeightPx)
-     << "  set multiplot layout 2," << columns << " title " << Quote(f.title) << "\n"
-     << "  set grid\n  set key top right\n  set xrange [" << -kBeforeMergeS << ":" << kAfterMergeS
-     << "]\n";
-  for (int row = 0; row < 2; ++row) {
-    const bool accel = row == 0;
-    gp << "  set yrange [" << Num(accel ? a_lo - a_pad : v_lo - v_pad) << ":"
-       << Num(accel ? a_hi + a_pad : v_hi + v_pad) << "]\n"
-       << "  set ylabel " << Quote(accel ? "realised acceleration (m/s^2)" : "speed (m/s)")
-       << "\n  set xlabel 't - t_merge (s)'\n";
-    for (std::size_t p = 0; p < columns; ++p) {
-      const PolicyMerge& m = merges[p];
-      const std::string label = b.policies[p].label;
-      gp << "  set title " << Quote(label + (accel ? ": acceleration" : ": speed")) << "\n";
-      std::vector<std::string> clauses;
-      if (m.found) {
-        const std::string data = "merge-" + b.policies[p].dir_name() + ".dat";
-        std::size_t index = 0;
-        for (std::size_t k = 0; k < m.vehicles.size(); ++k) {
-          const auto it = m.samples.find(m.vehicles[k].second);
-          if (it == m.samples.end() || it->second.empty()) continue;
-          std::ostringstream c;
-          c << Quote(data) << " index " << index++ << " using 1:" << (accel ? 2 : 3)
-            << " with lines lw 2 lc rgb " << Quote(Colour(k)) << " title "
-            << Quote(m.vehicles[k].first + " " + m.vehicles[k].second);
-          clauses.push_back(c.str());
-        }
-      }
-      if (clauses.empty()) {
-        gp << "  set label 1 " << Quote(m.found ? "no trajectory rows" : m.reason)
-           << " at graph 0.5, graph 0.5 center\n  plot 1/0 notitle\n  unset label 1\n";
-        continue;
-      }
-      gp << "  set arrow 1 from 0, graph 0 to 0, graph 1 nohead dt 2 lc rgb 'gray40'\n  plot ";
-      for (std::size_t k = 0; k < clauses.size(); ++k)
-        gp << (k ? ", \\\n       " : "") << clauses[k];
-      gp << "\n  unset arrow 1\n";
-    }
-  }
-  gp << "  unset multiplot\n" << kCloseLoop;
-
-  for (std::size_t p = 0; p < columns; ++p) {
-    const PolicyMerge& m = merges[p];
-    if (!m.found) continue;
-    std::ostringstream data;
-    data << "# t - t_merge (s), realised acceleration (m/s^2), speed (m/s); seed " << b.plot_seed
-         << ", " << b.policies[p].label << ", merge of " << vehicle << " at t = " << Num(m.t_merge)
-         << " s\n";
-    for (const auto& [role, id] : m.vehicles) {
-      const auto it = m.samples.find(id);
-      if (it == m.samples.end() || it->second.empty()) continue;
-      data << "# " << role << " " << id << "\n";
-      for (const Sample& s : it->second)
-        data << Num(s.t_rel) << " " << Num(s.accel) << " " << Num(s.speed) << "\n";
-      data << "\n\n";
-    }
-    config::WriteFileAtomically((dir / ("merge-" + b.policies[p].dir_name() + ".dat")).string(),
-                                data.str());
-  }
-  config::WriteFileAtomically((dir / "merge.gp").string(), gp.str());
-  f.caption = "Seed " + std::to_string(b.plot_seed) + ", merge of " + vehicle +
-              " (the largest peak |a| after a merge under " + b.policies[*reference].label +
-              "); t = 0 is its merge under each policy; dashed line: the merge.";
-  f.drawn = true;  // Scripted; RunGnuplot decides whether it is drawn.
-  return f;
-}
-
-// Figure (b): box plots of the main metrics per policy over the seeds.
-Figure MetricsFigure(const BatchOutputs& b, const std::vector<MainMetric>& metrics,
-                     const fs::path& dir) {
-  Figure f{"metrics", "Main metrics per policy over the seeds", "", false, ""};
-  if (metrics.empty()) {
-    f.absent_reason = "no complete run";
-    return f;
-  }
-  std::ostringstream data;
-  data << "# policy index (1 = " << b.policies.front().label << "), seed";
-  for (const MainMetric& m : metrics) data << ", " << m.name;
-  data << "\n";
-  // One block per policy (gnuplot's index p), seeds in order.
-  for (std::size_t p = 0; p < b.policies.size(); ++p) {
-    data << (p ? "\n\n" : "") << "# " << b.policies[p].label << "\n";
-    for (const BatchRun& run : b.runs) {
-      if (!run.summary || run.policy != p) continue;
-      data << run.policy + 1 << " " << run.seed;
-      const json& values = (*run.summary)["metrics"];
-      for (const MainMetric& m : metrics) {
-        const auto it = values.find(m.name);
-        data << " " << (it != values.end() && it->is_number() ? Num(it->get<double>()) : "?");
-      }
-      data << "\n";
-    }
-  }
-  config::WriteFileAtomically((dir / "metrics.dat").string(), data.str());
-
-  const std::size_t columns = std::min<std::size_t>(3, metrics.size());
-  const std::size_t rows = (metrics.size() + columns - 1) / columns;
-  std::ostringstream gp;
-  gp << OpenLoop("metrics", 440 * static_cast<int>(columns), 340 * static_cast<int>(rows))
-     << "  set multiplot layout " << rows << "," << columns << " title " << Quote(f.title) << "\n"
-     << "  set style fill solid 0.35 border -1\n  set style boxplot outliers pointtype 7\n"
-     << "  set boxwidth 0.5\n  set grid ytics\n  unset key\n  set xrange [0.4:"
-     << b.policies.size() + 0.6 << "]\n  set xtics (";
-  for (std::size_t p = 0; p < b.policies.size(); ++p)
-    gp << (p ? ", " : "") << Quote(b.policies[p].label) << " " << p + 1;
-  gp << ")\n";
-  for (std::size_t k = 0; k < metrics.size(); ++k) {
-    const std::size_t col = k + 3;
-    gp << "  set title " << Quote(metrics[k].name) << "\n  set ylabel " << Quote(metrics[k].unit)
-       << "\n  plot ";
-    for (std::size_t p = 0; p < b.policies.size(); ++p) {
-      gp << (p ? ", \\\n       " : "") << "'metrics.dat' index " << p << " using (" << p + 1
-         << "):" << col << " with boxplot lc rgb " << Quote(Colour(p));
-    }
-    gp << ", \\\n       'metrics.dat' using ($1 + 0.32):" << col
-       << " with points pt 7 ps 0.5 lc rgb 'black'\n";
-  }
-  gp << "  unset multiplot\n" << kCloseLoop;
-  config::WriteFileAtomically((dir / "metrics.gp").string(), gp.str());
-  f.caption =
-      "Each box: quartiles and median over the seeds, whiskers to 1.5 IQR (gnuplot draws no box "
-      "for fewer than 4 seeds); dots: the seeds' values.";
-  f.drawn = true;
-  return f;
-}
-
-// Figure (c): the gains assigned at each merge of the plot seed.
-Figure MuFigure(const BatchOutputs& b, const fs::path& dir) {
-  Figure f{"mu", "Seed " + std::to_string(b.plot_seed) + ": gains mu assigned at each merge", "",
-           false, ""};
-  std::vector<std::string> clauses;
-  for (std::size_t p = 0; p < b.policies.size(); ++p) {
-    const BatchRun* run = RunOf(b, b.plot_seed, p);
-    if (!run) continue;
-    std::ostringstream all, mean;
-    std::size_t merges = 0;
-    for (const json& r : ReadJsonLines(run->dir / "merges.jsonl")) {
-      const double t = MergeTime(r);
-      const auto mu = r.find("assigned_mu");
-      if (!std::isfinite(t) || mu == r.end() || !mu->is_array() || mu->empty()) continue;
-      double sum = 0.0;
-      std::size_t n = 0;
-      for (const json& v : *mu) {
-        if (!v.is_number()) continue;
-        all << Num(t) << " " << Num(v.get<double>()) << "\n";
-        sum += v.get<double>();
-        ++n;
-      }
-      if (n > 0) mean << Num(t) << " " << Num(sum / static_cast<double>(n)) << "\n";
-      ++merges;
-    }
-    if (merges == 0) continue;
-    const std::string data = "mu-" + b.policies[p].dir_name() + ".dat";
-    config::WriteFileAtomically(
-        (dir / data).string(),
-        "# merge time (s), mu: every assigned value, then the mean per merge\n" + all.str() +
-            "\n\n" + mean.str());
-    const std::string colour = Quote(Colour(p));
-    clauses.push_back(Quote(data) + " index 0 using 1:2 with points pt 7 ps 0.6 lc rgb " + colour +
-                      " title " + Quote(b.policies[p].label + ": assigned"));
-    clauses.push_back(Quote(data) + " index 1 using 1:2 with steps lw 2 lc rgb " + colour +
-                      " title " + Quote(b.policies[p].label + ": mean per merge"));
-  }
-  if (clauses.empty()) {
-    f.absent_reason = "no merge with assigned gains in seed " + std::to_string(b.plot_seed);
-    return f;
-  }
-  std::ostringstream gp;
-  gp << OpenLoop("mu", 1000, 420) << "  set title " << Quote(f.title)
-     << "\n  set grid\n  set logscale y\n  set key outside right\n"
-     << "  set xlabel 'merge time (s)'\n  set ylabel 'mu (log scale)'\n  plot ";
-  for (std::size_t k = 0; k < clauses.size(); ++k) gp << (k ? ", \\\n       " : "") << clauses[k];
-  gp << "\n" << kCloseLoop;
-  config::WriteFileAtomically((dir / "mu.gp").string(), gp.str());
-  f.caption =
-      "Every gain the merge assigned to the control zone's vehicles (dots) and their "
-      "mean (line), from merges.jsonl.";
-  f.drawn = true;
-  return f;
-}
-
 bool NonEmpty(const fs::path& file) {
   std::error_code error;
   return fs::is_regular_file(file, error) && fs::file_size(file, error) > 0;
 }
 
-}  // namespace
-
-std::vector<MainMetric> MainMetrics(const batch::Comparison& comparison) {
-  const MainMetric wanted[] = {
-      {"merged_peak_abs_accel_mean", "the merging vehicles' mean peak |a| after their merge",
-       "m/s^2"},
-      {"merged_peak_abs_accel_max", "the largest peak |a| of a merging vehicle", "m/s^2"},
-      {"peak_abs_accel", "the peak |a| of any vehicle", "m/s^2"},
-      {"integral_sq_accel", "the integral of a^2 over all vehicles", "(m/s^2)^2 s"},
-      {"min_spacing_m", "the minimum main-road spacing", "m"},
-      {"min_merge_time_gap_s", "the minimum merge time gap", "s"},
-  };
-  std::vector<MainMetric> found;
-  for (const MainMetric& m : wanted) {
-    for (const std::string& name : {m.name, m.name + "_mps2"}) {
-      const auto it =
-          std::find_if(comparison.metrics.begin(), comparison.metrics.end(),
-                       [&](const batch::MetricComparison& c) { return c.metric == name; });
-      if (it != comparison.metrics.end()) {
-        found.push_back({name, m.subject, m.unit});
-        break;
-      }
-    }
-  }
-  return found;
-}
-
-PlotsResult WritePlots(const BatchOutputs& b, const batch::Comparison& comparison,
-                       const fs::path& dir, std::ostream& err) {
-  PlotsResult result;
-  fs::create_directories(dir);
-  result.meta["plot_seed"] = b.plot_seed;
-  result.figures.push_back(MergeFigure(b, dir, &result.meta));
-  result.figures.push_back(MetricsFigure(b, MainMetrics(comparison), dir));
-  result.figures.push_back(MuFigure(b, dir));
-
+// Runs gnuplot on each scripted figure; a missing gnuplot is tried once.
+void Draw(const fs::path& dir, PlotsResult& result, bool* missing, bool* failed) {
   const fs::path log = dir / "gnuplot.log";
   std::error_code error;
   fs::remove(log, error);
-  bool missing = false;
-  bool failed = false;
   for (Figure& f : result.figures) {
     for (const char* ext : {".png", ".svg"}) fs::remove(dir / (f.name + ext), error);
     if (!f.drawn) continue;
     f.drawn = false;
-    if (missing) {
+    if (*missing) {
       f.absent_reason = "gnuplot not found";
       continue;
     }
     const GnuplotOutcome outcome = RunGnuplot(fs::absolute(dir / (f.name + ".gp")), log);
     if (outcome == GnuplotOutcome::kMissing) {
-      missing = true;
+      *missing = true;
       f.absent_reason = "gnuplot not found";
       continue;
     }
     f.drawn = NonEmpty(dir / (f.name + ".png")) && NonEmpty(dir / (f.name + ".svg"));
     if (!f.drawn) {
-      failed = true;
+      *failed = true;
       f.absent_reason = "gnuplot failed (see plots/gnuplot.log)";
     }
   }
+}
+
+json FiguresMeta(const std::vector<Figure>& figures) {
+  json out = json::array();
+  for (const Figure& f : figures) {
+    json j = {{"name", f.name}, {"drawn", f.drawn}};
+    if (f.drawn) {
+      j["png"] = "plots/" + f.name + ".png";
+      j["svg"] = "plots/" + f.name + ".svg";
+    } else {
+      j["absent_reason"] = f.absent_reason;
+    }
+    out.push_back(j);
+  }
+  return out;
+}
+
+}  // namespace
+
+PlotsResult WritePlots(const BatchOutputs& b, const batch::Comparison& comparison,
+                       const std::vector<config::RunsCsvRow>& rows, const fs::path& dir,
+                       std::ostream& err) {
+  PlotsResult result;
+  fs::create_directories(dir);
+  result.meta["plot_seed"] = b.plot_seed;
+  result.figures.push_back(MergeFigure(b, dir, &result.meta));
+  result.figures.push_back(MetricsFigure(b, rows, MainMetrics(comparison), dir));
+  result.figures.push_back(MuFigure(b, dir));
+
+  bool missing = false;
+  bool failed = false;
+  Draw(dir, result, &missing, &failed);
   result.drawn = std::all_of(result.figures.begin(), result.figures.end(),
                              [](const Figure& f) { return f.drawn; });
   if (missing) {
@@ -535,18 +86,7 @@ PlotsResult WritePlots(const BatchOutputs& b, const batch::Comparison& compariso
     result.note = "gnuplot failed on some plots; see " + (dir / "gnuplot.log").string();
     err << "mergemu: " << result.note << "\n";
   }
-  json figures = json::array();
-  for (const Figure& f : result.figures) {
-    json j = {{"name", f.name}, {"drawn", f.drawn}};
-    if (f.drawn) {
-      j["png"] = "plots/" + f.name + ".png";
-      j["svg"] = "plots/" + f.name + ".svg";
-    } else {
-      j["absent_reason"] = f.absent_reason;
-    }
-    figures.push_back(j);
-  }
-  result.meta["figures"] = figures;
+  result.meta["figures"] = FiguresMeta(result.figures);
   return result;
 }
 

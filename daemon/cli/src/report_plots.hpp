@@ -1,14 +1,8 @@
 // The batch report's figures, drawn by gnuplot as a child process from data files and scripts
 // written into DIR/plots/ (so a user can edit a script and run `gnuplot NAME.gp` there again):
-// * merge.{png,svg}: for the plot seed, acceleration and speed over time of one merging vehicle,
-//   its leader and its follower at the merge, each policy side by side (seed Figs. 7-8, 10-11).
-//   The merge is the one with the largest peak |a| of the merged vehicle after its merge under
-//   the baseline; the other policies show the same vehicle id (same seed, same demand) with
-//   their own leader and follower. Acceleration is the realised one, (v_k - v_{k-1}) / dt from
-//   trajectories.csv, from 10 s before the merge to 30 s after it.
-// * metrics.{png,svg}: box plots of the main metrics per policy over the seeds, each seed a point.
-// * mu.{png,svg}: the gains assigned at each merge of the plot seed (merges.jsonl assigned_mu),
-//   every assigned value and the mean per merge, each policy in its own colour.
+// merge.{png,svg} (figure_merge.hpp), metrics.{png,svg} (figure_metrics.hpp) and mu.{png,svg}
+// (figure_mu.hpp). The figures read merges.jsonl and trajectories.csv through the config
+// layer's readers, and the runs' metrics as runs.csv holds them.
 #pragma once
 
 #include <filesystem>
@@ -18,18 +12,13 @@
 
 #include <nlohmann/json.hpp>
 
+#include "figure_metrics.hpp"
+#include "gnuplot.hpp"
 #include "mergemu/batch/statistics.hpp"
+#include "mergemu/config/batch_json.hpp"
 #include "report_outputs.hpp"
 
 namespace mergemu::cli {
-
-struct Figure {
-  std::string name;  // plots/<name>.png and plots/<name>.svg.
-  std::string title;
-  std::string caption;
-  bool drawn{false};  // Both files exist and are not empty.
-  std::string absent_reason;
-};
 
 struct PlotsResult {
   std::vector<Figure> figures;
@@ -38,17 +27,8 @@ struct PlotsResult {
   nlohmann::json meta = nlohmann::json::object();  // Plot seed, chosen merge, per policy.
 };
 
-// The report's main metrics as present in the comparison: (metric name, what it measures as a
-// noun phrase, unit). Summaries name some with and some without a unit suffix; both are looked
-// for.
-struct MainMetric {
-  std::string name;
-  std::string subject;
-  std::string unit;
-};
-[[nodiscard]] std::vector<MainMetric> MainMetrics(const batch::Comparison& comparison);
-
 [[nodiscard]] PlotsResult WritePlots(const BatchOutputs& batch, const batch::Comparison& comparison,
+                                     const std::vector<config::RunsCsvRow>& rows,
                                      const std::filesystem::path& dir, std::ostream& err);
 
 }  // namespace mergemu::cli

@@ -1,8 +1,14 @@
 #include "mergemu/config/run_json.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <fstream>
 #include <limits>
+#include <optional>
 #include <ostream>
+#include <sstream>
+#include <type_traits>
 
 #include "mergemu/config/json_reader.hpp"
 #include "mergemu/model/field_error.hpp"
@@ -192,14 +198,15 @@ void WriteTrajectoryRow(std::ostream& csv, const runtime::TrajectoryRow& row) {
 }
 
 json ToJson(const runtime::MergeRecord& r) {
-  return {{"vehicle", r.vehicle},
+  return {{"format_version", kMergesFormatVersion},
+          {"vehicle", r.vehicle},
           {"planned", r.planned},
-          {"plan_time", Finite(r.plan_time_s)},
-          {"planned_t_f", Finite(r.planned_merge_time_s)},
-          {"actual_t_f", Finite(r.actual_merge_time_s)},
-          {"planned_terminal_speed", Finite(r.planned_terminal_speed_mps)},
-          {"drawn_terminal_speed", Finite(r.drawn_terminal_speed_mps)},
-          {"actual_merge_speed", Finite(r.actual_merge_speed_mps)},
+          {"plan_time_s", Finite(r.plan_time_s)},
+          {"planned_merge_time_s", Finite(r.planned_merge_time_s)},
+          {"actual_merge_time_s", Finite(r.actual_merge_time_s)},
+          {"planned_terminal_speed_mps", Finite(r.planned_terminal_speed_mps)},
+          {"drawn_terminal_speed_mps", Finite(r.drawn_terminal_speed_mps)},
+          {"actual_merge_speed_mps", Finite(r.actual_merge_speed_mps)},
           {"gap_to_leader_s", Optional(r.gap_to_leader_s)},
           {"leader", r.leader},
           {"gap_to_follower_s", Optional(r.gap_to_follower_s)},
@@ -209,11 +216,11 @@ json ToJson(const runtime::MergeRecord& r) {
           {"gain_message", r.gain_message},
           {"assigned_vehicles", r.assigned_vehicles},
           {"assigned_mu", r.assigned_mu},
-          {"policy_latency_us", r.policy_latency_s * 1e6},
-          {"peak_abs_accel_after", r.peak_abs_accel_after_mps2},
-          {"max_accel_after", Finite(r.max_accel_after_mps2)},
-          {"min_accel_after", Finite(r.min_accel_after_mps2)},
-          {"window_s", r.window_s}};
+          {"policy_latency_s", Finite(r.policy_latency_s)},
+          {"peak_abs_accel_after_mps2", Finite(r.peak_abs_accel_after_mps2)},
+          {"max_accel_after_mps2", Finite(r.max_accel_after_mps2)},
+          {"min_accel_after_mps2", Finite(r.min_accel_after_mps2)},
+          {"window_s", Finite(r.window_s)}};
 }
 
 json ToJson(const runtime::RunMetrics& m) {
@@ -230,7 +237,7 @@ json ToJson(const runtime::RunMetrics& m) {
           {"replans", m.replans},
           {"terminal_speed_fallbacks", m.terminal_speed_fallbacks},
           {"held_vehicle_steps", m.held_vehicle_steps},
-          {"collisions", m.collision_reports},
+          {"collision_reports", m.collision_reports},
           {"teleports", m.teleports},
           {"vanished", m.vanished},
           {"vanished_commands", m.vanished_commands},
@@ -238,14 +245,14 @@ json ToJson(const runtime::RunMetrics& m) {
           {"fallback_commands", m.fallback_commands},
           {"min_spacing_m", Finite(m.min_spacing_m)},
           {"min_merge_time_gap_s", Finite(m.min_merge_time_gap_s)},
-          {"peak_abs_accel", m.peak_abs_accel_mps2},
+          {"peak_abs_accel_mps2", m.peak_abs_accel_mps2},
           {"integral_sq_accel", m.integral_sq_accel},
           // Undefined, not zero, for a run without a merge: a 0 would pull a batch's means down.
-          {"merged_peak_abs_accel_max",
+          {"merged_peak_abs_accel_max_mps2",
            m.merges > 0 ? json(m.merged_peak_abs_accel_max_mps2) : json(nullptr)},
-          {"merged_peak_abs_accel_mean",
+          {"merged_peak_abs_accel_mean_mps2",
            m.merges > 0 ? json(m.merged_peak_abs_accel_mean_mps2) : json(nullptr)},
-          {"max_command_error", m.max_command_error_mps2},
+          {"max_command_error_mps2", m.max_command_error_mps2},
           {"wall_s", m.wall_s},
           {"steps_per_second", m.wall_s > 0 ? static_cast<double>(m.steps) / m.wall_s : 0.0},
           {"simulation_us_per_step", 1e6 * m.simulation_wall_s / steps},
@@ -261,9 +268,9 @@ json ToJson(const runtime::VehicleMetrics& v) {
   return {{"id", v.id},
           {"first_road", runtime::ToString(v.first_road)},
           {"merged", v.merged},
-          {"entered", v.entered_s},
-          {"last_seen", v.last_seen_s},
-          {"peak_abs_accel", v.peak_abs_accel_mps2},
+          {"entered_s", v.entered_s},
+          {"last_seen_s", v.last_seen_s},
+          {"peak_abs_accel_mps2", v.peak_abs_accel_mps2},
           {"integral_sq_accel", v.integral_sq_accel}};
 }
 
@@ -288,6 +295,8 @@ json ToJson(const RunMeta& m) {
 
 json ToJson(const RunSummary& s) {
   json summary;
+  summary["format_version"] = kSummaryFormatVersion;
+  summary["trajectories_format_version"] = kTrajectoriesFormatVersion;
   summary["complete"] = s.complete;
   summary["stop_reason"] = s.stop_reason;
   summary["reached_time_s"] = s.reached_time_s;
@@ -312,6 +321,217 @@ json ToJson(const RunSummary& s) {
   for (const runtime::VehicleMetrics& v : s.vehicles) vehicles.push_back(ToJson(v));
   summary["vehicles"] = vehicles;
   return summary;
+}
+
+// --- Reading the outputs back (the plots and reports read them through these). ---
+
+namespace {
+
+// The value under `key`; every key of an output format is always written.
+const json& Require(const json& j, const char* key, const std::string& where) {
+  const auto it = j.find(key);
+  if (it == j.end()) throw ConfigError(JoinPath(where, key), "absent", "a value (written always)");
+  return *it;
+}
+
+double NumberOrNone(const json& j, const char* key, const std::string& where) {
+  const json& v = Require(j, key, where);
+  if (v.is_null()) return runtime::kNone;
+  if (!v.is_number()) throw ConfigError(JoinPath(where, key), Show(v), "a number or null");
+  return v.get<double>();
+}
+
+std::optional<double> OptionalNumber(const json& j, const char* key, const std::string& where) {
+  const double v = NumberOrNone(j, key, where);
+  return std::isnan(v) ? std::nullopt : std::optional<double>(v);
+}
+
+std::string String(const json& j, const char* key, const std::string& where) {
+  const json& v = Require(j, key, where);
+  if (!v.is_string()) throw ConfigError(JoinPath(where, key), Show(v), "a string");
+  return v.get<std::string>();
+}
+
+bool Bool(const json& j, const char* key, const std::string& where) {
+  const json& v = Require(j, key, where);
+  if (!v.is_boolean()) throw ConfigError(JoinPath(where, key), Show(v), "true or false");
+  return v.get<bool>();
+}
+
+template <class T>
+std::vector<T> Array(const json& j, const char* key, const std::string& where) {
+  const json& v = Require(j, key, where);
+  const bool ok = v.is_array() && std::all_of(v.begin(), v.end(), [](const json& e) {
+                    if constexpr (std::is_same_v<T, std::string>) return e.is_string();
+                    return e.is_number();
+                  });
+  if (!ok) {
+    throw ConfigError(
+        JoinPath(where, key), Show(v),
+        std::is_same_v<T, std::string> ? "an array of strings" : "an array of numbers");
+  }
+  return v.get<std::vector<T>>();
+}
+
+void CheckFormatVersion(const json& j, const std::string& where, int expected) {
+  const auto it = j.find("format_version");
+  if (it == j.end() || !it->is_number_integer() || it->get<int>() != expected) {
+    throw ConfigError(JoinPath(where, "format_version"), it == j.end() ? "absent" : Show(*it),
+                      std::to_string(expected) +
+                          " (absent: the unversioned format of an earlier mergemu, with other "
+                          "key names; rerun with this one)");
+  }
+}
+
+void RefuseUnknownKeys(const json& j, const std::string& where,
+                       std::initializer_list<const char*> known) {
+  for (const auto& [key, value] : j.items()) {
+    if (std::none_of(known.begin(), known.end(), [&](const char* k) { return key == k; })) {
+      throw ConfigError(JoinPath(where, key), Show(value), "no such key in this format");
+    }
+  }
+}
+
+std::optional<runtime::Road> ParseRoad(std::string_view text) {
+  for (const runtime::Road road :
+       {runtime::Road::kMain, runtime::Road::kRamp, runtime::Road::kOther})
+    if (text == runtime::ToString(road)) return road;
+  return std::nullopt;
+}
+
+// A CSV cell as a number: the whole cell, finite; empty is NaN where `empty_ok`.
+double CsvNumber(const std::string& cell, bool empty_ok, const std::string& where) {
+  if (cell.empty() && empty_ok) return runtime::kNone;
+  char* end = nullptr;
+  const double v = std::strtod(cell.c_str(), &end);
+  if (cell.empty() || end != cell.c_str() + cell.size() || !std::isfinite(v)) {
+    throw ConfigError(where, "\"" + cell + "\"", empty_ok ? "a number or empty" : "a number");
+  }
+  return v;
+}
+
+std::vector<std::string> SplitCsv(const std::string& line) {
+  std::vector<std::string> cells;
+  std::string cell;
+  std::istringstream fields(line);
+  while (std::getline(fields, cell, ',')) cells.push_back(cell);
+  if (!line.empty() && line.back() == ',') cells.emplace_back();
+  return cells;
+}
+
+}  // namespace
+
+runtime::MergeRecord MergeRecordFromJson(const json& j, const std::string& where) {
+  if (!j.is_object()) throw ConfigError(where, Show(j), "a merge record (an object)");
+  CheckFormatVersion(j, where, kMergesFormatVersion);
+  RefuseUnknownKeys(j, where,
+                    {"format_version",
+                     "vehicle",
+                     "planned",
+                     "plan_time_s",
+                     "planned_merge_time_s",
+                     "actual_merge_time_s",
+                     "planned_terminal_speed_mps",
+                     "drawn_terminal_speed_mps",
+                     "actual_merge_speed_mps",
+                     "gap_to_leader_s",
+                     "leader",
+                     "gap_to_follower_s",
+                     "follower",
+                     "policy",
+                     "gain_status",
+                     "gain_message",
+                     "assigned_vehicles",
+                     "assigned_mu",
+                     "policy_latency_s",
+                     "peak_abs_accel_after_mps2",
+                     "max_accel_after_mps2",
+                     "min_accel_after_mps2",
+                     "window_s"});
+  runtime::MergeRecord r;
+  r.vehicle = String(j, "vehicle", where);
+  r.planned = Bool(j, "planned", where);
+  r.plan_time_s = NumberOrNone(j, "plan_time_s", where);
+  r.planned_merge_time_s = NumberOrNone(j, "planned_merge_time_s", where);
+  r.actual_merge_time_s = NumberOrNone(j, "actual_merge_time_s", where);
+  r.planned_terminal_speed_mps = NumberOrNone(j, "planned_terminal_speed_mps", where);
+  r.drawn_terminal_speed_mps = NumberOrNone(j, "drawn_terminal_speed_mps", where);
+  r.actual_merge_speed_mps = NumberOrNone(j, "actual_merge_speed_mps", where);
+  r.gap_to_leader_s = OptionalNumber(j, "gap_to_leader_s", where);
+  r.leader = String(j, "leader", where);
+  r.gap_to_follower_s = OptionalNumber(j, "gap_to_follower_s", where);
+  r.follower = String(j, "follower", where);
+  r.policy = String(j, "policy", where);
+  r.gain_status = String(j, "gain_status", where);
+  r.gain_message = String(j, "gain_message", where);
+  r.assigned_vehicles = Array<std::string>(j, "assigned_vehicles", where);
+  r.assigned_mu = Array<double>(j, "assigned_mu", where);
+  r.policy_latency_s = NumberOrNone(j, "policy_latency_s", where);
+  r.peak_abs_accel_after_mps2 = NumberOrNone(j, "peak_abs_accel_after_mps2", where);
+  r.max_accel_after_mps2 = NumberOrNone(j, "max_accel_after_mps2", where);
+  r.min_accel_after_mps2 = NumberOrNone(j, "min_accel_after_mps2", where);
+  r.window_s = NumberOrNone(j, "window_s", where);
+  return r;
+}
+
+std::vector<runtime::MergeRecord> ReadMergeRecords(const std::string& file) {
+  std::ifstream in(file);
+  if (!in) throw ConfigError(file, "unreadable", "a merges.jsonl file");
+  std::vector<std::string> lines;
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  std::vector<runtime::MergeRecord> records;
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    if (lines[i].empty()) continue;
+    const json j = json::parse(lines[i], nullptr, false);
+    // A torn last line (a run killed while writing) loses that record alone.
+    if (j.is_discarded() && i + 1 == lines.size()) break;
+    const std::string where = file + ":" + std::to_string(i + 1);
+    if (j.is_discarded()) throw ConfigError(where, "\"" + lines[i].substr(0, 40) + "\"", "JSON");
+    records.push_back(MergeRecordFromJson(j, where));
+  }
+  return records;
+}
+
+std::vector<runtime::TrajectoryRow> ReadTrajectoryCsv(
+    const std::string& file, const std::function<bool(std::string_view vehicle)>& keep) {
+  std::ifstream in(file);
+  if (!in) throw ConfigError(file, "unreadable", "a trajectories.csv file");
+  std::string line;
+  if (!std::getline(in, line)) throw ConfigError(file, "empty", std::string(kTrajectoryHeader));
+  const std::vector<std::string> header = SplitCsv(line);
+  std::vector<std::size_t> column;  // Index in the file of each of kTrajectoryColumns.
+  for (const char* name : kTrajectoryColumns) {
+    const auto it = std::find(header.begin(), header.end(), name);
+    if (it == header.end()) {
+      throw ConfigError(file + ":1", "\"" + line + "\"",
+                        std::string("a header with ") + name + " (format " +
+                            std::to_string(kTrajectoriesFormatVersion) + ": " + kTrajectoryHeader +
+                            "; an earlier mergemu wrote t,position,speed)");
+    }
+    column.push_back(static_cast<std::size_t>(it - header.begin()));
+  }
+  const std::size_t needed = *std::max_element(column.begin(), column.end()) + 1;
+  std::vector<runtime::TrajectoryRow> rows;
+  for (std::size_t n = 2; std::getline(in, line); ++n) {
+    const std::vector<std::string> cells = SplitCsv(line);
+    const std::string where = file + ":" + std::to_string(n);
+    if (cells.size() < needed)
+      throw ConfigError(where, "\"" + line + "\"", std::to_string(header.size()) + " cells");
+    if (keep && !keep(cells[column[1]])) continue;
+    runtime::TrajectoryRow row;
+    row.time_s = CsvNumber(cells[column[0]], false, where + " time_s");
+    row.vehicle = cells[column[1]];
+    const auto road = ParseRoad(cells[column[2]]);
+    if (!road)
+      throw ConfigError(where + " road", "\"" + cells[column[2]] + "\"", "main, ramp or other");
+    row.road = *road;
+    row.position_m = CsvNumber(cells[column[3]], false, where + " position_m");
+    row.speed_mps = CsvNumber(cells[column[4]], false, where + " speed_mps");
+    row.accel_cmd_mps2 = CsvNumber(cells[column[5]], true, where + " accel_cmd_mps2");
+    row.mu = CsvNumber(cells[column[6]], true, where + " mu");
+    rows.push_back(std::move(row));
+  }
+  return rows;
 }
 
 }  // namespace mergemu::config

@@ -68,7 +68,7 @@ def read_run(directory):
         run["loop_s"] = data["metrics"]["wall_s"]
         # Every vehicle on the road is commanded every step: its steps from entry to last sight.
         dt = data["meta"]["step_length_s"]
-        run["vehicle_steps"] = sum(round((v["last_seen"] - v["entered"]) / dt) + 1
+        run["vehicle_steps"] = sum(round((v["last_seen_s"] - v["entered_s"]) / dt) + 1
                                    for v in data.get("vehicles", []))
     elif os.path.exists(client):
         with open(client) as f:
@@ -188,7 +188,7 @@ def main():
             print("- %s: %.1f vehicles per step (from the summary's vehicles), %d merges, "
                   "%d collisions, %d teleports." % (
                       LABELS[name], m["vehicle_steps"] / x["steps"], x["merges"],
-                      x["collisions"], x["teleports"]))
+                      x["collision_reports"], x["teleports"]))
     print()
     print("Aims:")
 

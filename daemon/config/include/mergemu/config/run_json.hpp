@@ -4,9 +4,11 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <iosfwd>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -53,10 +55,32 @@ void FromJson(const nlohmann::json& j, const std::string& path, runtime::LoopPar
 [[nodiscard]] nlohmann::json ToJson(const RunOptions& r);
 [[nodiscard]] nlohmann::json ToJson(const runtime::LoopParams& l);
 
-// Outputs.
-inline constexpr const char* kTrajectoryHeader = "t,vehicle,road,position,speed,accel_cmd,mu";
+// Outputs (docs/daemon.md). Every key and column is the field's name; each format has a version
+// (1 was the unversioned format of earlier builds, with other names), and each writer has its
+// reader here, which the plots and reports use.
+inline constexpr int kSummaryFormatVersion = 2;
+inline constexpr int kMergesFormatVersion = 2;        // In every record of merges.jsonl.
+inline constexpr int kTrajectoriesFormatVersion = 2;  // In summary.json: the CSV stays plain.
+
+// trajectories.csv: a header, then one row per vehicle and step; empty cells for NaN.
+inline constexpr const char* kTrajectoryColumns[] = {
+    "time_s", "vehicle", "road", "position_m", "speed_mps", "accel_cmd_mps2", "mu"};
+inline constexpr const char* kTrajectoryHeader =
+    "time_s,vehicle,road,position_m,speed_mps,accel_cmd_mps2,mu";
 void WriteTrajectoryRow(std::ostream& csv, const runtime::TrajectoryRow& row);
+// The rows of a trajectories.csv (of the vehicles `keep` accepts, when given), columns found by
+// name. ConfigError naming FILE:LINE and the column for a bad header or cell.
+[[nodiscard]] std::vector<runtime::TrajectoryRow> ReadTrajectoryCsv(
+    const std::string& file, const std::function<bool(std::string_view vehicle)>& keep = {});
+
+// merges.jsonl: one record per line, each with "format_version".
 [[nodiscard]] nlohmann::json ToJson(const runtime::MergeRecord& r);
+// Strict: the format version, every key present, no other key; null reads as NaN (or an empty
+// gap). ConfigError naming `where` and the key.
+[[nodiscard]] runtime::MergeRecord MergeRecordFromJson(const nlohmann::json& j,
+                                                       const std::string& where);
+// Every record of FILE; a torn last line (a run killed while writing it) is left out.
+[[nodiscard]] std::vector<runtime::MergeRecord> ReadMergeRecords(const std::string& file);
 [[nodiscard]] nlohmann::json ToJson(const runtime::RunMetrics& m);
 [[nodiscard]] nlohmann::json ToJson(const runtime::VehicleMetrics& v);
 
