@@ -35,7 +35,7 @@ void Drive(MergeFigureRun& run, const std::string& id, double t0, double t1, dou
   }
 }
 
-MergeFigureRun Run(const std::string& policy) {
+MergeFigureRun PolicyRun(const std::string& policy) {
   MergeFigureRun run;
   run.policy = policy;
   run.dir_name = policy;
@@ -45,23 +45,23 @@ MergeFigureRun Run(const std::string& policy) {
 }
 
 TEST(SelectMergeFigure, NoCompleteRunOrNoPeakIsAnAbsentFigureWithTheReason) {
-  MergeFigureRun incomplete = Run("fixed:0.5");
+  MergeFigureRun incomplete = PolicyRun("fixed:0.5");
   incomplete.complete = false;
   EXPECT_EQ(SelectMergeFigure({incomplete}, 4).absent_reason, "no complete run of seed 4");
-  MergeFigureRun no_peak = Run("fixed:0.5");
+  MergeFigureRun no_peak = PolicyRun("fixed:0.5");
   no_peak.merges = {Merge("r1", 10.0, runtime::kNone, "", "")};
   EXPECT_EQ(SelectMergeFigure({no_peak}, 4).absent_reason,
             "no merge with a peak acceleration in seed 4 under fixed:0.5");
 }
 
 TEST(SelectMergeFigure, ChoosesTheBaselinesLargestPeakAndShowsThatVehicleEverywhere) {
-  MergeFigureRun base = Run("fixed:0.5");
+  MergeFigureRun base = PolicyRun("fixed:0.5");
   base.merges = {Merge("r1", 10.0, 0.8, "m1", "m2"), Merge("r2", 30.0, 2.5, "m3", "m4")};
-  MergeFigureRun other = Run("learned");
+  MergeFigureRun other = PolicyRun("learned");
   // Under the other policy the same vehicle has its own neighbours; r1's bigger peak there
   // does not change the choice.
   other.merges = {Merge("r1", 10.0, 9.0, "m1", "m2"), Merge("r2", 31.0, 1.0, "m5", "")};
-  MergeFigureRun missing = Run("optimal");
+  MergeFigureRun missing = PolicyRun("optimal");
   missing.merges = {Merge("r1", 10.0, 1.0, "m1", "m2")};
   const auto ids = MergeFigureVehicles({base, other, missing});
   EXPECT_EQ(ids[0], (std::vector<std::string>{"r2", "m3", "m4"}));
@@ -83,7 +83,7 @@ TEST(SelectMergeFigure, ChoosesTheBaselinesLargestPeakAndShowsThatVehicleEverywh
 }
 
 TEST(SelectMergeFigure, AccelerationIsTheSpeedDifferenceOverTheWindowOnly) {
-  MergeFigureRun base = Run("fixed:0.5");
+  MergeFigureRun base = PolicyRun("fixed:0.5");
   base.merges = {Merge("r", 30.0, 1.0, "", "")};
   Drive(base, "r", 0.0, 100.0, 0.5, -300.0, 20.0, 0.2);
   const MergeSelection s = SelectMergeFigure({base}, 1);
@@ -98,7 +98,7 @@ TEST(SelectMergeFigure, AccelerationIsTheSpeedDifferenceOverTheWindowOnly) {
 }
 
 TEST(SelectMergeFigure, SpacingIsFrontMinusBackAtCommonTimes) {
-  MergeFigureRun base = Run("fixed:0.5");
+  MergeFigureRun base = PolicyRun("fixed:0.5");
   base.merges = {Merge("r", 30.0, 1.0, "lead", "back")};
   Drive(base, "r", 20.0, 40.0, 0.5, -200.0, 25.0, 0.0);
   Drive(base, "lead", 20.0, 40.0, 0.5, -150.0, 25.0, 0.0);  // 50 m ahead, same speed.
@@ -117,7 +117,7 @@ TEST(SelectMergeFigure, SpacingIsFrontMinusBackAtCommonTimes) {
 }
 
 TEST(SelectMergeFigure, NearConstantDataGetsAMinimumSpanNotAMagnifiedOne) {
-  MergeFigureRun base = Run("fixed:0.5");
+  MergeFigureRun base = PolicyRun("fixed:0.5");
   base.merges = {Merge("r", 30.0, 1.0, "", "")};
   Drive(base, "r", 0.0, 60.0, 0.1, -300.0, 25.0, 0.0);  // Constant speed: a = 0.
   const MergeSelection s = SelectMergeFigure({base}, 1);
@@ -159,7 +159,7 @@ TEST(LogRange, AFixedGainSpansAFactorOfFour) {
 }
 
 TEST(MergeFigureScript, ThreeRowsWithUnitsAndTheKeyOffThePlot) {
-  MergeFigureRun base = Run("fixed:0.5");
+  MergeFigureRun base = PolicyRun("fixed:0.5");
   base.merges = {Merge("r", 30.0, 1.0, "lead", "")};
   Drive(base, "r", 20.0, 40.0, 0.5, -200.0, 25.0, 0.0);
   Drive(base, "lead", 20.0, 40.0, 0.5, -150.0, 25.0, 0.0);
