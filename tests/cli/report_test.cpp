@@ -232,7 +232,9 @@ if [ "$seed" = 2 ] && [ "$mu" = 0.5 ]; then
   "$REAL_MERGEMU" "${long[@]}" &
   run=$!
   for ((k = 0; k < 1200; k++)); do
-    [ -n "$(find "$out" -name 'trajectories.csv.tmp*' -size +4k 2> /dev/null)" ] && break
+    # The run writes into a staging folder beside its own until it ends.
+    [ -n "$(find "$(dirname "$out")" -path "*/.$(basename "$out").partial-*" \
+      -name 'trajectories.csv*' -size +4k 2> /dev/null)" ] && break
     sleep 0.05
   done
   pkill -KILL -P "$run" sumo
