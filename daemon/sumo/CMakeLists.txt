@@ -19,11 +19,17 @@ add_library(mergemu_sumo
   src/factory.cpp
   src/process.cpp
   src/libtraci_simulation.cpp
-  src/libsumo_simulation.cpp)
+  src/libsumo_simulation.cpp
+  src/traci_wire.cpp
+  src/traci_socket.cpp
+  src/traci_handshake.cpp
+  src/traci_batched_simulation.cpp)
 target_include_directories(mergemu_sumo PUBLIC include PRIVATE src)
 target_include_directories(mergemu_sumo SYSTEM PRIVATE ${MERGEMU_LIBSUMO_INCLUDE_DIR})
 target_link_libraries(mergemu_sumo
-  PRIVATE ${MERGEMU_TRACICPP_LIBRARY} ${MERGEMU_SUMOCPP_LIBRARY} mergemu_model mergemu_warnings)
+  PRIVATE ${MERGEMU_TRACICPP_LIBRARY} ${MERGEMU_SUMOCPP_LIBRARY} ${CMAKE_DL_LIBS} Boost::headers
+  Threads::Threads mergemu_model
+  mergemu_warnings)
 
 # A scripted stand-in for SUMO, for unit tests of the loop's logic only; not part of the daemon.
 add_library(mergemu_sumo_testing testing/src/fake_simulation.cpp)

@@ -272,6 +272,8 @@ class ServiceTest : public ::testing::Test {
 
   json Summary() const { return json::parse(std::ifstream(Out() / "summary.json")); }
 
+  void ExpectKilledSumoIsOneLineAnIncompleteSummaryAndExit3(const char* backend);
+
   fs::path dir_;
   pid_t pid_{-1};
 };
@@ -534,8 +536,16 @@ TEST_F(ServiceTest, SecondSignalExitsAtOnceLeavingNoHalfWrittenFile) {
 }
 
 TEST_F(ServiceTest, SumoKilledMidRunIsOneLineAnIncompleteSummaryAndExit3) {
-  Start({"--config", Config(), "--policy", "fixed", "--backend", "libtraci", "--listen",
-         "127.0.0.1:0", "--duration", "100000", "--quiet"});
+  ExpectKilledSumoIsOneLineAnIncompleteSummaryAndExit3("libtraci");
+}
+
+TEST_F(ServiceTest, SumoKilledMidRunOnTraciBatchedIsOneLineAnIncompleteSummaryAndExit3) {
+  ExpectKilledSumoIsOneLineAnIncompleteSummaryAndExit3("traci-batched");
+}
+
+void ServiceTest::ExpectKilledSumoIsOneLineAnIncompleteSummaryAndExit3(const char* backend) {
+  Start({"--config", Config(), "--policy", "fixed", "--backend", backend, "--listen", "127.0.0.1:0",
+         "--duration", "100000", "--quiet"});
   const int port = WaitForPort();
   ASSERT_GT(port, 0);
   WaitForTime(port, 3.0);

@@ -1,11 +1,15 @@
 # Unit tests of the boundary's logic (RoadPath, options, the fake): no SUMO process.
-mergemu_test(sumo_unit_tests road_path_test.cpp options_test.cpp fake_simulation_test.cpp)
-target_link_libraries(sumo_unit_tests PRIVATE mergemu_sumo mergemu_sumo_testing)
+# attach_handshake_test.cpp serves fake TCP peers (and python3's HTTP server) to the check before
+# attaching.
+mergemu_test(sumo_unit_tests road_path_test.cpp options_test.cpp fake_simulation_test.cpp
+  attach_handshake_test.cpp)
+target_link_libraries(sumo_unit_tests PRIVATE mergemu_sumo mergemu_sumo_testing Threads::Threads)
+target_include_directories(sumo_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/daemon/sumo/src)
 
-# Integration tests against a real `sumo`, launched by the tests, on both backends. Each test is
+# Integration tests against a real `sumo`, launched by the tests, on every backend. Each test is
 # its own ctest entry and so its own process, which libsumo needs (one simulation per process).
-mergemu_sumo_test(sumo_integration_tests sumo_integration_test.cpp)
-target_link_libraries(sumo_integration_tests PRIVATE mergemu_sumo)
+mergemu_sumo_test(sumo_integration_tests sumo_integration_test.cpp traci_batched_test.cpp)
+target_link_libraries(sumo_integration_tests PRIVATE mergemu_sumo Threads::Threads)
 # The attach test starts its own sumo child with the adapter's process helper.
 target_include_directories(sumo_integration_tests PRIVATE ${PROJECT_SOURCE_DIR}/daemon/sumo/src)
 target_compile_definitions(sumo_integration_tests PRIVATE

@@ -1,5 +1,6 @@
-// Against a real SUMO 1.15, launched here (not mocked), through both backends. Every test is
+// Against a real SUMO 1.15, launched here (not mocked), through every backend. Every test is
 // its own ctest entry and so its own process: libsumo holds one simulation per process.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -365,9 +366,13 @@ TEST_P(SumoTest, EndsInOrderAtTheEndTime) {
   EXPECT_TRUE(sim->Close().Ok());
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, SumoTest, testing::Values(Backend::kLibtraci, Backend::kLibsumo),
+INSTANTIATE_TEST_SUITE_P(Backends, SumoTest,
+                         testing::Values(Backend::kLibtraci, Backend::kLibsumo,
+                                         Backend::kTraciBatched),
                          [](const testing::TestParamInfo<Backend>& info) {
-                           return std::string(ToString(info.param));
+                           std::string name = ToString(info.param);
+                           std::replace(name.begin(), name.end(), '-', '_');
+                           return name;
                          });
 
 // Joining a sumo that was started separately, as a co-simulation client with its order.

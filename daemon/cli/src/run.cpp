@@ -34,7 +34,9 @@ namespace fs = std::filesystem;
 
 const std::vector<FlagSpec> kFlags = {
     {"config", "FILE", "the daemon config (default: built-in defaults, the Bronx scenario)"},
-    {"backend", "NAME", "libtraci (a sumo process over TraCI) or libsumo (in process)"},
+    {"backend", "NAME",
+     "libtraci (a sumo process over TraCI), libsumo (in process) or traci-batched (a sumo "
+     "process, one TraCI round trip a step)"},
     {"policy", "NAME", "gain policy at each merge: fixed, learned or optimal"},
     {"mu", "M", "the fixed policy's gain (implies --policy fixed unless --policy is given)"},
     {"seed", "S", "seed of SUMO and of the terminal-speed draws; recorded in the summary"},
@@ -48,7 +50,7 @@ const std::vector<FlagSpec> kFlags = {
 };
 
 constexpr const char* kHelp =
-    "usage: mergemu run [--config FILE] [--backend libtraci|libsumo]\n"
+    "usage: mergemu run [--config FILE] [--backend libtraci|libsumo|traci-batched]\n"
     "                   [--policy fixed|learned|optimal] [--mu M] [--seed S]\n"
     "                   [--duration SECONDS] [--out DIR] [--weights FILE]\n"
     "                   [--listen HOST:PORT]\n\n"
@@ -62,7 +64,7 @@ constexpr const char* kHelp =
     "at once (DIR keeps its previous set). --listen (or the config's endpoint section) serves\n"
     "GET /status, GET /metrics, POST /policy, /pause, /resume, /stop between steps and prints\n"
     "'mergemu run: listening on http://HOST:PORT' to stderr.\n"
-    "Exit codes: 0 complete, 1 failure, 2 bad config or flags, 3 SUMO lost mid-run.\n\nflags:\n";
+    "Exit codes: 0 complete, 1 failure, 2 bad config or flags, 3 SUMO lost mid-run or the attached peer is not SUMO.\n\nflags:\n";
 
 constexpr int kExitSimulationLost = 3;
 
@@ -160,9 +162,12 @@ coordinator::GainPolicyKind ParsePolicyFlag(const std::string& policy) {
 void ApplyRunFlags(const Args& args, config::Config& cfg) {
   if (const auto backend = args.Get("backend")) {
     const auto parsed = sumo::ParseBackend(*backend);
-    if (!parsed) throw UsageError("--backend = " + *backend + ": expected libtraci or libsumo");
+    if (!parsed) {
+      throw UsageError("--backend = " + *backend + ": expected libtraci, libsumo or traci-batched");
+    }
     cfg.sumo.backend = *parsed;
-    if (cfg.sumo.backend != sumo::Backend::kLibtraci) cfg.sumo.attach = false;
+    if (cfg.sumo.backend == sumo::Backend::kLibsumo) cfg.sumo.attach = false;
+    cfg.sumo.attach_options.backend = cfg.sumo.backend;
   }
   coordinator::GainPolicyParams& gain = cfg.coordinator.gain;
   if (const auto mu = args.GetDouble("mu", 1e-9, 1e9)) {
@@ -342,7 +347,9 @@ void PrintRunSummary(std::ostream& o, const config::RunSummary& s, const std::st
     << "  outputs in " << out_dir.string() << "/\n";
 }
 
+// A peer that is not SUMO (kConnectionLost at the start) is exit 3, like a SUMO lost mid-run.
 int ExitCodeOf(const sumo::Status& status) {
+  if (status.code == sumo::StatusCode::kConnectionLost) return kExitSimulationLost;
   return status.code == sumo::StatusCode::kInvalidArgument ? kExitBadInput : kExitFailure;
 }
 
@@ -401,10 +408,14 @@ int RunRun(const std::vector<std::string>& argv, Io io) {
     progress->Finish();
     service->Shutdown();
   };
+  // A signal ends the attach and its retries (the attach polls the service): exit 1, nothing
+  // written.
+  hooks.stop_requested = [&] { return service->StopRequested(); };
   const runtime::RunResult result =
       runtime::RunSession(params, SessionOptionsOf(cfg), policy, &*service, hooks);
   if (!result.started) {
-    io.err << "mergemu run: " << result.status.message << "\n";
+    io.err << "mergemu run: " << (service->stopped() ? service->stop_reason() + ", " : "")
+           << result.status.message << "\n";
     return ExitCodeOf(result.status);
   }
 

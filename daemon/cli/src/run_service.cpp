@@ -165,6 +165,16 @@ bool RunService::BetweenSteps() {
   return !stopped();
 }
 
+bool RunService::StopRequested() {
+  if (server_) {
+    Apply(server_->Poll(state_fn_));
+  } else {
+    if (own_io_->stopped()) own_io_->restart();
+    own_io_->poll();
+  }
+  return stopped();
+}
+
 void RunService::Apply(const std::vector<endpoint::ControlAction>& actions) {
   for (const endpoint::ControlAction& a : actions) {
     switch (a.kind) {

@@ -41,6 +41,9 @@ class RunService final : public runtime::RunObserver {
 
   // Called by ControlLoop::Run before every step (after Attach). False: stop now.
   [[nodiscard]] bool BetweenSteps();
+  // Polls the signals and the endpoint once, outside a step (while attaching to SUMO); true once
+  // a stop was asked for.
+  [[nodiscard]] bool StopRequested();
   // The loop and simulation the status describes; set once both exist.
   void Attach(const runtime::ControlLoop& loop, const sumo::Simulation& simulation);
 

@@ -84,7 +84,8 @@ void FromJson(const json& j, const std::string& path, SumoConfig& out) {
   r.Read("backend", backend);
   const auto parsed = sumo::ParseBackend(backend);
   if (!parsed)
-    throw ConfigError(r.PathOf("backend"), "\"" + backend + "\"", "\"libtraci\" or \"libsumo\"");
+    throw ConfigError(r.PathOf("backend"), "\"" + backend + "\"",
+                      "\"libtraci\", \"libsumo\" or \"traci-batched\"");
   out.backend = *parsed;
   r.Read("attach", out.attach);
   r.Read("binary", out.launch.sumo_binary);
@@ -102,19 +103,23 @@ void FromJson(const json& j, const std::string& path, SumoConfig& out) {
     ar.Read("port", out.attach_options.port);
     ar.Read("retries", out.attach_options.retries);
     ar.Read("retry_interval_s", out.attach_options.retry_interval_s);
+    ar.Read("handshake_timeout_s", out.attach_options.handshake_timeout_s);
     ar.Finish();
     std::string message;
     ThrowIfInvalid(out.attach_options.IsValid(&message), ar.path(), message);
   }
   out.attach_options.client_order = out.launch.client_order;
+  out.attach_options.num_clients = out.launch.num_clients;
+  out.attach_options.backend = out.backend;
   r.Finish();
   // LaunchOptions::IsValid runs once the scenario is known and names the struct's field
   // (sumo_binary); the config's key is "binary".
   if (out.launch.sumo_binary.empty()) {
     throw ConfigError(r.PathOf("binary"), "\"\"", "a program name or path");
   }
-  if (out.attach && out.backend != sumo::Backend::kLibtraci) {
-    throw ConfigError(r.PathOf("attach"), "true", "the libtraci backend (libsumo cannot attach)");
+  if (out.attach && out.backend == sumo::Backend::kLibsumo) {
+    throw ConfigError(r.PathOf("attach"), "true",
+                      "the libtraci or traci-batched backend (libsumo cannot attach)");
   }
 }
 
@@ -171,7 +176,8 @@ json ToJson(const SumoConfig& s) {
            {{"host", s.attach_options.host},
             {"port", s.attach_options.port},
             {"retries", s.attach_options.retries},
-            {"retry_interval_s", s.attach_options.retry_interval_s}}}};
+            {"retry_interval_s", s.attach_options.retry_interval_s},
+            {"handshake_timeout_s", s.attach_options.handshake_timeout_s}}}};
 }
 
 json ToJson(const RunOptions& r) {

@@ -8,7 +8,7 @@ RunResult RunSession(const RuntimeParams& params, const SessionOptions& options,
                      const coordinator::GainPolicy& policy, RunObserver* observer,
                      const SessionHooks& hooks) {
   RunResult result;
-  sumo::OpenResult opened = options.attach ? sumo::Attach(*options.attach)
+  sumo::OpenResult opened = options.attach ? sumo::Attach(*options.attach, hooks.stop_requested)
                                            : sumo::Launch(options.backend, options.launch);
   if (!opened.status.Ok()) {
     result.status = opened.status;

@@ -45,16 +45,22 @@ OpenResult Launch(Backend backend, const LaunchOptions& options) {
       return detail::LaunchLibtraci(options);
     case Backend::kLibsumo:
       return detail::LaunchLibsumo(options);
+    case Backend::kTraciBatched:
+      return detail::LaunchTraciBatched(options);
     case Backend::kFake:
       break;
   }
-  return {{StatusCode::kInvalidArgument, "backend: expected libtraci or libsumo"}, nullptr};
+  return {{StatusCode::kInvalidArgument, "backend: expected libtraci, libsumo or traci-batched"},
+          nullptr};
 }
 
-OpenResult Attach(const AttachOptions& options) {
+OpenResult Attach(const AttachOptions& options, const std::function<bool()>& stop_requested) {
   std::string message;
   if (!options.IsValid(&message)) return {{StatusCode::kInvalidArgument, message}, nullptr};
-  return detail::AttachLibtraci(options);
+  if (options.backend == Backend::kTraciBatched) {
+    return detail::AttachTraciBatched(options, stop_requested);
+  }
+  return detail::AttachLibtraci(options, stop_requested);
 }
 
 }  // namespace mergemu::sumo

@@ -6,6 +6,7 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -17,6 +18,8 @@
 #include "backend_common.hpp"
 #include "backends.hpp"
 #include "process.hpp"
+#include "traci_handshake.hpp"
+#include "traci_socket.hpp"
 
 namespace mergemu::sumo::detail {
 namespace {
@@ -68,21 +71,6 @@ void ListOf(const libsumo::TraCIResults& r, int variable, std::vector<std::strin
   if (value != nullptr) *out = value->value;
 }
 
-// The last lines of sumo's output, for a launch that failed.
-std::string Tail(const std::string& file, std::size_t lines) {
-  std::ifstream in(file);
-  std::vector<std::string> last;
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.empty()) continue;
-    last.push_back(line);
-    if (last.size() > lines) last.erase(last.begin());
-  }
-  std::string text;
-  for (const std::string& l : last) text += (text.empty() ? "" : " | ") + l;
-  return text;
-}
-
 // libtraci writes to its socket with send() and no MSG_NOSIGNAL: a write after sumo died (or to
 // a refused connection it closes) raises SIGPIPE, whose default action ends this process before
 // any FatalTraCIError can be reported. The process ignores it from the first libtraci use on,
@@ -105,38 +93,12 @@ class LibtraciSimulation final : public BackendBase<TraciApi> {
 
   // Launch: a sumo child on a free port, then the connection.
   Status Start(const LaunchOptions& options) {
-    std::string message;
-    const int port = FindFreePort(&message);
-    if (port < 0) return {StatusCode::kLaunchFailed, message};
-    std::string output = options.sumo_output_file;
-    if (output.empty()) {
-      // Kept only to quote sumo's own error when the launch fails; removed with this object.
-      // In the system's temporary directory (TMPDIR), not a fixed path.
-      std::string name = (std::filesystem::temp_directory_path() / "mergemu-sumo-XXXXXX").string();
-      const int fd = ::mkstemp(name.data());
-      if (fd >= 0) {
-        ::close(fd);
-        temporary_output_ = output = name;
-      }
-    }
     child_ = std::make_unique<ChildProcess>();
-    if (!child_->Start(SumoArguments(options, port), output, &message)) {
-      return {StatusCode::kLaunchFailed, message};
-    }
-    // Waiting for the listening socket instead of letting libtraci retry saves its fixed 1 s
-    // sleep and its "Retrying" line on stdout.
-    using Clock = std::chrono::steady_clock;
-    const auto deadline = Clock::now() + std::chrono::duration<double>(options.connect_timeout_s);
-    while (!PortIsListening(port)) {
-      if (!child_->Running() || Clock::now() > deadline) {
-        const std::string how = child_->Running()
-                                    ? "did not listen on port " + std::to_string(port) + " in time"
-                                    : child_->Describe();
-        child_->WaitOrKill(0.0);
-        return {StatusCode::kLaunchFailed,
-                "sumo -c " + options.config_file + " " + how + ": " + Tail(output, 3)};
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    int port = 0;
+    std::string output;
+    if (Status s = StartSumoChild(options, child_.get(), &port, &output, &temporary_output_);
+        !s.Ok()) {
+      return s;
     }
     Status status = Connect("localhost", port, options.client_order, 0, 0.0);
     if (!status.Ok()) {
@@ -340,11 +302,26 @@ OpenResult LaunchLibtraci(const LaunchOptions& options) {
   return {{}, std::move(simulation)};
 }
 
-OpenResult AttachLibtraci(const AttachOptions& options) {
+// Connects with retries, checks the peer (traci_handshake.hpp), then lets libtraci take over the
+// checked connection. Every wait is bounded and polls `stop`.
+OpenResult AttachLibtraci(const AttachOptions& options, const StopRequested& stop) {
   IgnoreSigpipe();
+  const std::string peer = options.host + ":" + std::to_string(options.port);
+  const Status stopped{StatusCode::kClosed, "stopped while attaching to sumo at " + peer};
+  TraciSocket socket;
+  Status status = ConnectWithRetries(socket, options, stop);
+  if (!status.Ok()) return {std::move(status), nullptr};
+  traci::VersionAnswer version;
+  status = CheckTraciPeer(socket, options.handshake_timeout_s, stop, &version);
+  if (status.code == StatusCode::kClosed) return {stopped, nullptr};
+  if (!status.Ok()) return {std::move(status), nullptr};
   auto simulation = std::make_unique<LibtraciSimulation>();
-  Status status = simulation->Connect(options.host, options.port, options.client_order,
-                                      options.retries, options.retry_interval_s);
+  SocketHandover handover(socket.Release(), options.port);
+  status = simulation->Connect(options.host, options.port, options.client_order, 0, 0.0);
+  if (status.Ok() && !handover.taken()) {
+    (void)simulation->Close();
+    status = {StatusCode::kLaunchFailed, "libtraci did not take the checked connection to " + peer};
+  }
   if (!status.Ok()) return {std::move(status), nullptr};
   return {{}, std::move(simulation)};
 }

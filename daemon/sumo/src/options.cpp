@@ -30,6 +30,8 @@ const char* ToString(Backend backend) {
       return "libtraci";
     case Backend::kLibsumo:
       return "libsumo";
+    case Backend::kTraciBatched:
+      return "traci-batched";
     case Backend::kFake:
       return "fake";
   }
@@ -39,6 +41,7 @@ const char* ToString(Backend backend) {
 std::optional<Backend> ParseBackend(std::string_view text) {
   if (text == "libtraci") return Backend::kLibtraci;
   if (text == "libsumo") return Backend::kLibsumo;
+  if (text == "traci-batched") return Backend::kTraciBatched;
   return std::nullopt;
 }
 
@@ -86,6 +89,16 @@ bool AttachOptions::IsValid(std::string* message) const {
     return Fail(message, "retry_interval_s", retry_interval_s, "a value in [0, 60]");
   }
   if (client_order < 1) return Fail(message, "client_order", client_order, "an integer >= 1");
+  if (backend != Backend::kLibtraci && backend != Backend::kTraciBatched) {
+    return Fail(message, "backend", ToString(backend), "libtraci or traci-batched (to attach)");
+  }
+  if (num_clients < 1 || num_clients > 64) {
+    return Fail(message, "num_clients", num_clients, "an integer in [1, 64]");
+  }
+  if (!std::isfinite(handshake_timeout_s) || handshake_timeout_s <= 0.0 ||
+      handshake_timeout_s > 600.0) {
+    return Fail(message, "handshake_timeout_s", handshake_timeout_s, "a value in (0, 600]");
+  }
   return true;
 }
 

@@ -12,8 +12,10 @@
 
 #include <cerrno>
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <thread>
@@ -175,6 +177,54 @@ std::string ChildProcess::WaitOrKill(double timeout_s) {
     if (::waitpid(pid_, &wait_status, 0) == pid_) Reap(wait_status);
   }
   return Describe();
+}
+
+std::string Tail(const std::string& file, std::size_t lines) {
+  std::ifstream in(file);
+  std::vector<std::string> last;
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    last.push_back(line);
+    if (last.size() > lines) last.erase(last.begin());
+  }
+  std::string text;
+  for (const std::string& l : last) text += (text.empty() ? "" : " | ") + l;
+  return text;
+}
+
+Status StartSumoChild(const LaunchOptions& options, ChildProcess* child, int* port,
+                      std::string* output, std::string* temporary_output) {
+  std::string message;
+  *port = FindFreePort(&message);
+  if (*port < 0) return {StatusCode::kLaunchFailed, message};
+  *output = options.sumo_output_file;
+  if (output->empty()) {
+    // In the system's temporary directory (TMPDIR), not a fixed path.
+    std::string name = (std::filesystem::temp_directory_path() / "mergemu-sumo-XXXXXX").string();
+    const int fd = ::mkstemp(name.data());
+    if (fd >= 0) {
+      ::close(fd);
+      *temporary_output = *output = name;
+    }
+  }
+  if (!child->Start(SumoArguments(options, *port), *output, &message)) {
+    return {StatusCode::kLaunchFailed, message};
+  }
+  using Clock = std::chrono::steady_clock;
+  const auto deadline = Clock::now() + std::chrono::duration<double>(options.connect_timeout_s);
+  while (!PortIsListening(*port)) {
+    if (!child->Running() || Clock::now() > deadline) {
+      const std::string how = child->Running()
+                                  ? "did not listen on port " + std::to_string(*port) + " in time"
+                                  : child->Describe();
+      child->WaitOrKill(0.0);
+      return {StatusCode::kLaunchFailed,
+              "sumo -c " + options.config_file + " " + how + ": " + Tail(*output, 3)};
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return {};
 }
 
 std::string ChildProcess::Describe() const {

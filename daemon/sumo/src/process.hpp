@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "mergemu/sumo/simulation.hpp"
+
 namespace mergemu::sumo::detail {
 
 // A port that was free on 127.0.0.1 a moment ago (bound to port 0, then released). Another
@@ -47,5 +49,17 @@ class ChildProcess {
   int exit_code_{-1};
   int signal_{0};
 };
+
+// The last `lines` non-empty lines of a file joined by " | ", for a launch that failed.
+[[nodiscard]] std::string Tail(const std::string& file, std::size_t lines);
+
+// Starts `sumo` as a child listening on a free local port (SumoArguments with --remote-port) and
+// waits until the port listens, at most options.connect_timeout_s. Its output goes to
+// options.sumo_output_file, or to a new temporary file named in *temporary_output (the caller
+// removes it) so that a failed launch can quote sumo's last lines. *output names the file used.
+// Waiting for the listening socket instead of letting a client retry saves libtraci's fixed 1 s
+// sleep; a probe connection would be taken by sumo for its client.
+[[nodiscard]] Status StartSumoChild(const LaunchOptions& options, ChildProcess* child, int* port,
+                                    std::string* output, std::string* temporary_output);
 
 }  // namespace mergemu::sumo::detail

@@ -15,6 +15,7 @@ LABELS = {
     "plain": "plain `sumo` (no client, `--end`)",
     "libsumo": "`mergemu run --backend libsumo`",
     "libtraci": "`mergemu run --backend libtraci`",
+    "traci_batched": "`mergemu run --backend traci-batched`",
     "python": "Python traci client (`traci_client.py`)",
     "libtraci_pinned": "`mergemu run --backend libtraci`, `taskset -c 0`",
     "python_pinned": "Python traci client, `taskset -c 0`",
@@ -214,6 +215,13 @@ def main():
         aim("%s at least 2x faster than %s (wall time, end to end)" % (LABELS[traci], LABELS[py]),
             quotient(medians.get(py), medians.get(traci)), 2.0, True)
         aim("the same, loop only", quotient(loop_median(py), loop_median(traci)), 2.0, True)
+    if "traci_batched" in cases:
+        aim("%s at least 4x faster than %s (wall time, end to end)"
+            % (LABELS["traci_batched"], LABELS["python"]),
+            quotient(medians.get("python"), medians.get("traci_batched")), 4.0, True)
+        aim("%s within 2x of %s (wall time, end to end)"
+            % (LABELS["traci_batched"], LABELS["libsumo"]),
+            quotient(medians.get("traci_batched"), medians.get("libsumo")), 2.0, False)
     aim("peak RSS under 150 MiB on libsumo", rss.get("libsumo"), 150.0, False, " MiB")
     if missing:
         print("\nFailed or incomplete runs (no figures): " + ", ".join(missing))

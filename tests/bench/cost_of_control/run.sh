@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# The cost of control: the same scenario, seed and duration under plain `sumo`,
-# the daemon on libsumo, the daemon on libtraci and a Python TraCI client doing the daemon's I/O
-# (traci_client.py), each REPEATS times, interleaved so that a change of machine load hits every
+# The cost of control: the same scenario, seed and duration under plain `sumo`, the daemon on
+# libsumo, on libtraci and on traci-batched (one TraCI round trip a step), and a Python TraCI
+# client doing the daemon's I/O (traci_client.py), each REPEATS times, interleaved so that a
+# change of machine load hits every
 # case alike; the libtraci daemon and the Python client also pinned to one core (`taskset -c 0`,
 # inherited by their sumo); and two references: the daemon's process start-up alone
 # (`mergemu --help`) and the libsumo daemon writing trajectories.csv (the cost of outputs).
@@ -11,7 +12,7 @@
 #
 #   bash tests/bench/cost_of_control/run.sh [BUILD_DIR] [DURATION_S]     (defaults: build, 600)
 #
-# Environment: REPEATS (3), SEED (42), PYTHON (/usr/bin/python3 when present: a version manager's
+# Environment: REPEATS (3), SEED (42), CASES (every case), PYTHON (/usr/bin/python3 when present: a version manager's
 # shim in front of python3 can add seconds of start-up), WORK_DIR (a new temporary directory;
 # kept, with every run's output, and named at the end).
 set -euo pipefail
@@ -72,8 +73,11 @@ client=("$python" "$here/traci_client.py" --sumocfg "$sumocfg" --seed "$seed"
 # mergemu_start: `mergemu --help`, the daemon's process start-up alone (loading libsumocpp,
 # libtracicpp and their ~220 shared libraries), to tell start-up from the loop.
 # libsumo_trajectories: the libsumo daemon writing trajectories.csv, the cost of outputs.
-cases=(plain libsumo libtraci python libtraci_pinned python_pinned mergemu_start
+# CASES (a space-separated subset, in this order) narrows a run, e.g. CASES="plain libsumo
+# traci_batched python" for the hour.
+cases=(plain libsumo libtraci traci_batched python libtraci_pinned python_pinned mergemu_start
   libsumo_trajectories)
+if [ -n "${CASES:-}" ]; then read -r -a cases <<<"$CASES"; fi
 failed=0
 
 # run_case NAME REPEAT: one run, its outputs in $work/NAME/REPEAT/.
@@ -93,6 +97,7 @@ run_case() {
       cmd=("$mergemu" run --config "$config" --policy fixed --seed "$seed"
         --duration "$duration" --quiet --backend libsumo --out "$dir/out") ;;
     libtraci*) cmd=("${daemon[@]}" --backend libtraci --out "$dir/out") ;;
+    traci_batched) cmd=("${daemon[@]}" --backend traci-batched --out "$dir/out") ;;
     python*) cmd=("${client[@]}" --json "$dir/client.json") ;;
     mergemu_start) cmd=("$mergemu" --help) ;;
   esac

@@ -36,6 +36,9 @@ struct SessionHooks {
       on_start;
   // Before every step, with the steps taken so far; false stops the run in order.
   std::function<bool(std::size_t steps_done)> between_steps;
+  // Polled while attaching (at least every 100 ms, between the retries too); true ends the
+  // attach with kClosed.
+  std::function<bool()> stop_requested;
   // After the last step, while the simulation is still open (answers still owed to clients).
   std::function<void()> on_end;
 };

@@ -20,11 +20,15 @@ namespace mergemu::sumo {
 enum class Backend {
   kLibtraci,  // A `sumo` process over a TraCI socket (libtracicpp); reads by subscription.
   kLibsumo,   // SUMO in this process (libsumocpp); one simulation per process, plain getters.
-  kFake,      // FakeSimulation, constructed directly by tests; Launch() rejects it.
+  // A `sumo` process over TraCI spoken by this project over Boost.Asio: a step's commands go in
+  // the step's message (one round trip a step with one client); reads by subscription.
+  kTraciBatched,
+  kFake,  // FakeSimulation, constructed directly by tests; Launch() rejects it.
 };
 
 [[nodiscard]] const char* ToString(Backend backend);
-// "libtraci" or "libsumo"; nullopt for anything else (the fake is not selectable).
+// "libtraci", "libsumo" or "traci-batched"; nullopt for anything else (the fake is not
+// selectable).
 [[nodiscard]] std::optional<Backend> ParseBackend(std::string_view text);
 
 struct LaunchOptions {
@@ -44,7 +48,7 @@ struct LaunchOptions {
   // False passes --no-warnings (SUMO prints one line per collision, emergency brake and
   // teleport; the boundary reports them as lists anyway). Needed to keep a libsumo run quiet.
   bool sumo_warnings{true};
-  // libtraci only: --num-clients and this client's Simulation::setOrder for co-simulation.
+  // libtraci and traci-batched: --num-clients and this client's setOrder for co-simulation.
   int num_clients{1};
   int client_order{1};
   double connect_timeout_s{30.0};       // libtraci only: how long to wait for the port.
@@ -54,13 +58,20 @@ struct LaunchOptions {
   [[nodiscard]] bool IsValid(std::string* message) const;
 };
 
-// Joining a `sumo` that someone else started with --remote-port (libtraci only).
+// Joining a `sumo` that someone else started with --remote-port (libtraci or traci-batched).
 struct AttachOptions {
+  Backend backend{Backend::kLibtraci};  // libtraci or traci-batched.
   std::string host{"localhost"};
   int port{8813};
   int retries{10};               // Further attempts after the first, retry_interval_s apart.
   double retry_interval_s{1.0};  // libtraci's own wait between attempts is fixed at 1 s.
   int client_order{1};           // Simulation::setOrder; must be unique among the clients.
+  // sumo's --num-clients, which TraCI does not tell: traci-batched sends a step's commands with
+  // the step only when it is 1 (otherwise their answers would go to another client).
+  int num_clients{1};
+  // Bound on each wait of the check before attaching (connect, the version request's answer):
+  // a peer that is silent this long is not taken for SUMO.
+  double handshake_timeout_s{10.0};
 
   [[nodiscard]] bool IsValid(std::string* message) const;
 };

@@ -13,6 +13,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -79,6 +80,9 @@ struct StepData {
   std::vector<std::string> teleport_started;  // As SUMO reports them, ids only.
   std::vector<std::string> teleport_ended;
   std::vector<std::string> collided;  // Vehicles in a collision in this step.
+  // traci-batched: the commands sent with this step that SUMO refused for another reason than a
+  // vanished vehicle, one "setSpeed(id): SUMO's message" each (counted in refused_commands).
+  std::vector<std::string> command_errors;
   int expected_vehicles{0};  // Running plus still to be inserted (SUMO's min expected number).
 };
 
@@ -88,6 +92,9 @@ struct Counters {
   std::int64_t vanished_vehicles{0};  // Vehicles reported in StepData::vanished.
   std::int64_t vanished_commands{0};  // Commands answered kVanished (skipped).
   std::int64_t recovered_steps{0};    // Steps whose subscription answer had to be re-read.
+  // traci-batched: commands answered with an error (other than an unknown vehicle) after the step
+  // they were sent with; each is also a line in that step's StepData::command_errors.
+  std::int64_t refused_commands{0};
 };
 
 struct Color {
@@ -151,7 +158,14 @@ struct OpenResult {
 // or loads the scenario in this process (libsumo). libsumo allows one simulation per process.
 [[nodiscard]] OpenResult Launch(Backend backend, const LaunchOptions& options);
 
-// Joins a running `sumo` on host:port over TraCI and calls setOrder (libtraci only).
-[[nodiscard]] OpenResult Attach(const AttachOptions& options);
+// Joins a running `sumo` on host:port over TraCI and calls setOrder (options.backend: libtraci or
+// traci-batched). Before the backend uses the connection, a bounded handshake of its own (connect
+// and a getVersion answer parsed strictly, each wait within options.handshake_timeout_s) checks
+// that the peer is SUMO: a peer that is not (an HTTP server, a silent socket, a malformed answer)
+// gives kConnectionLost and one sentence saying what was found. `stop_requested` is polled at least
+// every 100 ms while connecting, waiting for the answer and between the retries; once it returns
+// true the attach ends with kClosed.
+[[nodiscard]] OpenResult Attach(const AttachOptions& options,
+                                const std::function<bool()>& stop_requested = {});
 
 }  // namespace mergemu::sumo

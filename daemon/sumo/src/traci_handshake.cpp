@@ -1,0 +1,131 @@
+#include "traci_handshake.hpp"
+
+#include <arpa/inet.h>
+#include <dlfcn.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <thread>
+
+namespace mergemu::sumo::detail {
+namespace {
+
+constexpr int kGetVersion = 0x00;
+constexpr int kVersionRequests = 3;  // 4 + 3 x 2 bytes = 10 = '\n' in the length field.
+// A version answer is about 40 bytes; anything near this is not one.
+constexpr std::size_t kMaxHandshakeBytes = 4096;
+
+// The hand-over armed in this thread: the descriptor to give and the port it is for.
+thread_local int t_handover_fd = -1;
+thread_local int t_handover_port = -1;
+thread_local bool t_handover_taken = false;
+
+int PortOf(const sockaddr* address) {
+  if (address == nullptr) return -1;
+  if (address->sa_family == AF_INET) {
+    return ntohs(reinterpret_cast<const sockaddr_in*>(address)->sin_port);
+  }
+  if (address->sa_family == AF_INET6) {
+    return ntohs(reinterpret_cast<const sockaddr_in6*>(address)->sin6_port);
+  }
+  return -1;
+}
+
+}  // namespace
+
+Status CheckTraciPeer(TraciSocket& socket, double timeout_s, const StopRequested& stop,
+                      traci::VersionAnswer* version) {
+  std::string commands;
+  for (int k = 0; k < kVersionRequests; ++k) traci::AppendCommand(&commands, kGetVersion, "");
+  const std::string what = "the TraCI version request";
+  if (Status s = socket.Send(traci::Frame(commands), timeout_s); !s.Ok()) return s;
+  std::string body;
+  Status s = socket.Receive(&body, kMaxHandshakeBytes, timeout_s, stop, what);
+  if (!s.Ok()) {
+    if (s.code == StatusCode::kConnectionLost && s.message.find(" within ") != std::string::npos) {
+      s.message += " (not SUMO, or a SUMO busy with another client)";
+    }
+    return s;
+  }
+  // Three answers; or one, from a sumo with --num-clients > 1 before every client has sent
+  // setOrder: it then takes one command per message and drops the rest (checkClientOrdering in
+  // SUMO's TraCIServer.cpp).
+  traci::Reader in(body);
+  traci::ReadVersion(in, version);
+  for (int k = 1; k < kVersionRequests && in.ok() && in.remaining() > 0; ++k) {
+    traci::ReadVersion(in, version);
+  }
+  if (in.ok() && in.remaining() != 0) in.Fail("nothing after the version answers");
+  if (in.ok() && version->version.rfind("SUMO ", 0) != 0) {
+    in.Fail("a version \"SUMO x.y.z\", found \"" + QuoteBytes(version->version) + "\"");
+  }
+  if (!in.ok()) {
+    return {StatusCode::kConnectionLost, socket.peer() + " answered " + what +
+                                             " with a malformed TraCI answer (" + in.error() +
+                                             "): not SUMO; it began \"" + QuoteBytes(body) + "\""};
+  }
+  return {};
+}
+
+Status ConnectWithRetries(TraciSocket& socket, const AttachOptions& options,
+                          const StopRequested& stop) {
+  const Status stopped{StatusCode::kClosed, "stopped while attaching to sumo at " + options.host +
+                                                ":" + std::to_string(options.port)};
+  Status status;
+  for (int attempt = 0; attempt <= options.retries; ++attempt) {
+    status = socket.Connect(options.host, options.port, options.handshake_timeout_s, stop);
+    if (status.Ok()) return status;
+    if (status.code == StatusCode::kClosed) return stopped;
+    using Clock = std::chrono::steady_clock;
+    const auto until = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                          std::chrono::duration<double>(options.retry_interval_s));
+    while (attempt < options.retries && Clock::now() < until) {
+      if (stop && stop()) return stopped;
+      std::this_thread::sleep_for(
+          std::min<Clock::duration>(until - Clock::now(), std::chrono::milliseconds(50)));
+    }
+  }
+  return status;
+}
+
+SocketHandover::SocketHandover(int fd, int port) {
+  t_handover_fd = fd;
+  t_handover_port = port;
+  t_handover_taken = false;
+}
+
+SocketHandover::~SocketHandover() {
+  if (t_handover_fd >= 0) ::close(t_handover_fd);
+  t_handover_fd = -1;
+  t_handover_port = -1;
+}
+
+bool SocketHandover::taken() const { return t_handover_taken; }
+
+}  // namespace mergemu::sumo::detail
+
+// Interposes the C library's connect() for this program (the executable's definition comes
+// first in symbol lookup, also for libtracicpp, whose tcpip::Socket::connect calls ::connect
+// once for IPv4). Unarmed, or for another port, it is the C library's connect.
+extern "C" int connect(int fd, const struct sockaddr* address, socklen_t length) {
+  using namespace mergemu::sumo::detail;
+  if (t_handover_fd >= 0 && PortOf(address) == t_handover_port) {
+    const int given = t_handover_fd;
+    if (::dup2(given, fd) < 0) return -1;
+    ::close(given);
+    t_handover_fd = -1;
+    t_handover_taken = true;
+    return 0;
+  }
+  using ConnectFn = int (*)(int, const struct sockaddr*, socklen_t);
+  static const auto real = reinterpret_cast<ConnectFn>(::dlsym(RTLD_NEXT, "connect"));
+  if (real == nullptr) {
+    errno = ENOSYS;
+    return -1;
+  }
+  return real(fd, address, length);
+}
