@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -66,6 +67,8 @@ int ClosedPort() {
 class AttachTest : public ::testing::Test {
  protected:
   void SetUp() override {
+    // The config names the Bronx scenario; the daemon finds it where the build made it.
+    ::setenv("MERGEMU_SCENARIO_DIR", MERGEMU_SCENARIO_DIR, 1);
     dir_ = fs::temp_directory_path() /
            ("mergemu_attach_" + std::to_string(::getpid()) + "_" +
             ::testing::UnitTest::GetInstance()->current_test_info()->name());
@@ -122,8 +125,22 @@ class AttachTest : public ::testing::Test {
     return text.str();
   }
   // Signals the child once it runs (its handlers are installed before the attach starts).
+  // Whether the child has a handler for `number` (SigCgt in /proc/PID/status).
+  bool Catches(int number) const {
+    std::ifstream status("/proc/" + std::to_string(pid_) + "/status");
+    for (std::string line; std::getline(status, line);) {
+      if (line.rfind("SigCgt:", 0) == 0) {
+        return (std::stoull(line.substr(7), nullptr, 16) >> (number - 1)) & 1U;
+      }
+    }
+    return false;
+  }
   double SignalAndTimeExit(int number, int* code) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(800));
+    const auto ready_by = Clock::now() + kExitTimeout;
+    while (!Catches(number) && Clock::now() < ready_by) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));  // Into the attach.
     const auto start = Clock::now();
     ::kill(pid_, number);
     *code = WaitForExit();
