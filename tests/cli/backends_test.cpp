@@ -1,6 +1,7 @@
 // `mergemu run` on the three backends for the same seed: the same trajectories.csv byte for byte
 // and the same merges.jsonl record for record (the policy's wall-clock latency aside), against a
 // real sumo on the Bronx scenario.
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -35,6 +36,7 @@ TEST(Backends, SameSeedSameTrajectoriesAndMergesOnEveryBackend) {
   const fs::path dir =
       fs::temp_directory_path() / ("mergemu_backends_" + std::to_string(::getpid()));
   fs::remove_all(dir);
+  ::setenv("MERGEMU_SCENARIO_DIR", MERGEMU_SCENARIO_DIR, 1);
   const std::string config = std::string(MERGEMU_SOURCE_DIR) + "/config/bronx_river_parkway.json";
   for (const char* backend : {"libtraci", "traci-batched", "libsumo"}) {
     const testing::Outcome o = testing::RunWith(

@@ -194,6 +194,13 @@ TEST_F(OutputSetTest, CommitCreatesTheFolderWithTheSet) {
   EXPECT_EQ(Names(root_), (std::set<std::string>{"out"}));  // No lock, no staging folder.
 }
 
+TEST_F(OutputSetTest, FoldersAboveTheOutputFolderAreCreated) {
+  dir_ = root_ / "results" / "today" / "out";
+  CommitSet({{"summary.json", "{}"}});
+  EXPECT_EQ(Names(dir_), (std::set<std::string>{"summary.json"}));
+  EXPECT_EQ(Names(root_ / "results" / "today"), (std::set<std::string>{"out"}));
+}
+
 TEST_F(OutputSetTest, CommitReplacesTheEarlierSetWhole) {
   CommitSet({{"summary.json", "old"}, {"trajectories.csv", "old rows"}, {"merges.jsonl", "m"}});
   // A run without trajectories: the earlier trajectories.csv must not stay beside it.

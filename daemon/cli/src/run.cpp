@@ -64,7 +64,8 @@ constexpr const char* kHelp =
     "at once (DIR keeps its previous set). --listen (or the config's endpoint section) serves\n"
     "GET /status, GET /metrics, POST /policy, /pause, /resume, /stop between steps and prints\n"
     "'mergemu run: listening on http://HOST:PORT' to stderr.\n"
-    "Exit codes: 0 complete, 1 failure, 2 bad config or flags, 3 SUMO lost mid-run or the attached peer is not SUMO.\n\nflags:\n";
+    "Exit codes: 0 complete, 1 failure, 2 bad config or flags, 3 SUMO lost mid-run or the attached "
+    "peer is not SUMO.\n\nflags:\n";
 
 constexpr int kExitSimulationLost = 3;
 

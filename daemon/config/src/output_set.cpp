@@ -62,6 +62,10 @@ std::string FirstNonFile(const fs::path& dir) {
 OutputLock::OutputLock(const fs::path& dir) {
   const fs::path target = Normal(dir);
   file_ = target.parent_path() / (target.filename().string() + ".lock");
+  // `--out results/a/b` with no `results` yet: the folders above are made, as the run's own
+  // folder is; a failure shows in the open below with the system's reason.
+  std::error_code ignored;
+  fs::create_directories(target.parent_path(), ignored);
   for (;;) {
     fd_ = ::open(file_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
     if (fd_ < 0) {
