@@ -80,3 +80,49 @@ TEST(PredictArrivals, FollowsTheClosedLoopWithEachVehiclesOwnGain) {
 
 }  // namespace
 }  // namespace mergemu::coordinator
+
+// The early stop changes nothing: on random roads (positions up to 900 m before the merge point,
+// some past it, speeds 0-35 m/s, gains 0.05-2) every arrival equals the whole horizon's bit for
+// bit, and so does the status whenever the run stays in the state space.
+TEST(PredictArrivals, StoppingOnceEveryoneArrivedGivesTheWholeHorizonsArrivals) {
+  const model::ControllerParams c;
+  const model::HorizonOptions h = Horizon(60.0);
+  model::SplitMix64 rng = model::StreamFor(2026, 0);
+  int shortened = 0;
+  for (int scene = 0; scene < 200; ++scene) {
+    const int n = 1 + static_cast<int>(rng.Uniform(0.0, 8.0));
+    std::vector<double> x, v;
+    double front = rng.Uniform(-200.0, 300.0);
+    for (int i = 0; i < n; ++i) {
+      x.push_back(front);
+      v.push_back(rng.Uniform(0.0, 35.0));
+      front -= rng.Uniform(c.min_spacing_m + 1.0, 150.0);
+    }
+    const auto road = Road(x, v);
+    Eigen::VectorXd mu(n);
+    for (int i = 0; i < n; ++i) mu(i) = rng.Uniform(0.05, 2.0);
+    const ArrivalPrediction fast = PredictArrivals(c, h, road, mu, 50.0);
+    const ArrivalPrediction full = PredictArrivalsOverHorizon(c, h, road, mu, 50.0);
+    ASSERT_EQ(fast.arrival_time_s.size(), full.arrival_time_s.size()) << scene;
+    for (std::size_t i = 0; i < full.arrival_time_s.size(); ++i) {
+      ASSERT_EQ(fast.arrival_time_s[i].has_value(), full.arrival_time_s[i].has_value()) << scene;
+      if (full.arrival_time_s[i]) {
+        ASSERT_EQ(*fast.arrival_time_s[i], *full.arrival_time_s[i]) << scene << " vehicle " << i;
+      }
+    }
+    if (full.status != PredictionStatus::kPartial) EXPECT_EQ(fast.status, full.status) << scene;
+    shortened += CoveringHorizonS(h, road) < h.horizon_s ? 1 : 0;
+  }
+  EXPECT_GT(shortened, 100);  // The early stop was exercised, not only the fallback.
+}
+
+TEST(CoveringHorizonS, IsWholeGridStepsAndAtMostTheHorizon) {
+  const model::HorizonOptions h = Horizon(60.0);
+  // 300 m at 30 m/s: 1.25 * 10 + 2 = 14.5 s.
+  EXPECT_NEAR(CoveringHorizonS(h, Road({-300.0}, {30.0})), 14.5, 1e-9);
+  // Slow vehicles count at 5 m/s: 1.25 * 100 / 5 + 2 = 27 s.
+  EXPECT_NEAR(CoveringHorizonS(h, Road({-100.0}, {1.0})), 27.0, 1e-9);
+  EXPECT_EQ(CoveringHorizonS(h, Road({-900.0}, {2.0})), 60.0);
+  const double t = CoveringHorizonS(h, Road({-123.4}, {27.3}));
+  EXPECT_NEAR(t / h.time_step_s, std::round(t / h.time_step_s), 1e-9);
+}

@@ -1,5 +1,8 @@
 #include "mergemu/coordinator/arrivals.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 namespace mergemu::coordinator {
 
 const char* ToString(PredictionStatus s) {
@@ -22,10 +25,10 @@ std::vector<double> ArrivalPrediction::KnownTimes() const {
   return times;
 }
 
-ArrivalPrediction PredictArrivals(const model::ControllerParams& controller,
-                                  const model::HorizonOptions& horizon,
-                                  const model::PlatoonState& main_road, const Eigen::VectorXd& mu,
-                                  double now_s) {
+ArrivalPrediction PredictArrivalsOverHorizon(const model::ControllerParams& controller,
+                                             const model::HorizonOptions& horizon,
+                                             const model::PlatoonState& main_road,
+                                             const Eigen::VectorXd& mu, double now_s) {
   ArrivalPrediction prediction;
   const model::RunResult run =
       model::SimulateClosedLoop(controller, horizon, main_road, mu, /*record_trajectory=*/true);
@@ -54,6 +57,40 @@ ArrivalPrediction PredictArrivals(const model::ControllerParams& controller,
     }
   }
   return prediction;
+}
+
+double CoveringHorizonS(const model::HorizonOptions& horizon,
+                        const model::PlatoonState& main_road) {
+  double longest_s = 0.0;
+  for (Eigen::Index i = 0; i < main_road.position_m.size(); ++i) {
+    const double x = main_road.position_m(i);
+    if (x < 0.0) longest_s = std::max(longest_s, -x / std::max(main_road.speed_mps(i), kCoverSpeedMps));
+  }
+  const double dt = horizon.time_step_s;
+  const double steps = std::ceil((kCoverMargin * longest_s + kCoverExtraS) / dt);
+  // k dt is the grid time the whole horizon's run uses for step k, so the samples agree.
+  const double covering_s = steps * dt;
+  return covering_s < horizon.horizon_s ? covering_s : horizon.horizon_s;
+}
+
+ArrivalPrediction PredictArrivals(const model::ControllerParams& controller,
+                                  const model::HorizonOptions& horizon,
+                                  const model::PlatoonState& main_road, const Eigen::VectorXd& mu,
+                                  double now_s) {
+  model::HorizonOptions covering = horizon;
+  covering.horizon_s = CoveringHorizonS(horizon, main_road);
+  if (covering.horizon_s < horizon.horizon_s) {
+    ArrivalPrediction first =
+        PredictArrivalsOverHorizon(controller, covering, main_road, mu, now_s);
+    if (first.status != PredictionStatus::kPredicted) return first;  // Invalid, or left early.
+    bool all = true;
+    for (std::size_t i = 0; i < first.arrival_time_s.size(); ++i) {
+      const double x = main_road.position_m(static_cast<Eigen::Index>(i));
+      all = all && (x >= 0.0 || first.arrival_time_s[i].has_value());
+    }
+    if (all) return first;
+  }
+  return PredictArrivalsOverHorizon(controller, horizon, main_road, mu, now_s);
 }
 
 }  // namespace mergemu::coordinator

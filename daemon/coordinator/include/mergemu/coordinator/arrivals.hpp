@@ -39,9 +39,30 @@ struct ArrivalPrediction {
 // `main_road` has positions in m relative to the merge point (leader first, so decreasing) and
 // must lie in the state space of seed eq. (7); mu has one gain per vehicle; now_s is the clock
 // reading of the state.
+//
+// The integration stops early once every vehicle before the merge point has crossed it: it
+// first runs over CoveringHorizonS (a whole number of grid steps, so every sample is the one the
+// full horizon gives) and only when some vehicle has not arrived by then (and the run stayed in
+// the state space) over the whole horizon. The arrivals are those of the whole horizon, bit
+// for bit; the status is kPredicted when every arrival was found before the run left the
+// state space.
 [[nodiscard]] ArrivalPrediction PredictArrivals(const model::ControllerParams& controller,
                                                 const model::HorizonOptions& horizon,
                                                 const model::PlatoonState& main_road,
                                                 const Eigen::VectorXd& mu, double now_s);
+
+// The same over the whole horizon, always (the reference the early stop is tested against).
+[[nodiscard]] ArrivalPrediction PredictArrivalsOverHorizon(
+    const model::ControllerParams& controller, const model::HorizonOptions& horizon,
+    const model::PlatoonState& main_road, const Eigen::VectorXd& mu, double now_s);
+
+// A horizon within which every vehicle before the merge point normally arrives: kCoverMargin
+// times the longest time to the merge point at max(v, kCoverSpeedMps), plus kCoverExtraS,
+// rounded up to whole grid steps, at most the horizon.
+inline constexpr double kCoverSpeedMps = 5.0;
+inline constexpr double kCoverMargin = 1.25;
+inline constexpr double kCoverExtraS = 2.0;
+[[nodiscard]] double CoveringHorizonS(const model::HorizonOptions& horizon,
+                                      const model::PlatoonState& main_road);
 
 }  // namespace mergemu::coordinator
