@@ -2,6 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "mergemu/model/sampling.hpp"
+
 namespace mergemu::coordinator {
 namespace {
 
@@ -78,12 +84,15 @@ TEST(PredictArrivals, FollowsTheClosedLoopWithEachVehiclesOwnGain) {
   EXPECT_NEAR(*fast_gain.arrival_time_s[1], *reference.arrival_time_s[1], 1e-4);
 }
 
-}  // namespace
-}  // namespace mergemu::coordinator
+// The early stop changes nothing that matters: on random roads (positions up to 900 m before the
+// merge point, some past it, speeds 0-35 m/s, gains 0.05-2) every arrival equals the whole
+// horizon's within kSameArrivalS, and so does the status whenever the run stays in the state
+// space. The step sequence is the same up to the shorter run's last step, which is stretched or
+// cut to end at its horizon: a crossing inside that step comes from a different continuous
+// extension, equal to the integrator's accuracy; every other crossing is the same bit for bit.
+constexpr double kSameArrivalS = 1e-6;  // Half the linear-interpolation bound in arrivals.hpp;
+                                        // measured at most 5.1e-10 s on these scenes.
 
-// The early stop changes nothing: on random roads (positions up to 900 m before the merge point,
-// some past it, speeds 0-35 m/s, gains 0.05-2) every arrival equals the whole horizon's bit for
-// bit, and so does the status whenever the run stays in the state space.
 TEST(PredictArrivals, StoppingOnceEveryoneArrivedGivesTheWholeHorizonsArrivals) {
   const model::ControllerParams c;
   const model::HorizonOptions h = Horizon(60.0);
@@ -107,10 +116,13 @@ TEST(PredictArrivals, StoppingOnceEveryoneArrivedGivesTheWholeHorizonsArrivals) 
     for (std::size_t i = 0; i < full.arrival_time_s.size(); ++i) {
       ASSERT_EQ(fast.arrival_time_s[i].has_value(), full.arrival_time_s[i].has_value()) << scene;
       if (full.arrival_time_s[i]) {
-        ASSERT_EQ(*fast.arrival_time_s[i], *full.arrival_time_s[i]) << scene << " vehicle " << i;
+        ASSERT_NEAR(*fast.arrival_time_s[i], *full.arrival_time_s[i], kSameArrivalS)
+            << scene << " vehicle " << i;
       }
     }
-    if (full.status != PredictionStatus::kPartial) EXPECT_EQ(fast.status, full.status) << scene;
+    if (full.status != PredictionStatus::kPartial) {
+      EXPECT_EQ(fast.status, full.status) << scene;
+    }
     shortened += CoveringHorizonS(h, road) < h.horizon_s ? 1 : 0;
   }
   EXPECT_GT(shortened, 100);  // The early stop was exercised, not only the fallback.
@@ -126,3 +138,6 @@ TEST(CoveringHorizonS, IsWholeGridStepsAndAtMostTheHorizon) {
   const double t = CoveringHorizonS(h, Road({-123.4}, {27.3}));
   EXPECT_NEAR(t / h.time_step_s, std::round(t / h.time_step_s), 1e-9);
 }
+
+}  // namespace
+}  // namespace mergemu::coordinator

@@ -43,9 +43,10 @@ struct ArrivalPrediction {
 // The integration stops early once every vehicle before the merge point has crossed it: it
 // first runs over CoveringHorizonS (a whole number of grid steps, so every sample is the one the
 // full horizon gives) and only when some vehicle has not arrived by then (and the run stayed in
-// the state space) over the whole horizon. The arrivals are those of the whole horizon, bit
-// for bit; the status is kPredicted when every arrival was found before the run left the
-// state space.
+// the state space) over the whole horizon. The arrivals are those of the whole horizon: bit for
+// bit, except a crossing inside the shorter run's last step (cut to end at its horizon), which
+// agrees to the integrator's accuracy (below 1e-6 s, tested); the status is kPredicted when
+// every arrival was found before the run left the state space.
 [[nodiscard]] ArrivalPrediction PredictArrivals(const model::ControllerParams& controller,
                                                 const model::HorizonOptions& horizon,
                                                 const model::PlatoonState& main_road,
