@@ -8,6 +8,7 @@ add_library(mergemu_coordinator
   src/ramp_scheduler.cpp
   src/hold.cpp
   src/arrivals.cpp
+  src/forecast.cpp
   src/terminal_speed.cpp
   src/zone.cpp
   src/gain_policy.cpp)

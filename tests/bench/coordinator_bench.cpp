@@ -69,7 +69,7 @@ model::PlatoonState Road(int n, double spacing_m) {
 }
 
 void BM_PredictArrivals(benchmark::State& state) {
-  // n vehicles 50 m apart, 60 s ahead on the default 0.02 s grid.
+  // n vehicles 50 m apart, 60 s ahead on the default 0.1 s grid (stopping once all arrived).
   const int n = static_cast<int>(state.range(0));
   const model::ControllerParams c;
   const CoordinatorParams params;

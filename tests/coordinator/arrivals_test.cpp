@@ -84,6 +84,56 @@ TEST(PredictArrivals, FollowsTheClosedLoopWithEachVehiclesOwnGain) {
   EXPECT_NEAR(*fast_gain.arrival_time_s[1], *reference.arrival_time_s[1], 1e-4);
 }
 
+TEST(HermiteCrossing, IsExactOnCubicsAndStaysInTheInterval) {
+  // p(s) = s^3 - 0.125 (values -0.125, 0.875; slopes 0, 3): the root is s = 0.5.
+  EXPECT_NEAR(HermiteCrossing(-0.125, 0.0, 0.875, 3.0), 0.5, 1e-12);
+  // A straight line: the chord's root.
+  EXPECT_NEAR(HermiteCrossing(-1.0, 4.0, 3.0, 4.0), 0.25, 1e-12);
+  // A vehicle standing at the start of the interval (zero slope, zero value slope at s = 0).
+  const double s = HermiteCrossing(-1e-9, 0.0, 1.0, 2.0);
+  EXPECT_GE(s, 0.0);
+  EXPECT_LE(s, 1.0);
+  EXPECT_EQ(HermiteCrossing(-1.0, 1.0, 0.0, 1.0), 1.0);
+}
+
+// The default 0.1 s grid (the loop's step) against a 1 ms grid on random roads: every arrival
+// within kGridArrivalS (the linear crossing of the former 0.02 s grid was good to about 2e-6 s).
+TEST(PredictArrivals, CoarseGridArrivalsMatchAFineGrid) {
+  constexpr double kGridArrivalS = 1e-5;  // Measured worst 4.7e-6 s on these scenes.
+  const model::ControllerParams c;
+  model::HorizonOptions coarse = Horizon(40.0);
+  coarse.time_step_s = 0.1;
+  model::HorizonOptions fine = Horizon(40.0);
+  fine.time_step_s = 0.001;
+  model::SplitMix64 rng = model::StreamFor(2027, 0);
+  int compared = 0;
+  for (int scene = 0; scene < 60; ++scene) {
+    const int n = 1 + static_cast<int>(rng.Uniform(0.0, 8.0));
+    std::vector<double> x, v;
+    double front = rng.Uniform(-100.0, 50.0);
+    for (int i = 0; i < n; ++i) {
+      x.push_back(front);
+      v.push_back(rng.Uniform(5.0, 35.0));
+      front -= rng.Uniform(c.min_spacing_m + 1.0, 80.0);
+    }
+    Eigen::VectorXd mu(n);
+    for (int i = 0; i < n; ++i) mu(i) = rng.Uniform(0.05, 2.0);
+    const ArrivalPrediction a = PredictArrivals(c, coarse, Road(x, v), mu, 0.0);
+    const ArrivalPrediction b = PredictArrivals(c, fine, Road(x, v), mu, 0.0);
+    if (a.status != PredictionStatus::kPredicted || b.status != PredictionStatus::kPredicted) {
+      continue;
+    }
+    for (std::size_t i = 0; i < a.arrival_time_s.size(); ++i) {
+      ASSERT_EQ(a.arrival_time_s[i].has_value(), b.arrival_time_s[i].has_value()) << scene;
+      if (!a.arrival_time_s[i]) continue;
+      EXPECT_NEAR(*a.arrival_time_s[i], *b.arrival_time_s[i], kGridArrivalS)
+          << "scene " << scene << " vehicle " << i;
+      ++compared;
+    }
+  }
+  EXPECT_GT(compared, 100);
+}
+
 // The early stop changes nothing that matters: on random roads (positions up to 900 m before the
 // merge point, some past it, speeds 0-35 m/s, gains 0.05-2) every arrival equals the whole
 // horizon's within kSameArrivalS, and so does the status whenever the run stays in the state

@@ -245,6 +245,8 @@ json ToJson(const runtime::RunMetrics& m) {
           {"replans", m.replans},
           {"terminal_speed_fallbacks", m.terminal_speed_fallbacks},
           {"held_vehicle_steps", m.held_vehicle_steps},
+          {"predictions", m.predictions},
+          {"predictions_reused", m.predictions_reused},
           {"collisions", m.collision_reports},
           {"teleports", m.teleports},
           {"vanished", m.vanished},

@@ -248,24 +248,34 @@ void ControlLoop::ReassignGains(TrackedVehicle& merged) {
 }
 
 // The main road's predicted crossings, from the model with every vehicle's own gain (speeds
-// capped at the controller's v_max, the model's state space). False when the model refused
-// the state.
+// capped at the controller's v_max, the model's state space): the kept prediction while the road
+// follows it (forecast.hpp), else a new one. False when the model refused the state.
 bool ControlLoop::PredictMainArrivals(std::vector<double>& arrivals) {
   const auto n = static_cast<Eigen::Index>(view_.main.size());
   if (n == 0) return true;
   model::PlatoonState road = view_.main_road;
   Eigen::VectorXd mu(n);
+  main_keys_.clear();
   for (Eigen::Index i = 0; i < n; ++i) {
     const TrackedVehicle& t = *view_.main[static_cast<std::size_t>(i)].vehicle;
     road.speed_mps(i) = std::min(road.speed_mps(i), params_.controller.max_speed_mps);
     mu(i) = std::isnan(t.mu) ? params_.loop.initial_mu : t.mu;
+    main_keys_.push_back(t.ordinal);
   }
-  const coordinator::ArrivalPrediction prediction = coordinator::PredictArrivals(
+  if (auto kept =
+          forecast_.Follow(road, main_keys_, mu, time_s_, coordinator::ForecastTolerance{})) {
+    ++metrics_.predictions_reused;
+    arrivals.insert(arrivals.end(), kept->begin(), kept->end());
+    return true;
+  }
+  coordinator::ArrivalPrediction prediction = coordinator::PredictArrivals(
       params_.controller, params_.coordinator.prediction, road, mu, time_s_);
+  ++metrics_.predictions;
   if (prediction.status == coordinator::PredictionStatus::kInvalidInput) return false;
   for (const auto& t : prediction.arrival_time_s) {
     if (t) arrivals.push_back(*t);
   }
+  forecast_.Keep(std::move(prediction), main_keys_, mu, time_s_);
   return true;
 }
 

@@ -1,9 +1,10 @@
 // Predicted arrivals of main-road vehicles at the merge point: the closed loop of seed eq. (1)
 // with the controller of seed eq. (2) (model::SimulateClosedLoop, each vehicle with its current
 // mu) integrated forward from the current state, and each vehicle's arrival taken as the first
-// crossing of x = 0, linearly interpolated between grid samples (an error below
-// |u| dt^2 / (8 v) s, about 2e-6 s at dt = 0.02 s, 4 m/s^2, 25 m/s). The prediction assumes the
-// main road runs undisturbed by the ramp vehicles still to merge.
+// crossing of x = 0, found on the cubic Hermite interpolant of position and speed between the
+// two grid samples around it (an error of order |u'| dt^3 / v: below 1e-5 s on a 0.1 s grid,
+// tested against a 1 ms grid). The prediction assumes the main road runs undisturbed by the ramp
+// vehicles still to merge.
 #pragma once
 
 #include <optional>
@@ -31,10 +32,17 @@ struct ArrivalPrediction {
   // One entry per vehicle, in the platoon's order: the absolute arrival time, or empty when the
   // vehicle is already at or past the merge point (x >= 0) or does not reach it in the horizon.
   std::vector<std::optional<double>> arrival_time_s;
+  // The predicted road on the prediction's time grid (times from the state's clock reading),
+  // up to where the integration stopped.
+  model::Trajectory trajectory;
 
   // The arrivals that exist, in the platoon's order (the planner's main_arrival_times_s).
   [[nodiscard]] std::vector<double> KnownTimes() const;
 };
+
+// The root s in [0, 1] of the cubic Hermite interpolant with values x0 < 0 <= x1 and end slopes
+// d0, d1 >= 0 (per unit s) on [0, 1].
+[[nodiscard]] double HermiteCrossing(double x0, double d0, double x1, double d1);
 
 // `main_road` has positions in m relative to the merge point (leader first, so decreasing) and
 // must lie in the state space of seed eq. (7); mu has one gain per vehicle; now_s is the clock

@@ -79,7 +79,9 @@ struct GainPolicyParams {
 [[nodiscard]] inline model::HorizonOptions PredictionDefaults() {
   model::HorizonOptions h;
   h.horizon_s = 60.0;
-  h.time_step_s = 0.02;
+  // The recorded grid: the arrivals come from a cubic Hermite crossing between its samples, and
+  // the loop checks the road against it at every 0.1 s step (forecast.hpp).
+  h.time_step_s = 0.1;
   return h;
 }
 

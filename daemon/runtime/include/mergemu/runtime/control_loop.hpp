@@ -25,6 +25,7 @@
 #include <string>
 #include <vector>
 
+#include "mergemu/coordinator/forecast.hpp"
 #include "mergemu/coordinator/gain_policy.hpp"
 #include "mergemu/coordinator/ramp_scheduler.hpp"
 #include "mergemu/runtime/command.hpp"
@@ -115,6 +116,8 @@ class ControlLoop {
   std::vector<TrackedVehicle*> merged_;  // Crossed from the ramp this step.
   std::vector<Command> commands_;        // This step's, in the order they are sent.
   std::vector<double> arrivals_;         // The schedule's main-road crossings (reused buffer).
+  coordinator::MainRoadForecast forecast_;  // The last prediction, reused while the road follows.
+  std::vector<std::uint64_t> main_keys_;    // The main road's vehicles (ordinals), leader first.
   std::vector<TrajectoryRow> rows_;
   StepClock clock_;
   std::uint64_t next_ordinal_{0};
