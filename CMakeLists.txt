@@ -42,6 +42,11 @@ find_package(Boost 1.74 REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
 find_package(Threads REQUIRED)
 
+# Modules opened at run time (the libsumo backend) are built here; every program of the build
+# finds them through its run path.
+set(MERGEMU_MODULE_DIR ${CMAKE_BINARY_DIR}/lib)
+list(APPEND CMAKE_BUILD_RPATH ${MERGEMU_MODULE_DIR})
+
 # Layers, each one library, in an order where every library follows the ones it links
 # (README.md draws the graph): model at the root; net, coordinator, sumo, batch and endpoint
 # beside each other on it; runtime wires coordinator, net and sumo; config maps them all to

@@ -1,9 +1,10 @@
-# The SUMO adapter: the boundary (interface, RoadPath) and two backends, libtraci
-# (socket) and libsumo (in-process). Only src/libtraci_simulation.cpp and
-# src/libsumo_simulation.cpp include SUMO headers; each flavour needs its own translation unit
-# (libtraci.h is libsumo.h with LIBTRACI defined, behind #pragma once). The two shared libraries
-# link into one program: their only common strong symbols are SUMO's tcpip::Socket and
-# tcpip::Storage, built from the same 1.15 sources, so either copy serves (docs/sumo.md).
+# The SUMO adapter: the boundary (interface, RoadPath) and three backends, libtraci and
+# traci-batched (socket) and libsumo (in-process). Only src/libtraci_simulation.cpp and
+# src/libsumo_simulation.cpp include SUMO's client headers; each flavour needs its own
+# translation unit (libtraci.h is libsumo.h with LIBTRACI defined, behind #pragma once). The
+# libsumo backend is a module of its own, libmergemu_libsumo.so in the build's lib folder,
+# opened only when that backend is chosen (src/libsumo_loader.cpp): loading libsumocpp.so costs
+# a process about a quarter of a second.
 find_path(MERGEMU_LIBSUMO_INCLUDE_DIR libsumo/libtraci.h
   DOC "Directory holding libsumo/libtraci.h (Debian's sumo package: /usr/include)")
 find_library(MERGEMU_TRACICPP_LIBRARY tracicpp)
@@ -19,7 +20,7 @@ add_library(mergemu_sumo
   src/factory.cpp
   src/process.cpp
   src/libtraci_simulation.cpp
-  src/libsumo_simulation.cpp
+  src/libsumo_loader.cpp
   src/traci_wire.cpp
   src/traci_socket.cpp
   src/traci_handshake.cpp
@@ -27,9 +28,21 @@ add_library(mergemu_sumo
 target_include_directories(mergemu_sumo PUBLIC include PRIVATE src)
 target_include_directories(mergemu_sumo SYSTEM PRIVATE ${MERGEMU_LIBSUMO_INCLUDE_DIR})
 target_link_libraries(mergemu_sumo
-  PRIVATE ${MERGEMU_TRACICPP_LIBRARY} ${MERGEMU_SUMOCPP_LIBRARY} ${CMAKE_DL_LIBS} Boost::headers
+  PRIVATE ${MERGEMU_TRACICPP_LIBRARY} ${CMAKE_DL_LIBS} Boost::headers
   Threads::Threads mergemu_model
   mergemu_warnings)
+
+# options.cpp builds the sumo command line for both sides (a copy in each, no shared state).
+add_library(mergemu_libsumo MODULE src/libsumo_simulation.cpp src/options.cpp)
+target_include_directories(mergemu_libsumo PRIVATE include src
+  $<TARGET_PROPERTY:mergemu_model,INTERFACE_INCLUDE_DIRECTORIES>)
+target_include_directories(mergemu_libsumo SYSTEM PRIVATE ${MERGEMU_LIBSUMO_INCLUDE_DIR})
+target_link_libraries(mergemu_libsumo PRIVATE ${MERGEMU_SUMOCPP_LIBRARY} Eigen3::Eigen
+  mergemu_warnings)
+target_link_options(mergemu_libsumo PRIVATE -Wl,--no-undefined)
+set_target_properties(mergemu_libsumo PROPERTIES
+  LIBRARY_OUTPUT_DIRECTORY ${MERGEMU_MODULE_DIR} CXX_VISIBILITY_PRESET hidden)
+add_dependencies(mergemu_sumo mergemu_libsumo)
 
 # A scripted stand-in for SUMO, for unit tests of the loop's logic only; not part of the daemon.
 add_library(mergemu_sumo_testing testing/src/fake_simulation.cpp)

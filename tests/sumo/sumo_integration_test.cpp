@@ -492,6 +492,33 @@ TEST(LibtraciLaunch, TheSeedDecidesTheDemand) {
   EXPECT_NE(departures(43), first);
 }
 
+// libsumocpp.so is loaded only by the libsumo backend (libsumo_loader.cpp): a process that runs
+// another backend never maps it; launching libsumo maps it and runs.
+bool Mapped(const std::string& library) {
+  std::ifstream maps("/proc/self/maps");
+  std::string line;
+  while (std::getline(maps, line)) {
+    if (line.find(library) != std::string::npos) return true;
+  }
+  return false;
+}
+
+TEST(LibsumoModule, IsLoadedOnlyWhenTheLibsumoBackendLaunches) {
+  LaunchOptions options;
+  options.config_file = ScenarioConfig("bronx_river_parkway");
+  {
+    OpenResult traci = Launch(Backend::kLibtraci, options);
+    ASSERT_TRUE(traci.status.Ok()) << traci.status.message;
+    ASSERT_TRUE(traci.simulation->Step().Ok());
+  }
+  EXPECT_FALSE(Mapped("libsumocpp.so"));
+  OpenResult in_process = Launch(Backend::kLibsumo, options);
+  ASSERT_TRUE(in_process.status.Ok()) << in_process.status.message;
+  EXPECT_TRUE(Mapped("libsumocpp.so"));
+  EXPECT_TRUE(Mapped("libmergemu_libsumo.so"));
+  EXPECT_TRUE(in_process.simulation->Step().Ok());
+}
+
 TEST(LibtraciAttach, FailsClearlyWhenNobodyListens) {
   std::string message;
   const int port = detail::FindFreePort(&message);

@@ -1,7 +1,9 @@
 // The libsumo backend: SUMO inside this process. Calls cost no round trip, and plain getters
 // are faster than subscriptions here (docs/sumo.md: 1.13 against 1.54 times plain
 // sumo), so every step is read with getters. libsumo holds one simulation per process. The
-// only file besides backend_common.hpp that sees libsumo's headers.
+// only file besides backend_common.hpp that sees libsumo's headers. It is built as its own module
+// (libmergemu_libsumo.so, loaded by libsumo_loader.cpp only when this backend is chosen), because
+// loading libsumocpp.so costs a process about a quarter of a second of symbol relocation.
 #include <libsumo/libsumo.h>
 
 #include <atomic>
@@ -106,11 +108,18 @@ class LibsumoSimulation final : public BackendBase<SumoApi> {
 
 }  // namespace
 
-OpenResult LaunchLibsumo(const LaunchOptions& options) {
-  auto simulation = std::make_unique<LibsumoSimulation>();
-  Status status = simulation->Start(options);
-  if (!status.Ok()) return {std::move(status), nullptr};
-  return {{}, std::move(simulation)};
-}
-
 }  // namespace mergemu::sumo::detail
+
+// The module's one entry point, looked up by libsumo_loader.cpp (C linkage: a plain name for
+// dlsym; the types on either side are the same headers built by the same compiler).
+extern "C" [[gnu::visibility("default")]] void mergemu_launch_libsumo(
+    const mergemu::sumo::LaunchOptions* options, mergemu::sumo::OpenResult* out) {
+  using mergemu::sumo::detail::LibsumoSimulation;
+  auto simulation = std::make_unique<LibsumoSimulation>();
+  mergemu::sumo::Status status = simulation->Start(*options);
+  if (!status.Ok()) {
+    *out = {std::move(status), nullptr};
+    return;
+  }
+  *out = {{}, std::move(simulation)};
+}
