@@ -39,7 +39,9 @@ target_include_directories(mergemu_libsumo PRIVATE include src
 target_include_directories(mergemu_libsumo SYSTEM PRIVATE ${MERGEMU_LIBSUMO_INCLUDE_DIR})
 target_link_libraries(mergemu_libsumo PRIVATE ${MERGEMU_SUMOCPP_LIBRARY} Eigen3::Eigen
   mergemu_warnings)
-target_link_options(mergemu_libsumo PRIVATE -Wl,--no-undefined)
+if(NOT MERGEMU_FUZZ)  # Sanitizer builds leave their runtime's symbols to the program.
+  target_link_options(mergemu_libsumo PRIVATE -Wl,--no-undefined)
+endif()
 set_target_properties(mergemu_libsumo PROPERTIES
   LIBRARY_OUTPUT_DIRECTORY ${MERGEMU_MODULE_DIR} CXX_VISIBILITY_PRESET hidden)
 add_dependencies(mergemu_sumo mergemu_libsumo)
