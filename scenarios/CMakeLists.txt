@@ -40,3 +40,4 @@ endfunction()
 
 mergemu_scenario(bronx_river_parkway)
 mergemu_scenario(generic_onramp)
+mergemu_scenario(curved_left_onramp)

@@ -3,6 +3,7 @@ add_library(mergemu_runtime
   src/params.cpp
   src/road.cpp
   src/command.cpp
+  src/describe_roads.cpp
   src/control_loop.cpp
   src/latency_histogram.cpp
   src/merge_ledger.cpp

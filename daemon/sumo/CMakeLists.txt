@@ -17,6 +17,7 @@ endif()
 add_library(mergemu_sumo
   src/options.cpp
   src/road_path.cpp
+  src/scenario_files.cpp
   src/factory.cpp
   src/process.cpp
   src/libtraci_simulation.cpp

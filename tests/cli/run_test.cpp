@@ -132,7 +132,7 @@ TEST_F(RunTest, BronxRunMergesSafelyAndRealisesTheCommands) {
   std::ifstream csv(dir_ / "bronx" / "trajectories.csv");
   std::string header;
   std::getline(csv, header);
-  EXPECT_EQ(header, "t,vehicle,road,position,speed,accel_cmd,mu");
+  EXPECT_EQ(header, "t,vehicle,road,position,speed,accel_cmd,mu,edge,lane,lane_position,x,y");
   bool saw_ramp = false, saw_main_after = false;
   for (std::string line; std::getline(csv, line);) {
     std::stringstream row(line);

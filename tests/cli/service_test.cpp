@@ -457,7 +457,7 @@ TEST_F(ServiceTest, OneSignalStopsInOrderAndKeepsEveryOutput) {
   std::ifstream csv(Out() / "trajectories.csv");
   std::string header, row;
   ASSERT_TRUE(std::getline(csv, header));
-  EXPECT_EQ(header, "t,vehicle,road,position,speed,accel_cmd,mu");
+  EXPECT_EQ(header, "t,vehicle,road,position,speed,accel_cmd,mu,edge,lane,lane_position,x,y");
   EXPECT_TRUE(std::getline(csv, row));
 }
 

@@ -299,5 +299,67 @@ TEST(ControlLoop, UnplannableRampVehicleIsHeldBeforeTheMergePoint) {
   EXPECT_GT(loop.metrics().infeasible_plans, 0);
 }
 
+TEST(ControlLoop, CountsCommandsOutsideTheAccelerationBounds) {
+  // A follower 6 m behind a slower leader (just above L = 5 m): the controller commands far
+  // outside the coordinator's [-4, 3.5] m/s^2, and the run says so.
+  sumo::FakeSimulation sim(Bronx(), kStep);
+  ASSERT_TRUE(sim.AddVehicle(Main("lead", 306.0, 20.0)).Ok());
+  ASSERT_TRUE(sim.AddVehicle(Main("follow", 300.0, 34.0)).Ok());
+  const coordinator::FixedGainPolicy policy;
+  const RuntimeParams params;
+  Recorder recorder;
+  ControlLoop loop(params, sim, policy, &recorder);
+  ASSERT_TRUE(loop.Initialise().Ok());
+  ASSERT_TRUE(loop.StepOnce().Ok());
+  // The first commands, from the departure state, are the controller's own values: the
+  // follower brakes, the bidirectional law pushes the leader away from it.
+  const double follow =
+      model::CruiseAcceleration(params.controller, 34.0, 0.5, 6.0, model::kNoNeighbour);
+  const double lead =
+      model::CruiseAcceleration(params.controller, 20.0, 0.5, model::kNoNeighbour, 6.0);
+  const coordinator::PlannerParams& bounds = params.coordinator.planner;
+  ASSERT_LT(follow, bounds.min_accel_mps2);
+  ASSERT_GT(lead, bounds.max_accel_mps2);
+  EXPECT_EQ(loop.metrics().accel_bound_violations, 2);
+  const double worst =
+      bounds.min_accel_mps2 - follow > lead - bounds.max_accel_mps2 ? follow : lead;
+  EXPECT_NEAR(loop.metrics().accel_bound_worst_mps2, worst, 1e-9);
+  (void)loop.Run(3.0);
+  EXPECT_GE(loop.metrics().accel_bound_violations, 2);
+}
+
+TEST(ControlLoop, AWellSpacedPlatoonStaysInsideTheBounds) {
+  sumo::FakeSimulation sim(Bronx(), kStep);
+  ASSERT_TRUE(sim.AddVehicle(Main("lead", 400.0, 30.0)).Ok());
+  ASSERT_TRUE(sim.AddVehicle(Main("follow", 340.0, 30.0)).Ok());
+  const coordinator::FixedGainPolicy policy;
+  const RuntimeParams params;
+  ControlLoop loop(params, sim, policy, nullptr);
+  ASSERT_TRUE(loop.Initialise().Ok());
+  ASSERT_TRUE(loop.Run(20.0).complete);
+  EXPECT_EQ(loop.metrics().accel_bound_violations, 0);
+  EXPECT_TRUE(std::isnan(loop.metrics().accel_bound_worst_mps2));
+}
+
+TEST(ControlLoop, RowsCarrySumosEdgeLaneAndLanePosition) {
+  sumo::FakeSimulation sim(Bronx(), kStep);
+  ASSERT_TRUE(sim.AddVehicle(Main("a", 590.0, 30.0)).Ok());
+  const coordinator::FixedGainPolicy policy;
+  Recorder recorder;
+  const RuntimeParams params;
+  ControlLoop loop(params, sim, policy, &recorder);
+  ASSERT_TRUE(loop.Initialise().Ok());
+  ASSERT_TRUE(loop.Run(1.0).complete);
+  bool crossed = false;
+  for (const TrajectoryRow& r : recorder.all_rows) {
+    // Road position from the merge point = edge start - 600 m + lane position.
+    const double start = r.edge == "main_up" ? -600.0 : 0.0;
+    EXPECT_NEAR(r.position_m, start + r.lane_position_m, 1e-9) << r.edge;
+    EXPECT_EQ(r.lane, 0);
+    crossed = crossed || r.edge == "main_down";
+  }
+  EXPECT_TRUE(crossed);
+}
+
 }  // namespace
 }  // namespace mergemu::runtime

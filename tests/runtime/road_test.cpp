@@ -85,5 +85,85 @@ TEST(CheckCommand, KeepsSpeedsInsideZeroToVmax) {
   EXPECT_NEAR(plain.accel_mps2, 1.5, 1e-9);
 }
 
+// The Bronx geometry: the main road runs north (90 deg) through the merge junction, the ramp
+// arrives heading 105 deg (it joins at 15 deg from the east).
+sumo::PathSegment Edge(const char* id, double length_m, double start_deg, double end_deg,
+                       int lanes = 1) {
+  sumo::PathSegment s{id, length_m, false};
+  s.lanes = lanes;
+  s.start_heading_deg = start_deg;
+  s.end_heading_deg = end_deg;
+  return s;
+}
+
+constexpr double kHeadingExact = 1e-9;  // deg
+
+TEST(CheckRoads, RefusesAMainEdgeWithTwoLanesNamingIt) {
+  const RoadLayout layout;
+  const std::string e =
+      CheckRoads(layout, {Edge("main_up", 600, 90, 90, 2), Edge("main_down", 1000, 90, 90)},
+                 {Edge("ramp", 250, 105, 105), Edge("main_down", 1000, 90, 90)});
+  EXPECT_NE(e.find("scenario.road.main_edges[0] = \"main_up\": 2 lanes; expected 1"),
+            std::string::npos)
+      << e;
+  std::string message;
+  EXPECT_FALSE(
+      RoadMap::Make(layout, {Edge("main_up", 600, 90, 90, 2), Edge("main_down", 1000, 90, 90)},
+                    {Edge("ramp", 250, 105, 105), Edge("main_down", 1000, 90, 90)}, &message));
+  EXPECT_EQ(message, e);
+}
+
+TEST(CheckRoads, RefusesARampWithTwoLanesAndAMergeEdgeWithTwo) {
+  const RoadLayout layout;
+  std::string e =
+      CheckRoads(layout, {Edge("main_up", 600, 90, 90), Edge("main_down", 1000, 90, 90)},
+                 {Edge("ramp", 250, 105, 105, 3), Edge("main_down", 1000, 90, 90)});
+  EXPECT_NE(e.find("scenario.road.ramp_edges[0] = \"ramp\": 3 lanes"), std::string::npos) << e;
+  e = CheckRoads(layout, {Edge("main_up", 600, 90, 90), Edge("main_down", 1000, 90, 90, 2)},
+                 {Edge("ramp", 250, 105, 105), Edge("main_down", 1000, 90, 90, 2)});
+  EXPECT_NE(e.find("scenario.road.main_edges[1] = \"main_down\": 2 lanes"), std::string::npos) << e;
+}
+
+TEST(CheckRoads, RefusesTheRampListedAsTheMainRoad) {
+  RoadLayout swapped;
+  swapped.main_edges = {"ramp", "main_down"};
+  swapped.ramp_edges = {"main_up"};
+  const std::string e =
+      CheckRoads(swapped, {Edge("ramp", 250, 105, 105), Edge("main_down", 1000, 90, 90)},
+                 {Edge("main_up", 600, 90, 90), Edge("main_down", 1000, 90, 90)});
+  EXPECT_NE(e.find("scenario.road.main_edges: \"ramp\" turns 15.0 deg into merge_edge "
+                   "\"main_down\", more than the ramp's \"main_up\" (0.0 deg)"),
+            std::string::npos)
+      << e;
+  EXPECT_NE(e.find("swapped"), std::string::npos);
+}
+
+TEST(CheckRoads, AcceptsTheBronxGeometryAndMeasuresTheTurns) {
+  std::string message;
+  const auto map =
+      RoadMap::Make(RoadLayout{}, {Edge("main_up", 600, 90, 90), Edge("main_down", 1000, 90, 90)},
+                    {Edge("ramp", 250, 105, 105), Edge("main_down", 1000, 90, 90)}, &message);
+  ASSERT_TRUE(map) << message;
+  EXPECT_NEAR(map->main_turn_deg(), 0.0, kHeadingExact);
+  EXPECT_NEAR(map->ramp_turn_deg(), 15.0, kHeadingExact);
+  // Equal turns (a symmetric Y) are accepted: within kTurnToleranceDeg either road may be main.
+  EXPECT_EQ(
+      CheckRoads(RoadLayout{}, {Edge("main_up", 600, 80, 80), Edge("main_down", 1000, 90, 90)},
+                 {Edge("ramp", 250, 100.5, 100.5), Edge("main_down", 1000, 90, 90)}),
+      "");
+}
+
+TEST(TurnIntoMergeEdge, WrapsAroundTheCircleAndSkipsInternalLanes) {
+  // Heading 175 deg into -175 deg is a 10 deg turn, not 350.
+  sumo::PathSegment internal = Edge(":merge_0", 5, 0, 0);
+  internal.internal = true;
+  EXPECT_NEAR(TurnIntoMergeEdge({Edge("a", 10, 0, 175), internal, Edge("b", 10, -175, 0)}, "b"),
+              10.0, kHeadingExact);
+  EXPECT_NEAR(TurnIntoMergeEdge({Edge("a", 10, 0, -30), Edge("b", 10, 30, 0)}, "b"), 60.0,
+              kHeadingExact);
+  // No edge before it: nothing turns.
+  EXPECT_EQ(TurnIntoMergeEdge({Edge("b", 10, 30, 0)}, "b"), 0.0);
+}
+
 }  // namespace
 }  // namespace mergemu::runtime

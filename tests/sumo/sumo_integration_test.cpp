@@ -116,9 +116,10 @@ TEST_P(SumoTest, StepsAtTheStepLength) {
   EXPECT_EQ(sim->backend(), GetParam());
   EXPECT_NE(sim->Version().find("SUMO"), std::string::npos) << sim->Version();
   EXPECT_NEAR(sim->StepLength(), kDt, 1e-12);
+  // The first state is stamped with the begin time (0), as SUMO's outputs stamp it.
   for (int k = 1; k <= 50; ++k) {
     ASSERT_TRUE(sim->Step().Ok());
-    EXPECT_NEAR(sim->Current().time_s, k * kDt, 1e-9);
+    EXPECT_NEAR(sim->Current().time_s, (k - 1) * kDt, 1e-9);
   }
   EXPECT_EQ(sim->counters().steps, 50);
   EXPECT_TRUE(sim->Close().Ok());
@@ -161,9 +162,8 @@ TEST_P(SumoTest, ReadsEveryVehicleSumoCountsRunning) {
   while (std::getline(in, text)) {
     std::smatch m;
     if (!std::regex_search(text, m, line)) continue;
-    // SUMO writes a step's summary under the time the step began; the state read after that
-    // step carries the time it ended.
-    const long index = std::lround(std::stod(m[1]) / kDt) + 1;
+    // The state read after a step carries the time SUMO's outputs stamp it with.
+    const long index = std::lround(std::stod(m[1]) / kDt);
     const auto it = read.find(index);
     if (it == read.end()) continue;
     EXPECT_EQ(it->second, std::stoul(m[2])) << "t = " << m[1];
@@ -361,9 +361,74 @@ TEST_P(SumoTest, EndsInOrderAtTheEndTime) {
   int steps = 0;
   while ((status = sim->Step()).Ok() && steps < 100) ++steps;
   EXPECT_EQ(status.code, StatusCode::kSimulationEnded) << status.message;
-  EXPECT_NEAR(sim->Current().time_s, 2.0, 1e-9);
+  // The last state of --end 2, as plain sumo's last FCD time step: 1.9 s.
+  EXPECT_NEAR(sim->Current().time_s, 2.0 - kDt, 1e-9);
   EXPECT_EQ(sim->SetSpeed("main.0", 1.0), CommandStatus::kNotRunning);
   EXPECT_TRUE(sim->Close().Ok());
+}
+
+// The scenario checks read lanes and headings from the network: Bronx's roads have one lane
+// each, the main road runs north (90 degrees) straight through the merge junction, and the ramp
+// joins it at 15 degrees from the east (its nodes: (64.70, -241.48) to (0, 0)).
+TEST_P(SumoTest, DescribesLanesAndHeadings) {
+  auto sim = Open("bronx_river_parkway");
+  ASSERT_TRUE(sim);
+  constexpr double kHeadingTolerance = 0.5;  // deg: netconvert trims edges at the junction.
+  std::vector<PathSegment> main, ramp;
+  ASSERT_TRUE(sim->DescribeRoute({"main_up", "main_down"}, &main).Ok());
+  ASSERT_TRUE(sim->DescribeRoute({"ramp", "main_down"}, &ramp).Ok());
+  ASSERT_EQ(main.size(), 2u);
+  ASSERT_EQ(ramp.size(), 2u);
+  for (const PathSegment& s : main) EXPECT_EQ(s.lanes, 1) << s.edge_id;
+  EXPECT_EQ(ramp.front().lanes, 1);
+  EXPECT_NEAR(main[0].end_heading_deg, 90.0, kHeadingTolerance);
+  EXPECT_NEAR(main[1].start_heading_deg, 90.0, kHeadingTolerance);
+  EXPECT_NEAR(ramp[0].end_heading_deg, 105.0, kHeadingTolerance);
+  EXPECT_TRUE(sim->Close().Ok());
+}
+
+// Time stamps and positions equal SUMO's own FCD output for the same state (FCD at full
+// precision): time, edge, lane, lane position and x, y of every vehicle in every step.
+TEST_P(SumoTest, StateMatchesSumosFcdOutput) {
+  const std::string fcd = TempPath("fcd");
+  auto sim = Open("bronx_river_parkway", [&](LaunchOptions& o) {
+    o.extra_args = {"--fcd-output", fcd, "--precision", "6"};
+    o.end_time_s = 30.0;
+  });
+  ASSERT_TRUE(sim);
+  std::map<std::pair<long, std::string>, VehicleState> read;
+  while (sim->Step().Ok()) {
+    for (const VehicleState& v : sim->Current().vehicles) {
+      read[{std::lround(sim->Current().time_s / kDt), v.id}] = v;
+    }
+  }
+  EXPECT_TRUE(sim->Close().Ok());
+  std::ifstream in(fcd);
+  ASSERT_TRUE(in) << fcd;
+  const std::regex step(R"re(<timestep time="([0-9.]+)")re");
+  const std::regex vehicle(
+      R"re(<vehicle id="([^"]+)" x="([-0-9.]+)" y="([-0-9.]+)".* pos="([-0-9.]+)" lane="([^"]+)")re");
+  constexpr double kFcdPrecision = 2e-6;  // m: FCD's 6 decimals.
+  long index = -1;
+  int compared = 0;
+  for (std::string text; std::getline(in, text);) {
+    std::smatch m;
+    if (std::regex_search(text, m, step)) index = std::lround(std::stod(m[1]) / kDt);
+    if (!std::regex_search(text, m, vehicle)) continue;
+    const auto it = read.find({index, m[1]});
+    ASSERT_NE(it, read.end()) << "FCD has " << m[1] << " at " << index * kDt << " s; not read";
+    const VehicleState& v = it->second;
+    EXPECT_NEAR(v.x_m, std::stod(m[2]), kFcdPrecision) << m[1];
+    EXPECT_NEAR(v.y_m, std::stod(m[3]), kFcdPrecision) << m[1];
+    EXPECT_NEAR(v.lane_position_m, std::stod(m[4]), kFcdPrecision) << m[1];
+    EXPECT_EQ(v.road_id + "_" + std::to_string(v.lane_index), m[5].str()) << m[1];
+    ++compared;
+  }
+  std::remove(fcd.c_str());
+  EXPECT_GE(compared, 100);
+  std::size_t total = 0;
+  for (const auto& entry : read) total += entry.first.first >= 0 ? 1 : 0;
+  EXPECT_EQ(static_cast<std::size_t>(compared), total);
 }
 
 INSTANTIATE_TEST_SUITE_P(Backends, SumoTest,
@@ -395,7 +460,7 @@ TEST(LibtraciAttach, JoinsARunningSumoOnItsPort) {
   ASSERT_TRUE(opened.status.Ok()) << opened.status.message;
   for (int k = 1; k <= 20; ++k) {
     ASSERT_TRUE(opened.simulation->Step().Ok());
-    EXPECT_NEAR(opened.simulation->Current().time_s, k * kDt, 1e-9);
+    EXPECT_NEAR(opened.simulation->Current().time_s, (k - 1) * kDt, 1e-9);
   }
   EXPECT_TRUE(opened.simulation->Close().Ok());
   sumo.WaitOrKill(5.0);

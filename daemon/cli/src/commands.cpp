@@ -21,6 +21,8 @@ constexpr Command kCommands[] = {
     {"optimize", "find the optimal gain mu (seed eq. 8) for each initial condition", RunOptimize},
     {"run", "co-simulate with SUMO: cruise control, merges, gains reassigned at each merge",
      RunRun},
+    {"check-scenario", "check a network and config without running them; print what was found",
+     RunCheckScenario},
     {"reproduce", "reproduce a figure of the seed paper (section4)", RunReproduce},
     {"plan-merge", "plan ramp vehicles' cubic merge trajectories (seed Section 5)", RunPlanMerge},
     {"dataset", "draw initial conditions and solve each for mu* (network training data)",
@@ -36,7 +38,7 @@ void PrintUsage(std::ostream& out) {
   out << "usage: mergemu COMMAND [FLAGS]   (mergemu COMMAND --help for its flags)\n\ncommands:\n";
   for (const Command& c : kCommands) {
     std::string name = c.name;
-    name.resize(12, ' ');
+    name.resize(16, ' ');
     out << "  " << name << c.summary << "\n";
   }
 }

@@ -26,6 +26,7 @@
 #include "mergemu/runtime/switchable_policy.hpp"
 #include "progress.hpp"
 #include "run_service.hpp"
+#include "scenario_files.hpp"
 
 namespace mergemu::cli {
 namespace {
@@ -79,41 +80,6 @@ std::string Fnv1a(const std::string& text) {
   std::ostringstream out;
   out << "fnv1a64:" << std::hex << std::setw(16) << std::setfill('0') << h;
   return out.str();
-}
-
-fs::path ExecutableDir() {
-  std::error_code error;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", error);
-  return error ? fs::current_path() : exe.parent_path();
-}
-
-// A relative path from the config file's directory when it exists there, else as given.
-std::string Resolve(const std::string& path, const std::optional<fs::path>& config_dir) {
-  if (path.empty() || fs::path(path).is_absolute() || !config_dir) return path;
-  const fs::path candidate = *config_dir / path;
-  return fs::exists(candidate) ? candidate.lexically_normal().string() : path;
-}
-
-std::string FindScenario(const config::ScenarioConfig& s,
-                         const std::optional<fs::path>& config_dir) {
-  if (!s.sumocfg.empty()) {
-    const std::string file = Resolve(s.sumocfg, config_dir);
-    if (!fs::exists(file))
-      throw config::ConfigError("scenario.sumocfg", "\"" + s.sumocfg + "\"",
-                                "an existing .sumocfg file");
-    return file;
-  }
-  std::vector<fs::path> roots;
-  if (const char* env = std::getenv("MERGEMU_SCENARIO_DIR")) roots.emplace_back(env);
-  roots.push_back(ExecutableDir() / "scenarios");
-  std::string tried;
-  for (const fs::path& root : roots) {
-    const fs::path file = root / s.name / (s.name + ".sumocfg");
-    if (fs::exists(file)) return file.string();
-    tried += (tried.empty() ? "" : ", ") + file.string();
-  }
-  throw config::ConfigError("scenario.name", "\"" + s.name + "\"",
-                            "a scenario built by cmake (looked for " + tried + ")");
 }
 
 // Writes the loop's rows and records as they come, into temporary files renamed at the end.
@@ -229,7 +195,7 @@ RunPolicies LoadPolicies(config::Config& cfg, const std::optional<fs::path>& con
   std::unique_ptr<coordinator::GainPolicy> learned;
   std::string learned_unavailable = "the network is loaded only for --policy learned or --listen";
   if (learned_first || cfg.endpoint.enabled) {
-    gain.weights_file = Resolve(gain.weights_file, config_dir);
+    gain.weights_file = ResolvePath(gain.weights_file, config_dir);
     try {
       const config::NetFile file = config::LoadNetFile(gain.weights_file);
       config::CheckTrainedFor(file.trained_for, cfg.controller, cfg.horizon,
@@ -345,6 +311,10 @@ void PrintRunSummary(std::ostream& o, const config::RunSummary& s, const std::st
     << Fixed(m.merged_peak_abs_accel_mean_mps2, 2) << ", max "
     << Fixed(m.merged_peak_abs_accel_max_mps2, 2) << " m/s^2\n"
     << "  max |realised - commanded| accel " << Fixed(m.max_command_error_mps2, 6) << " m/s^2\n"
+    << "  commands outside the acceleration bounds: " << m.accel_bound_violations
+    << (m.accel_bound_violations > 0 ? " (worst " + Fixed(m.accel_bound_worst_mps2, 2) + " m/s^2)"
+                                     : std::string())
+    << "\n"
     << "  outputs in " << out_dir.string() << "/\n";
 }
 
@@ -438,6 +408,13 @@ int RunRun(const std::vector<std::string>& argv, Io io) {
   }
 
   if (!quiet) PrintRunSummary(io.out, summary, policy.label(), out_dir);
+  if (summary.metrics.accel_bound_violations > 0) {
+    // Even with --quiet: such a run is not a clean run of the model, whatever else it reports.
+    io.err << "mergemu run: warning: " << summary.metrics.accel_bound_violations
+           << " commanded accelerations outside the coordinator's bounds (worst "
+           << Fixed(summary.metrics.accel_bound_worst_mps2, 2)
+           << " m/s^2; summary.json accel_bound_violations)\n";
+  }
   if (!result.outcome.complete && result.outcome.status.code == sumo::StatusCode::kConnectionLost) {
     io.err << "mergemu run: SUMO was lost at t = " << result.reached_time_s
            << " s: " << result.outcome.status.message

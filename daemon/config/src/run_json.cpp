@@ -203,7 +203,8 @@ void WriteTrajectoryRow(std::ostream& csv, const runtime::TrajectoryRow& row) {
   if (std::isfinite(row.accel_cmd_mps2)) csv << row.accel_cmd_mps2;
   csv << ',';
   if (std::isfinite(row.mu)) csv << row.mu;
-  csv << '\n';
+  csv << ',' << row.edge << ',' << row.lane << ',' << row.lane_position_m << ',' << row.x_m << ','
+      << row.y_m << '\n';
 }
 
 json ToJson(const runtime::MergeRecord& r) {
@@ -253,6 +254,8 @@ json ToJson(const runtime::RunMetrics& m) {
           {"vanished_commands", m.vanished_commands},
           {"clamped_commands", m.clamped_commands},
           {"fallback_commands", m.fallback_commands},
+          {"accel_bound_violations", m.accel_bound_violations},
+          {"accel_bound_worst", Finite(m.accel_bound_worst_mps2)},
           {"min_spacing_m", Finite(m.min_spacing_m)},
           {"min_merge_time_gap_s", Finite(m.min_merge_time_gap_s)},
           {"peak_abs_accel", m.peak_abs_accel_mps2},

@@ -1,5 +1,6 @@
 #include "mergemu/runtime/command.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace mergemu::runtime {
@@ -25,6 +26,16 @@ CheckedCommand CheckCommand(double speed_mps, double accel_mps2, double step_len
   return c;
 }
 
+void CountBoundViolation(double accel_mps2, const ActuationLimits& limits, RunMetrics& metrics) {
+  const auto excess = [&](double a) {
+    return std::max(limits.min_accel_mps2 - a, a - limits.max_accel_mps2);
+  };
+  if (!(excess(accel_mps2) > kAccelBoundTolerance)) return;
+  ++metrics.accel_bound_violations;
+  double& worst = metrics.accel_bound_worst_mps2;
+  if (std::isnan(worst) || excess(accel_mps2) > excess(worst)) worst = accel_mps2;
+}
+
 void SendCommands(sumo::Simulation& sim, std::span<const Command> commands,
                   const ActuationLimits& limits, double now_s, double step_s, RunMetrics& metrics) {
   for (const Command& command : commands) {
@@ -34,6 +45,9 @@ void SendCommands(sumo::Simulation& sim, std::span<const Command> commands,
                                           limits.max_speed_mps, limits.fallback_mps2);
     metrics.clamped_commands += c.clamped ? 1 : 0;
     metrics.fallback_commands += c.fallback ? 1 : 0;
+    // What the control phase asked for; a non-finite command counts as its fallback.
+    CountBoundViolation(std::isfinite(command.accel_mps2) ? command.accel_mps2 : c.accel_mps2,
+                        limits, metrics);
     if (!t.speed_mode_sent) {
       if (sim.SetSpeedMode(*slot.id, sumo::kSpeedModeAllChecksOff) ==
           sumo::CommandStatus::kVanished) {

@@ -8,6 +8,7 @@
 #include "mergemu/coordinator/hold.hpp"
 #include "mergemu/coordinator/zone.hpp"
 #include "mergemu/model/controller.hpp"
+#include "mergemu/runtime/describe_roads.hpp"
 
 namespace mergemu::runtime {
 
@@ -23,14 +24,10 @@ ControlLoop::ControlLoop(RuntimeParams params, sumo::Simulation& simulation,
               observer) {}
 
 sumo::Status ControlLoop::Initialise() {
-  std::vector<sumo::PathSegment> main, ramp;
-  sumo::Status s = sim_.DescribeRoute(params_.road.main_edges, &main);
-  if (!s.Ok()) return {s.code, "road.main_edges: " + s.message};
-  s = sim_.DescribeRoute(RoadMap::RampChain(params_.road), &ramp);
-  if (!s.Ok()) return {s.code, "road.ramp_edges: " + s.message};
-  std::string message;
-  road_map_ = RoadMap::Make(params_.road, std::move(main), std::move(ramp), &message);
-  if (!road_map_) return {sumo::StatusCode::kInvalidArgument, "road: " + message};
+  DescribedRoads roads;
+  const sumo::Status s = DescribeRoads(sim_, params_.road, &roads);
+  if (!s.Ok()) return s;
+  road_map_ = std::move(roads.map);
   time_s_ = sim_.Current().time_s;
   return {};
 }
@@ -216,7 +213,7 @@ void ControlLoop::Track(const sumo::VehicleState& v, double dt) {
   t.position_m = place.position_m;
   t.seen_before = true;
   (place.road == Road::kMain ? view_.main : view_.ramp)
-      .push_back({&it->first, &t, place.position_m, v.speed_mps});
+      .push_back({&it->first, &t, place.position_m, v.speed_mps, &v});
 }
 
 void ControlLoop::CompleteMerges() {
@@ -339,21 +336,23 @@ void ControlLoop::Control() {
 }
 
 void ControlLoop::Actuate() {
-  const ActuationLimits limits{params_.controller.max_speed_mps, params_.loop.fallback_decel_mps2};
+  const coordinator::PlannerParams& planner = params_.coordinator.planner;
+  const ActuationLimits limits{params_.controller.max_speed_mps, params_.loop.fallback_decel_mps2,
+                               planner.min_accel_mps2, planner.max_accel_mps2};
   SendCommands(sim_, commands_, limits, time_s_, view_.step_s, metrics_);
 }
 
 void ControlLoop::Report() {
   rows_.clear();
-  for (const RoadSlot& s : view_.main) {
-    const TrackedVehicle& t = *s.vehicle;
-    rows_.push_back(
-        {time_s_, *s.id, Road::kMain, s.position_m, s.speed_mps, t.commanded_accel_mps2, t.mu});
-  }
-  for (const RoadSlot& s : view_.ramp) {
-    rows_.push_back({time_s_, *s.id, Road::kRamp, s.position_m, s.speed_mps,
-                     s.vehicle->commanded_accel_mps2, kNone});
-  }
+  // A vehicle's row, with SUMO's own view of where it is (as its FCD output has it).
+  const auto row = [&](const RoadSlot& s, Road road, double mu) {
+    const sumo::VehicleState& r = *s.reading;
+    return TrajectoryRow{time_s_,   *s.id,        road,  s.position_m, s.speed_mps,
+                         s.vehicle->commanded_accel_mps2, mu, r.road_id,    r.lane_index,
+                         r.lane_position_m, r.x_m, r.y_m};
+  };
+  for (const RoadSlot& s : view_.main) rows_.push_back(row(s, Road::kMain, s.vehicle->mu));
+  for (const RoadSlot& s : view_.ramp) rows_.push_back(row(s, Road::kRamp, kNone));
   if (observer_) observer_->OnStep(rows_);
 }
 

@@ -22,6 +22,15 @@ inline bool IsDefined(double value) {
   return std::isfinite(value) && value > libsumo::INVALID_DOUBLE_VALUE / 2.0;
 }
 
+// Degrees counter-clockwise from the x axis of the piece of `shape` from point `from` to `to`
+// (0 for a shape of fewer than two points).
+inline double Heading(const libsumo::TraCIPositionVector& shape, std::size_t from, std::size_t to) {
+  const std::vector<libsumo::TraCIPosition>& p = shape.value;
+  if (p.size() < 2 || from >= p.size() || to >= p.size()) return 0.0;
+  constexpr double kDegrees = 57.29577951308232;  // 180 / pi
+  return std::atan2(p[to].y - p[from].y, p[to].x - p[from].x) * kDegrees;
+}
+
 // Api names one flavour: struct { using Simulation = ns::Simulation; using Vehicle = ...; }.
 template <class Api>
 class BackendBase : public Simulation {
@@ -40,7 +49,7 @@ class BackendBase : public Simulation {
       for (std::size_t k = 0; k < edge_ids.size(); ++k) {
         const std::string& edge = edge_ids[k];
         const int lanes = Api::Edge::getLaneNumber(edge);
-        segments->push_back({edge, Api::Lane::getLength(edge + "_0"), false});
+        segments->push_back(Segment(edge, edge + "_0", false, lanes));
         if (k + 1 == edge_ids.size()) break;
         const std::string& next = edge_ids[k + 1];
         // The first lane of `edge` with a link into `next` gives the junction's internal lanes.
@@ -63,7 +72,7 @@ class BackendBase : public Simulation {
         }
         // A junction may chain internal lanes (an internal junction halfway across).
         for (int guard = 0; !via.empty() && via.front() == ':' && guard < 16; ++guard) {
-          segments->push_back({Api::Lane::getEdgeID(via), Api::Lane::getLength(via), true});
+          segments->push_back(Segment(Api::Lane::getEdgeID(via), via, true, 1));
           const std::vector<libsumo::TraCIConnection> links = Api::Lane::getLinks(via);
           if (links.empty()) break;
           via = !links.front().approachedInternal.empty() ? links.front().approachedInternal
@@ -108,6 +117,15 @@ class BackendBase : public Simulation {
   }
 
  protected:
+  // One segment of DescribeRoute, read from the lane `lane` of edge `edge`.
+  static PathSegment Segment(const std::string& edge, const std::string& lane, bool internal,
+                             int lanes) {
+    const libsumo::TraCIPositionVector shape = Api::Lane::getShape(lane);
+    const std::size_t n = shape.value.size();
+    return {edge,  Api::Lane::getLength(lane), internal,
+            lanes, Heading(shape, 0, 1),       n >= 2 ? Heading(shape, n - 2, n - 1) : 0.0};
+  }
+
   // libtraci switches to this instance's connection; libsumo has only one.
   virtual void Activate() {}
   // libtraci drops the vehicle's subscription so SUMO stops answering it with errors.
@@ -147,7 +165,11 @@ class BackendBase : public Simulation {
       try {
         VehicleState s;
         s.road_id = Veh::getRoadID(id);
+        s.lane_index = Veh::getLaneIndex(id);
         s.lane_position_m = Veh::getLanePosition(id);
+        const libsumo::TraCIPosition xy = Veh::getPosition(id);
+        s.x_m = xy.x;
+        s.y_m = xy.y;
         s.speed_mps = Veh::getSpeed(id);
         s.accel_mps2 = Veh::getAcceleration(id);
         const Static& info = statics_.at(id);
@@ -200,8 +222,9 @@ class BackendBase : public Simulation {
       }
     }
   }
-  void ResetLists(double time_s) {
-    current_.time_s = time_s;
+  // `clock_s` is SUMO's clock (getTime()), which runs one step ahead of the state it describes.
+  void ResetLists(double clock_s) {
+    current_.time_s = clock_s - step_length_s_;
     current_.vehicles.clear();
     current_.departed.clear();
     current_.arrived.clear();
@@ -225,7 +248,7 @@ class BackendBase : public Simulation {
   // Before a step: SUMO keeps stepping past --end while a client drives it, so the end time is
   // enforced here. True (and the simulation stopped for calls) once the next step would pass it.
   bool EndReached() {
-    if (end_time_s_ <= 0.0 || current_.time_s + 0.5 * step_length_s_ < end_time_s_) return false;
+    if (end_time_s_ <= 0.0 || current_.time_s + 1.5 * step_length_s_ < end_time_s_) return false;
     running_ = false;
     last_error_ = {StatusCode::kSimulationEnded,
                    "the end time " + std::to_string(end_time_s_) + " s was reached"};

@@ -39,9 +39,10 @@ const std::vector<int> kSimulationVariables{libsumo::VAR_TIME,
                                             libsumo::VAR_COLLIDING_VEHICLES_IDS,
                                             libsumo::VAR_MIN_EXPECTED_VEHICLES};
 
-const std::vector<int> kVehicleVariables{libsumo::VAR_ROAD_ID, libsumo::VAR_LANEPOSITION,
-                                         libsumo::VAR_SPEED,   libsumo::VAR_ACCELERATION,
-                                         libsumo::VAR_LENGTH,  libsumo::VAR_ROUTE_ID};
+const std::vector<int> kVehicleVariables{libsumo::VAR_ROAD_ID,    libsumo::VAR_LANEPOSITION,
+                                         libsumo::VAR_SPEED,      libsumo::VAR_ACCELERATION,
+                                         libsumo::VAR_LENGTH,     libsumo::VAR_ROUTE_ID,
+                                         libsumo::VAR_LANE_INDEX, libsumo::VAR_POSITION};
 
 double DoubleOf(const libsumo::TraCIResults& r, int variable) {
   const auto it = r.find(variable);
@@ -62,6 +63,15 @@ std::string StringOf(const libsumo::TraCIResults& r, int variable) {
   if (it == r.end()) return "";
   const auto* value = dynamic_cast<const libsumo::TraCIString*>(it->second.get());
   return value != nullptr ? value->value : "";
+}
+
+void PositionOf(const libsumo::TraCIResults& r, int variable, double* x, double* y) {
+  const auto it = r.find(variable);
+  if (it == r.end()) return;
+  const auto* value = dynamic_cast<const libsumo::TraCIPosition*>(it->second.get());
+  if (value == nullptr) return;
+  *x = value->x;
+  *y = value->y;
 }
 
 void ListOf(const libsumo::TraCIResults& r, int variable, std::vector<std::string>* out) {
@@ -277,7 +287,9 @@ class LibtraciSimulation final : public BackendBase<TraciApi> {
       s.id = id;
       s.route_id = StringOf(r, libsumo::VAR_ROUTE_ID);
       s.road_id = StringOf(r, libsumo::VAR_ROAD_ID);
+      s.lane_index = IntOf(r, libsumo::VAR_LANE_INDEX);
       s.lane_position_m = DoubleOf(r, libsumo::VAR_LANEPOSITION);
+      PositionOf(r, libsumo::VAR_POSITION, &s.x_m, &s.y_m);
       s.speed_mps = DoubleOf(r, libsumo::VAR_SPEED);
       s.accel_mps2 = DoubleOf(r, libsumo::VAR_ACCELERATION);
       s.length_m = DoubleOf(r, libsumo::VAR_LENGTH);

@@ -13,10 +13,8 @@ constexpr double kTimeSlackSteps = 0.5;
 
 FakeSimulation::FakeSimulation(FakeNetwork network, double step_length_s, double start_time_s)
     : network_(std::move(network)), step_length_s_(step_length_s), start_time_s_(start_time_s) {
-  for (const PathSegment& e : network_.edges) edge_length_m_[e.edge_id] = e.length_m;
-  for (const FakeNetwork::Via& via : network_.vias) {
-    edge_length_m_[via.internal.edge_id] = via.internal.length_m;
-  }
+  for (const PathSegment& e : network_.edges) edges_[e.edge_id] = e;
+  for (const FakeNetwork::Via& via : network_.vias) edges_[via.internal.edge_id] = via.internal;
   current_.time_s = start_time_s_;
 }
 
@@ -29,13 +27,15 @@ Status FakeSimulation::DescribeRoute(const std::vector<std::string>& edge_ids,
   segments->clear();
   if (!running_) return {StatusCode::kClosed, "DescribeRoute: the simulation is not running"};
   for (std::size_t k = 0; k < edge_ids.size(); ++k) {
-    const auto it = edge_length_m_.find(edge_ids[k]);
-    if (it == edge_length_m_.end()) {
+    const auto it = edges_.find(edge_ids[k]);
+    if (it == edges_.end()) {
       segments->clear();
       return {StatusCode::kInvalidArgument,
               "edges[" + std::to_string(k) + "] = \"" + edge_ids[k] + "\": unknown edge"};
     }
-    segments->push_back({edge_ids[k], it->second, false});
+    PathSegment segment = it->second;
+    segment.internal = false;
+    segments->push_back(segment);
     if (k + 1 == edge_ids.size()) break;
     for (const FakeNetwork::Via& via : network_.vias) {
       if (via.from == edge_ids[k] && via.to == edge_ids[k + 1]) {

@@ -54,7 +54,8 @@ void FromJson(const nlohmann::json& j, const std::string& path, runtime::LoopPar
 [[nodiscard]] nlohmann::json ToJson(const runtime::LoopParams& l);
 
 // Outputs.
-inline constexpr const char* kTrajectoryHeader = "t,vehicle,road,position,speed,accel_cmd,mu";
+inline constexpr const char* kTrajectoryHeader =
+    "t,vehicle,road,position,speed,accel_cmd,mu,edge,lane,lane_position,x,y";
 void WriteTrajectoryRow(std::ostream& csv, const runtime::TrajectoryRow& row);
 [[nodiscard]] nlohmann::json ToJson(const runtime::MergeRecord& r);
 [[nodiscard]] nlohmann::json ToJson(const runtime::RunMetrics& m);

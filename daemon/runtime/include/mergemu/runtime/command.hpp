@@ -4,6 +4,7 @@
 // deceleration), and the sending itself (speed mode 32 once per vehicle, then setSpeed).
 #pragma once
 
+#include <limits>
 #include <span>
 
 #include "mergemu/runtime/records.hpp"
@@ -33,7 +34,16 @@ struct CheckedCommand {
 struct ActuationLimits {
   double max_speed_mps{0.0};  // The controller's v_max.
   double fallback_mps2{0.0};  // Replaces a non-finite acceleration.
+  // The coordinator's acceleration bounds [planner.min_accel_mps2, planner.max_accel_mps2]: a
+  // command outside them is sent as it is, and counted (RunMetrics::accel_bound_violations).
+  double min_accel_mps2{-std::numeric_limits<double>::infinity()};
+  double max_accel_mps2{std::numeric_limits<double>::infinity()};
 };
+
+// Counts `accel_mps2` in metrics.accel_bound_violations when it lies more than
+// kAccelBoundTolerance outside [limits.min_accel_mps2, limits.max_accel_mps2], and keeps the one
+// furthest out in metrics.accel_bound_worst_mps2.
+void CountBoundViolation(double accel_mps2, const ActuationLimits& limits, RunMetrics& metrics);
 
 // Sends every command in order. A vehicle's commanded acceleration is kept (for the next step's
 // realised-against-commanded check and the trajectory row) when SUMO took it; a vanished one is

@@ -15,9 +15,13 @@
 namespace mergemu::runtime {
 
 inline constexpr double kNone = std::numeric_limits<double>::quiet_NaN();
+// m/s^2 beyond a bound before a command counts as outside it (round-off of the cubic's speed).
+inline constexpr double kAccelBoundTolerance = 1e-9;
 
-// One vehicle after one step. accel_cmd_mps2 and mu are NaN where the loop does not drive the
-// vehicle (a ramp vehicle before its plan) or it has no gain (a ramp vehicle before its merge).
+// One vehicle after one step, at SUMO's time stamp of that state (sumo::StepData::time_s, the
+// time its FCD output gives the same state). accel_cmd_mps2 and mu are NaN where the loop does not
+// drive the vehicle (a ramp vehicle before its plan) or it has no gain (a ramp vehicle before its
+// merge).
 struct TrajectoryRow {
   double time_s{0.0};
   std::string vehicle;
@@ -26,6 +30,13 @@ struct TrajectoryRow {
   double speed_mps{0.0};
   double accel_cmd_mps2{kNone};
   double mu{kNone};
+  // Where SUMO has it, as its FCD output does: edge, lane index, front bumper on the lane, and
+  // the front bumper's network coordinates.
+  std::string edge;
+  int lane{0};
+  double lane_position_m{0.0};
+  double x_m{0.0};
+  double y_m{0.0};
 };
 
 // A merge, written once the merged vehicle's window has passed (or it left, or the run ended).
@@ -89,6 +100,11 @@ struct RunMetrics {
   std::int64_t vanished_commands{0};
   std::int64_t clamped_commands{0};   // Speed commands brought into [0, v_max].
   std::int64_t fallback_commands{0};  // Non-finite controller output replaced by the fallback.
+  // Commanded accelerations outside the coordinator's bounds [planner.min_accel_mps2,
+  // planner.max_accel_mps2] (more than kAccelBoundTolerance beyond), and the one furthest out
+  // (signed, m/s^2; NaN with none): a run with any is not a clean run of the model.
+  std::int64_t accel_bound_violations{0};
+  double accel_bound_worst_mps2{kNone};
   double min_spacing_m{std::numeric_limits<double>::infinity()};  // Main road, front to front.
   double min_merge_time_gap_s{std::numeric_limits<double>::infinity()};
   double peak_abs_accel_mps2{0.0};

@@ -13,6 +13,7 @@
 #include "mergemu/runtime/merge_ledger.hpp"
 #include "mergemu/runtime/records.hpp"
 #include "mergemu/runtime/road.hpp"
+#include "mergemu/sumo/simulation.hpp"
 
 namespace mergemu::runtime {
 
@@ -36,6 +37,7 @@ struct RoadSlot {
   TrackedVehicle* vehicle{nullptr};
   double position_m{0.0};  // From the merge point along its road.
   double speed_mps{0.0};   // As read (not capped at v_max).
+  const sumo::VehicleState* reading{nullptr};  // SUMO's state of it this step (edge, lane, x, y).
 };
 
 struct StepView {

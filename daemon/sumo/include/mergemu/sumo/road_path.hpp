@@ -20,6 +20,13 @@ struct PathSegment {
   std::string edge_id;  // Normal edge, or ":<node>_<k>" for a junction's internal edge.
   double length_m{0.0};
   bool internal{false};
+  // What the scenario checks need (runtime/road.hpp): the edge's number of lanes (an internal
+  // segment is one lane) and the heading of its first lane where it starts and where it ends,
+  // in degrees counter-clockwise from the x axis (atan2(dy, dx) of the lane shape's first and
+  // last pieces).
+  int lanes{1};
+  double start_heading_deg{0.0};
+  double end_heading_deg{0.0};
 };
 
 class RoadPath {

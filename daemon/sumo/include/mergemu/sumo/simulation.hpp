@@ -2,7 +2,9 @@
 //
 // Each step the caller calls Step(), reads Current() (the state after that step's move: SUMO's
 // lane position is the front bumper, accel is the acceleration realised over the step just
-// done), and sends its commands for the next move. An acceleration a is commanded as
+// done), and sends its commands for the next move. Current().time_s is the time SUMO's own
+// outputs (FCD, tripinfo) stamp that state with, which is one step before TraCI's getTime()
+// after the step (SUMO advances its clock at the end of a step). An acceleration a is commanded as
 // SetSpeed(id, v + a dt) under speed mode 32 (all checks off) and the ballistic update, which
 // SUMO 1.15 realises exactly; its setAcceleration realises a d / (d + dt) (docs/sumo.md,
 // SUMO issue 7361), so this boundary does not offer it.
@@ -61,7 +63,10 @@ struct VehicleState {
   std::string id;
   std::string route_id;
   std::string road_id;          // Edge id; ":<node>_<k>" on a junction's internal lane.
+  int lane_index{0};            // Its lane is road_id + "_" + lane_index.
   double lane_position_m{0.0};  // Front bumper from the start of its lane.
+  double x_m{0.0};              // Front bumper in the network's coordinates.
+  double y_m{0.0};
   double speed_mps{0.0};
   double accel_mps2{0.0};  // Realised over the step just done.
   double length_m{0.0};
@@ -70,7 +75,7 @@ struct VehicleState {
 
 // The state after one step. Vehicles are in departure order.
 struct StepData {
-  double time_s{0.0};
+  double time_s{0.0};  // SUMO's time stamp of this state (FCD's), TraCI's getTime() - dt.
   std::vector<VehicleState> vehicles;
   std::vector<std::string> departed;          // Entered in this step (already in `vehicles`).
   std::vector<std::string> arrived;           // Left the network in this step (at its route's
@@ -124,7 +129,8 @@ class Simulation {
   [[nodiscard]] virtual const Counters& counters() const = 0;
 
   // Static lengths along a chain of consecutive edges, with the junction internal lanes between
-  // them, for RoadPath. kInvalidArgument when an edge is unknown or two are not connected.
+  // them, for RoadPath; with each edge's lane count and headings (PathSegment). kInvalidArgument
+  // when an edge is unknown or two are not connected.
   [[nodiscard]] virtual Status DescribeRoute(const std::vector<std::string>& edge_ids,
                                              std::vector<PathSegment>* segments) = 0;
 

@@ -23,7 +23,7 @@
 namespace mergemu::sumo {
 
 struct FakeNetwork {
-  std::vector<PathSegment> edges;  // Normal edges and their lengths.
+  std::vector<PathSegment> edges;  // Normal edges: lengths, lane counts and headings.
   struct Via {
     std::string from;
     std::string to;
@@ -111,7 +111,7 @@ class FakeSimulation final : public Simulation {
   CommandStatus Record(const std::string& id, Command::Kind kind, double value, Vehicle** vehicle);
 
   FakeNetwork network_;
-  std::map<std::string, double> edge_length_m_;
+  std::map<std::string, PathSegment> edges_;  // Normal edges and internal segments by id.
   double step_length_s_;
   double start_time_s_;
   long step_{0};
