@@ -12,6 +12,7 @@
 #include "mergemu/config/json_reader.hpp"
 #include "mergemu/config/model_json.hpp"
 #include "mergemu/config/net_json.hpp"
+#include "mergemu/runtime/describe_roads.hpp"
 #include "mergemu/runtime/road.hpp"
 #include "mergemu/sumo/scenario_files.hpp"
 #include "mergemu/sumo/simulation.hpp"
