@@ -23,6 +23,8 @@ packages=(
   sumo sumo-tools
   gnuplot-nox
   clang-tidy-14
+  # sumo-gui comes with Debian's sumo package; xvfb runs it headless in the --gui test.
+  xvfb xauth
 )
 if [ "$fuzz" = 1 ]; then
   packages+=(clang-14 libclang-rt-14-dev)

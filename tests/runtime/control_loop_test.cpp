@@ -361,5 +361,46 @@ TEST(ControlLoop, RowsCarrySumosEdgeLaneAndLanePosition) {
   EXPECT_TRUE(crossed);
 }
 
+TEST(RoleColour, ShadesByMuAndKeepsTheRampColoursFixed) {
+  // mu_min gives 0.35 of the base colour, mu_max all of it: blue (40, 110, 255).
+  const sumo::Color dark = RoleColour(Role::kMain, 0.05, 0.05, 2.0);
+  const sumo::Color full = RoleColour(Role::kMain, 2.0, 0.05, 2.0);
+  EXPECT_EQ(full.b, 255);
+  EXPECT_EQ(dark.b, 89);  // round(255 * 0.35)
+  EXPECT_EQ(dark.r, 14);  // round(40 * 0.35)
+  // Outside the range it stays at the ends; a NaN (no gain yet) is full.
+  EXPECT_EQ(RoleColour(Role::kMain, 9.0, 0.05, 2.0).b, 255);
+  EXPECT_EQ(RoleColour(Role::kMain, -1.0, 0.05, 2.0).b, 89);
+  EXPECT_EQ(RoleColour(Role::kMerged, std::nan(""), 0.05, 2.0).r, 230);
+  EXPECT_EQ(RoleColour(Role::kRampPlanned, 0.1, 0.05, 2.0).g, 200);
+  EXPECT_EQ(RoleColour(Role::kRampHeld, 1.0, 0.05, 2.0).r, 235);
+}
+
+TEST(ControlLoop, ColoursVehiclesByRoleOnlyWhenAskedAndOnlyOnChange) {
+  auto colours = [](bool on) {
+    sumo::FakeSimulation sim(Bronx(), kStep);
+    EXPECT_TRUE(sim.AddVehicle(Main("a", 300.0, 30.0)).Ok());
+    EXPECT_TRUE(sim.AddVehicle(Ramp("r", 10.0, 22.0, 0.0)).Ok());
+    const coordinator::FixedGainPolicy policy;
+    const RuntimeParams params;
+    ControlLoop loop(params, sim, policy, nullptr);
+    loop.ColourByRole(on);
+    EXPECT_TRUE(loop.Initialise().Ok());
+    (void)loop.Run(5.0);
+    std::map<std::string, int> count;
+    for (const auto& c : sim.commands()) {
+      if (c.kind == sumo::FakeSimulation::Command::Kind::kColor) ++count[c.id];
+    }
+    return count;
+  };
+  EXPECT_TRUE(colours(false).empty());
+  const std::map<std::string, int> painted = colours(true);
+  // The main-road vehicle keeps its role and gain: painted once in 50 steps.
+  EXPECT_EQ(painted.at("a"), 1);
+  // The ramp vehicle is painted once per role it takes (SUMO-driven, held or planned).
+  EXPECT_GE(painted.at("r"), 1);
+  EXPECT_LE(painted.at("r"), 3);
+}
+
 }  // namespace
 }  // namespace mergemu::runtime

@@ -27,13 +27,14 @@
 #include "progress.hpp"
 #include "run_service.hpp"
 #include "scenario_files.hpp"
+#include "sumo_flags.hpp"
 
 namespace mergemu::cli {
 namespace {
 
 namespace fs = std::filesystem;
 
-const std::vector<FlagSpec> kFlags = {
+const std::vector<FlagSpec> kRunFlags = {
     {"config", "FILE", "the daemon config (default: built-in defaults, the Bronx scenario)"},
     {"backend", "NAME",
      "libtraci (a sumo process over TraCI), libsumo (in process) or traci-batched (a sumo "
@@ -50,11 +51,19 @@ const std::vector<FlagSpec> kFlags = {
      "serve the status and control endpoint there (port 0: an ephemeral one; docs/service.md)"},
 };
 
+// The run's own flags and those that reach SUMO (sumo_flags.hpp).
+const std::vector<FlagSpec> kFlags = [] {
+  std::vector<FlagSpec> all = kRunFlags;
+  all.insert(all.end(), SumoFlagSpecs().begin(), SumoFlagSpecs().end());
+  return all;
+}();
+
 constexpr const char* kHelp =
     "usage: mergemu run [--config FILE] [--backend libtraci|libsumo|traci-batched]\n"
     "                   [--policy fixed|learned|optimal] [--mu M] [--seed S]\n"
     "                   [--duration SECONDS] [--out DIR] [--weights FILE]\n"
-    "                   [--listen HOST:PORT]\n\n"
+    "                   [--listen HOST:PORT] [--gui] [--fcd-output FILE]\n"
+    "                   [--tripinfo-output FILE] [--emission-output FILE]\n\n"
     "Co-simulates with SUMO headless: main-road vehicles driven by the bidirectional cruise\n"
     "controller, ramp vehicles merged on cubic plans, gains reassigned at every merge by the\n"
     "policy. Flags override the config. Writes DIR/trajectories.csv, DIR/merges.jsonl and\n"
@@ -154,6 +163,7 @@ void ApplyRunFlags(const Args& args, config::Config& cfg) {
     if (!endpoint::ParseListen(*listen, &cfg.endpoint.params, &why)) throw UsageError("--" + why);
     cfg.endpoint.enabled = true;
   }
+  ApplySumoFlags(args, cfg);
 }
 
 // Fills what follows from the rest (the seed everywhere, the scenario's file) and checks the
@@ -238,8 +248,9 @@ void OpenOutputs(const fs::path& dir, Outputs& outputs) {
   }
 }
 
-runtime::SessionOptions SessionOptionsOf(const config::Config& cfg) {
+runtime::SessionOptions SessionOptionsOf(const config::Config& cfg, bool gui) {
   runtime::SessionOptions options;
+  options.colour_by_role = gui;
   options.backend = cfg.sumo.backend;
   if (cfg.sumo.attach) options.attach = cfg.sumo.attach_options;
   options.launch = cfg.sumo.launch;
@@ -383,7 +394,7 @@ int RunRun(const std::vector<std::string>& argv, Io io) {
   // written.
   hooks.stop_requested = [&] { return service->StopRequested(); };
   const runtime::RunResult result =
-      runtime::RunSession(params, SessionOptionsOf(cfg), policy, &*service, hooks);
+      runtime::RunSession(params, SessionOptionsOf(cfg, args.Has("gui")), policy, &*service, hooks);
   if (!result.started) {
     io.err << "mergemu run: " << (service->stopped() ? service->stop_reason() + ", " : "")
            << result.status.message << "\n";

@@ -340,6 +340,28 @@ void ControlLoop::Actuate() {
   const ActuationLimits limits{params_.controller.max_speed_mps, params_.loop.fallback_decel_mps2,
                                planner.min_accel_mps2, planner.max_accel_mps2};
   SendCommands(sim_, commands_, limits, time_s_, view_.step_s, metrics_);
+  Paint();
+}
+
+// For sumo-gui: each vehicle's colour by its role this step, sent only when it changes.
+void ControlLoop::Paint() {
+  if (!colour_by_role_) return;
+  const model::OptimizerOptions range;  // The gains' range, for the shade.
+  const auto paint = [&](const RoadSlot& s, Role role) {
+    TrackedVehicle& t = *s.vehicle;
+    const sumo::Color c = RoleColour(role, t.mu, range.mu_min, range.mu_max);
+    if (t.painted && t.painted->r == c.r && t.painted->g == c.g && t.painted->b == c.b) return;
+    if (sim_.SetColor(*s.id, c) == sumo::CommandStatus::kOk) t.painted = c;
+  };
+  for (const RoadSlot& s : view_.main) paint(s, s.vehicle->metrics.merged ? Role::kMerged : Role::kMain);
+  const double zone_m = params_.coordinator.planner.ramp_zone_length_m;
+  for (const RoadSlot& s : view_.ramp) {
+    if (s.vehicle->schedule.plan) {
+      paint(s, Role::kRampPlanned);
+    } else {
+      paint(s, s.position_m >= -zone_m ? Role::kRampHeld : Role::kRampSumo);
+    }
+  }
 }
 
 void ControlLoop::Report() {

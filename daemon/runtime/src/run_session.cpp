@@ -16,6 +16,7 @@ RunResult RunSession(const RuntimeParams& params, const SessionOptions& options,
   }
   sumo::Simulation& sim = *opened.simulation;
   ControlLoop loop(params, sim, policy, observer);
+  loop.ColourByRole(options.colour_by_role);
   if (const sumo::Status s = loop.Initialise(); !s.Ok()) {
     result.status = s;
     (void)sim.Close();

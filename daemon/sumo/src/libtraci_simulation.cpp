@@ -103,6 +103,7 @@ class LibtraciSimulation final : public BackendBase<TraciApi> {
 
   // Launch: a sumo child on a free port, then the connection.
   Status Start(const LaunchOptions& options) {
+    binary_ = LaunchedBinary(options);
     child_ = std::make_unique<ChildProcess>();
     int port = 0;
     std::string output;
@@ -231,9 +232,9 @@ class LibtraciSimulation final : public BackendBase<TraciApi> {
     if (child_) {
       const std::string how = child_->WaitOrKill(2.0);
       if (child_->ExitedCleanly()) {
-        return {StatusCode::kSimulationEnded, "sumo " + how + " (" + what + ")"};
+        return {StatusCode::kSimulationEnded, binary_ + " " + how + " (" + what + ")"};
       }
-      return {StatusCode::kConnectionLost, "sumo " + how + ": " + what};
+      return {StatusCode::kConnectionLost, binary_ + " " + how + ": " + what};
     }
     return {StatusCode::kConnectionLost, what};
   }
@@ -300,6 +301,7 @@ class LibtraciSimulation final : public BackendBase<TraciApi> {
   }
 
   std::string label_;
+  std::string binary_{"sumo"};  // The program launched, as found on PATH (for messages).
   std::unique_ptr<ChildProcess> child_;
   std::string temporary_output_;
 };

@@ -193,6 +193,11 @@ std::string Tail(const std::string& file, std::size_t lines) {
   return text;
 }
 
+std::string LaunchedBinary(const LaunchOptions& options) {
+  const std::string found = FindOnPath(options.sumo_binary);
+  return found.empty() ? options.sumo_binary : found;
+}
+
 Status StartSumoChild(const LaunchOptions& options, ChildProcess* child, int* port,
                       std::string* output, std::string* temporary_output) {
   std::string message;
@@ -220,7 +225,7 @@ Status StartSumoChild(const LaunchOptions& options, ChildProcess* child, int* po
                                   : child->Describe();
       child->WaitOrKill(0.0);
       return {StatusCode::kLaunchFailed,
-              "sumo -c " + options.config_file + " " + how + ": " + Tail(*output, 3)};
+              LaunchedBinary(options) + " -c " + options.config_file + " " + how + ": " + Tail(*output, 3)};
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }

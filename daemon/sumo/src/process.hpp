@@ -20,6 +20,9 @@ namespace mergemu::sumo::detail {
 
 // Resolves a program name on PATH the way execvp does; empty when nothing executable matches.
 [[nodiscard]] std::string FindOnPath(const std::string& program);
+// The program a launch runs, as found on PATH (the configured name when nothing matches), for
+// messages: "sumo-gui exited with code 1", not "sumo" whatever was configured.
+[[nodiscard]] std::string LaunchedBinary(const LaunchOptions& options);
 
 class ChildProcess {
  public:

@@ -122,6 +122,7 @@ class TraciBatchedSimulation final : public Simulation {
   [[nodiscard]] const Counters& counters() const override { return counters_; }
 
   Status Start(const LaunchOptions& options) {
+    binary_ = LaunchedBinary(options);
     child_ = std::make_unique<ChildProcess>();
     int port = 0;
     std::string output;
@@ -486,8 +487,8 @@ class TraciBatchedSimulation final : public Simulation {
     if (child_ && s.code == StatusCode::kConnectionLost) {
       const std::string how = child_->WaitOrKill(2.0);
       s = child_->ExitedCleanly()
-              ? Status{StatusCode::kSimulationEnded, "sumo " + how + " (" + s.message + ")"}
-              : Status{StatusCode::kConnectionLost, "sumo " + how + ": " + s.message};
+              ? Status{StatusCode::kSimulationEnded, binary_ + " " + how + " (" + s.message + ")"}
+              : Status{StatusCode::kConnectionLost, binary_ + " " + how + ": " + s.message};
     }
     last_error_ = s;
     return s;
@@ -495,6 +496,7 @@ class TraciBatchedSimulation final : public Simulation {
 
   TraciSocket socket_;
   std::unique_ptr<ChildProcess> child_;
+  std::string binary_{"sumo"};  // The program launched, as found on PATH (for messages).
   std::string temporary_output_;
   int num_clients_{1};
   bool running_{false};

@@ -28,6 +28,7 @@
 #include "mergemu/coordinator/forecast.hpp"
 #include "mergemu/coordinator/gain_policy.hpp"
 #include "mergemu/coordinator/ramp_scheduler.hpp"
+#include "mergemu/runtime/colours.hpp"
 #include "mergemu/runtime/command.hpp"
 #include "mergemu/runtime/merge_ledger.hpp"
 #include "mergemu/runtime/params.hpp"
@@ -70,6 +71,10 @@ class ControlLoop {
   // false. Finishes the pending merge records.
   [[nodiscard]] LoopOutcome Run(double end_time_s, const std::function<bool()>& between_steps = {});
 
+  // Colours every vehicle by its role, shaded by mu (runtime/colours.hpp), for sumo-gui: one
+  // SetColor per vehicle whenever its colour changes. Off by default.
+  void ColourByRole(bool on) { colour_by_role_ = on; }
+
   // Writes the merge records still waiting for their window (at the end of a run).
   void FlushMerges();
 
@@ -90,6 +95,7 @@ class ControlLoop {
   void Control();
   void Actuate();
   void Report();
+  void Paint();
 
   void Track(const sumo::VehicleState& v, double dt);
   void ReassignGains(TrackedVehicle& merged);
@@ -121,6 +127,7 @@ class ControlLoop {
   std::vector<TrajectoryRow> rows_;
   StepClock clock_;
   std::uint64_t next_ordinal_{0};
+  bool colour_by_role_{false};
   bool main_changed_{false};  // A vehicle entered the main road since the last schedule.
   double time_s_{0.0};
 };

@@ -24,7 +24,8 @@ struct SessionOptions {
   sumo::Backend backend{sumo::Backend::kLibtraci};
   std::optional<sumo::AttachOptions> attach;  // Set: join that sumo instead of launching one.
   sumo::LaunchOptions launch;
-  double duration_s{600.0};  // Simulated seconds from the simulation's time at the start.
+  double duration_s{600.0};    // Simulated seconds from the simulation's time at the start.
+  bool colour_by_role{false};  // ControlLoop::ColourByRole (sumo-gui).
 };
 
 // Called on the run's thread; every member may be empty.

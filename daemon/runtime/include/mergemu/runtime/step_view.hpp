@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -28,6 +29,7 @@ struct TrackedVehicle {
   double speed_mode_time_s{0.0};
   double commanded_accel_mps2{kNone};                 // Sent in the previous step.
   MergeLedger::Handle merge{MergeLedger::kNoRecord};  // Its record while the window runs.
+  std::optional<sumo::Color> painted;                 // The colour last sent (ColourByRole).
   VehicleMetrics metrics;
 };
 
