@@ -23,6 +23,8 @@ constexpr Command kCommands[] = {
      RunRun},
     {"check-scenario", "check a network and config without running them; print what was found",
      RunCheckScenario},
+    {"plot", "draw one run: a time-space diagram and chosen vehicles' speed and acceleration",
+     RunPlot},
     {"reproduce", "reproduce a figure of the seed paper (section4)", RunReproduce},
     {"plan-merge", "plan ramp vehicles' cubic merge trajectories (seed Section 5)", RunPlanMerge},
     {"dataset", "draw initial conditions and solve each for mu* (network training data)",

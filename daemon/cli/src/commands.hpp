@@ -13,6 +13,7 @@ namespace mergemu::cli {
 [[nodiscard]] int RunReproduce(const std::vector<std::string>& args, Io io);
 [[nodiscard]] int RunRun(const std::vector<std::string>& args, Io io);
 [[nodiscard]] int RunCheckScenario(const std::vector<std::string>& args, Io io);
+[[nodiscard]] int RunPlot(const std::vector<std::string>& args, Io io);
 [[nodiscard]] int RunPlanMerge(const std::vector<std::string>& args, Io io);
 [[nodiscard]] int RunDataset(const std::vector<std::string>& args, Io io);
 [[nodiscard]] int RunTrain(const std::vector<std::string>& args, Io io);
