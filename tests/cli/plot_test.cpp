@@ -51,12 +51,9 @@ TEST(PlotCommand, DrawsTheTimeSpaceDiagramOfARun) {
     main_rows += row.size() > 2 && row[2] == "main" ? 1 : 0;
   }
   EXPECT_EQ(DataLines(dir / "plots" / "time_space.dat"), main_rows);
-  EXPECT_EQ(
-      DataLines(dir / "plots" / "time_space_merges.dat"),
-      testing::Lines(std::string(std::istreambuf_iterator<char>(*std::make_unique<std::ifstream>(
-                                     dir / "run" / "merges.jsonl")),
-                                 {}))
-          .size());
+  // One mark per merge record (merges.jsonl has no comment lines).
+  EXPECT_EQ(DataLines(dir / "plots" / "time_space_merges.dat"),
+            DataLines(dir / "run" / "merges.jsonl"));
   EXPECT_GT(DataLines(dir / "plots" / "time_space_merges.dat"), 0u);
   fs::remove_all(dir);
 }
