@@ -72,7 +72,12 @@ class ScenarioChecksTest : public ::testing::Test {
     });
   }
 
-  std::string WriteConfig(const nlohmann::json& config) {
+  // The config with the shipped weights unless it names its own (check-scenario checks them).
+  std::string WriteConfig(nlohmann::json config) {
+    nlohmann::json& gain = config["coordinator"]["gain"];
+    if (!gain.contains("weights")) {
+      gain["weights"] = std::string(MERGEMU_SOURCE_DIR) + "/net/weights/mu_net.json";
+    }
     const fs::path file = dir_ / "config.json";
     std::ofstream(file) << config.dump(1);
     return file.string();

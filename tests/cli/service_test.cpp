@@ -573,7 +573,7 @@ void ServiceTest::ExpectKilledSumoIsOneLineAnIncompleteSummaryAndExit3(const cha
     ++rows;
   }
   EXPECT_GT(rows, 10u);
-  EXPECT_EQ(std::count(last.begin(), last.end(), ','), 6) << last;
+  EXPECT_EQ(std::count(last.begin(), last.end(), ','), 11) << last;
   std::ifstream merges(Out() / "merges.jsonl");
   for (std::string record; std::getline(merges, record);) {
     EXPECT_TRUE(json::accept(record)) << record;

@@ -70,7 +70,8 @@ TEST_F(SumoOutputsTest, AGuiWithoutADisplayOrWithLibsumoStopsBeforeSumoStarts) {
   const Outcome libsumo = RunWith({"run", "--config", Bronx(), "--policy", "fixed", "--backend",
                                    "libsumo", "--gui", "--out", Path("g")});
   EXPECT_EQ(libsumo.code, kExitBadInput) << libsumo.err;
-  EXPECT_NE(libsumo.err.find("--gui = true: expected the libtraci backend"), std::string::npos)
+  EXPECT_NE(libsumo.err.find("--gui = true: expected the libtraci or traci-batched backend"),
+            std::string::npos)
       << libsumo.err;
   EXPECT_FALSE(fs::exists(dir_ / "g" / "summary.json"));
 }

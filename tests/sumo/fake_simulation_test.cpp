@@ -229,5 +229,31 @@ TEST(FakeSimulation, ListsVehiclesInDepartureOrder) {
   EXPECT_EQ(sim.Current().vehicles[1].id, "late");
 }
 
+// Every lane is lane 0; x, y lie on the straight lane from the edge's origin along its start
+// heading: "up" runs north from (10, -600), so a car 50 m along it is at (10, -550).
+TEST(FakeSimulation, PlacesVehiclesInNetworkCoordinates) {
+  FakeNetwork network = Merge();
+  network.edges[0].start_heading_deg = 90.0;
+  network.origins_m["up"] = {10.0, -600.0};
+  FakeSimulation sim(std::move(network), kDt);
+  ASSERT_TRUE(sim.AddVehicle(Car("a", kDt, 0.0, 50.0)).Ok());
+  ASSERT_TRUE(sim.Step().Ok());
+  const VehicleState* v = Find(sim.Current(), "a");
+  ASSERT_NE(v, nullptr);
+  EXPECT_EQ(v->lane_index, 0);
+  EXPECT_NEAR(v->x_m, 10.0, kTolerance);
+  EXPECT_NEAR(v->y_m, -550.0, kTolerance);
+  // An edge without an origin starts at (0, 0), heading 0: x is the lane position.
+  FakeSimulation plain(Merge(), kDt);
+  FakeVehicleSpec ramp = Car("r", kDt, 0.0, 30.0);
+  ramp.edges = {"ramp", "down"};
+  ASSERT_TRUE(plain.AddVehicle(ramp).Ok());
+  ASSERT_TRUE(plain.Step().Ok());
+  const VehicleState* r = Find(plain.Current(), "r");
+  ASSERT_NE(r, nullptr);
+  EXPECT_NEAR(r->x_m, 30.0, kTolerance);
+  EXPECT_NEAR(r->y_m, 0.0, kTolerance);
+}
+
 }  // namespace
 }  // namespace mergemu::sumo

@@ -54,8 +54,9 @@ void ApplySumoFlags(const Args& args, config::Config& cfg) {
     launch.extra_args.insert(launch.extra_args.end(), {std::string("--") + flag, path.string()});
   }
   if (!args.Has("gui")) return;
-  if (cfg.sumo.backend != sumo::Backend::kLibtraci) {
-    throw UsageError("--gui = true: expected the libtraci backend (libsumo has no GUI)");
+  if (cfg.sumo.backend == sumo::Backend::kLibsumo) {
+    throw UsageError(
+        "--gui = true: expected the libtraci or traci-batched backend (libsumo has no GUI)");
   }
   if (cfg.sumo.attach) {
     throw UsageError(

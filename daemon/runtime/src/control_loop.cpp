@@ -353,7 +353,8 @@ void ControlLoop::Paint() {
     if (t.painted && t.painted->r == c.r && t.painted->g == c.g && t.painted->b == c.b) return;
     if (sim_.SetColor(*s.id, c) == sumo::CommandStatus::kOk) t.painted = c;
   };
-  for (const RoadSlot& s : view_.main) paint(s, s.vehicle->metrics.merged ? Role::kMerged : Role::kMain);
+  for (const RoadSlot& s : view_.main)
+    paint(s, s.vehicle->metrics.merged ? Role::kMerged : Role::kMain);
   const double zone_m = params_.coordinator.planner.ramp_zone_length_m;
   for (const RoadSlot& s : view_.ramp) {
     if (s.vehicle->schedule.plan) {
@@ -369,9 +370,12 @@ void ControlLoop::Report() {
   // A vehicle's row, with SUMO's own view of where it is (as its FCD output has it).
   const auto row = [&](const RoadSlot& s, Road road, double mu) {
     const sumo::VehicleState& r = *s.reading;
-    return TrajectoryRow{time_s_,   *s.id,        road,  s.position_m, s.speed_mps,
-                         s.vehicle->commanded_accel_mps2, mu, r.road_id,    r.lane_index,
-                         r.lane_position_m, r.x_m, r.y_m};
+    return TrajectoryRow{time_s_,      *s.id,
+                         road,         s.position_m,
+                         s.speed_mps,  s.vehicle->commanded_accel_mps2,
+                         mu,           r.road_id,
+                         r.lane_index, r.lane_position_m,
+                         r.x_m,        r.y_m};
   };
   for (const RoadSlot& s : view_.main) rows_.push_back(row(s, Road::kMain, s.vehicle->mu));
   for (const RoadSlot& s : view_.ramp) rows_.push_back(row(s, Road::kRamp, kNone));

@@ -48,8 +48,8 @@ std::string CheckLanes(const std::vector<std::string>& edges, const char* key,
   for (std::size_t k = 0; k < edges.size(); ++k) {
     for (const sumo::PathSegment& s : segments) {
       if (s.internal || s.edge_id != edges[k] || s.lanes == 1) continue;
-      return std::string("scenario.road.") + key + "[" + std::to_string(k) + "] = \"" +
-             edges[k] + "\": " + std::to_string(s.lanes) +
+      return std::string("scenario.road.") + key + "[" + std::to_string(k) + "] = \"" + edges[k] +
+             "\": " + std::to_string(s.lanes) +
              " lanes; expected 1 (the loop drives one lane per road: a vehicle beside another "
              "would be its neighbour at zero gap)";
     }

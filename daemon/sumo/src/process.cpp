@@ -224,8 +224,8 @@ Status StartSumoChild(const LaunchOptions& options, ChildProcess* child, int* po
                                   ? "did not listen on port " + std::to_string(*port) + " in time"
                                   : child->Describe();
       child->WaitOrKill(0.0);
-      return {StatusCode::kLaunchFailed,
-              LaunchedBinary(options) + " -c " + options.config_file + " " + how + ": " + Tail(*output, 3)};
+      return {StatusCode::kLaunchFailed, LaunchedBinary(options) + " -c " + options.config_file +
+                                             " " + how + ": " + Tail(*output, 3)};
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }

@@ -17,6 +17,7 @@
 #include <string>
 #include <unordered_map>
 #include <unordered_set>
+#include <utility>
 #include <vector>
 
 #include "backends.hpp"
@@ -40,9 +41,10 @@ const std::vector<int> kSimulationVariables{libsumo::VAR_TIME,
                                             libsumo::VAR_TELEPORT_ENDING_VEHICLES_IDS,
                                             libsumo::VAR_COLLIDING_VEHICLES_IDS,
                                             libsumo::VAR_MIN_EXPECTED_VEHICLES};
-const std::vector<int> kVehicleVariables{libsumo::VAR_ROAD_ID, libsumo::VAR_LANEPOSITION,
-                                         libsumo::VAR_SPEED,   libsumo::VAR_ACCELERATION,
-                                         libsumo::VAR_LENGTH,  libsumo::VAR_ROUTE_ID};
+const std::vector<int> kVehicleVariables{libsumo::VAR_ROAD_ID,    libsumo::VAR_LANEPOSITION,
+                                         libsumo::VAR_SPEED,      libsumo::VAR_ACCELERATION,
+                                         libsumo::VAR_LENGTH,     libsumo::VAR_ROUTE_ID,
+                                         libsumo::VAR_LANE_INDEX, libsumo::VAR_POSITION};
 
 bool IsDefined(double value) {
   return std::isfinite(value) && value > libsumo::INVALID_DOUBLE_VALUE / 2.0;
@@ -61,6 +63,7 @@ struct Values {
   std::unordered_map<int, std::string> strings;
   std::unordered_map<int, std::vector<std::string>> lists;
   std::unordered_map<int, int> ints;
+  std::unordered_map<int, std::pair<double, double>> positions;  // x, y of a 2-D position.
   std::string error;  // The first variable SUMO answered with an error.
 };
 
@@ -88,6 +91,10 @@ bool ReadVariable(t::Reader& in, Values* values) {
       values->ints[variable] = v;
       return true;
     }
+    case libsumo::POSITION_2D: {
+      std::pair<double, double>& xy = values->positions[variable];
+      return in.Double(&xy.first) && in.Double(&xy.second);
+    }
     default:
       return in.SkipValue(type);
   }
@@ -101,6 +108,34 @@ bool ReadSubscription(t::Reader& in, std::string* object, Values* values) {
     if (!ReadVariable(in, values)) return false;
   }
   return true;
+}
+
+// A lane shape's points as x, y pairs.
+using Shape = std::vector<std::pair<double, double>>;
+
+// TYPE_POLYGON: [ubyte n] (or 0 and [int n]) and n points of two doubles.
+bool ReadShape(t::Reader& in, Shape* shape) {
+  int count = 0;
+  std::int32_t n = 0;
+  if (!in.Ubyte(&count)) return false;
+  if (count == 0 && !in.Int(&n)) return false;
+  if (count != 0) n = count;
+  if (n < 0 || static_cast<std::size_t>(n) > in.remaining() / 16) {
+    return in.Fail("a shape of " + std::to_string(n) + " points");
+  }
+  shape->resize(static_cast<std::size_t>(n));
+  for (auto& [x, y] : *shape) {
+    if (!in.Double(&x) || !in.Double(&y)) return false;
+  }
+  return true;
+}
+
+// Degrees counter-clockwise from the x axis of the piece of `shape` from point `from` to `to`
+// (0 for a shape of fewer than two points), as backend_common.hpp computes it.
+double Heading(const Shape& p, std::size_t from, std::size_t to) {
+  if (p.size() < 2 || from >= p.size() || to >= p.size()) return 0.0;
+  constexpr double kDegrees = 57.29577951308232;  // 180 / pi
+  return std::atan2(p[to].second - p[from].second, p[to].first - p[from].first) * kDegrees;
 }
 
 double DoubleOr(const Values& v, int variable, double otherwise) {
@@ -328,6 +363,29 @@ class TraciBatchedSimulation final : public Simulation {
     return {};
   }
 
+  // One segment of DescribeRoute, read from lane `lane` of `edge`: its length and the headings
+  // of its shape's first and last pieces.
+  Status GetSegment(const std::string& edge, const std::string& lane, bool internal, int lanes,
+                    PathSegment* segment) {
+    double length = 0.0;
+    Shape shape;
+    if (Status s = GetDouble(libsumo::CMD_GET_LANE_VARIABLE, libsumo::VAR_LENGTH, lane, &length);
+        !s.Ok())
+      return s;
+    if (Status s = GetTyped(libsumo::CMD_GET_LANE_VARIABLE, libsumo::VAR_SHAPE, lane,
+                            libsumo::TYPE_POLYGON, ReadShape, &shape);
+        !s.Ok())
+      return s;
+    const std::size_t n = shape.size();
+    *segment = {edge,
+                length,
+                internal,
+                lanes,
+                Heading(shape, 0, 1),
+                n >= 2 ? Heading(shape, n - 2, n - 1) : 0.0};
+    return {};
+  }
+
   Status GetDouble(int command, int variable, const std::string& id, double* value) {
     return GetTyped(
         command, variable, id, libsumo::TYPE_DOUBLE,
@@ -454,8 +512,10 @@ class TraciBatchedSimulation final : public Simulation {
       }
     }
   }
-  void ResetLists(double time_s) {
-    current_.time_s = time_s;
+  // `clock_s` is SUMO's clock (getTime()), which runs one step ahead of the state it describes:
+  // the state is stamped as SUMO's own outputs (FCD) stamp it.
+  void ResetLists(double clock_s) {
+    current_.time_s = clock_s - step_length_s_;
     current_.vehicles.clear();
     current_.departed.clear();
     current_.arrived.clear();
@@ -470,7 +530,7 @@ class TraciBatchedSimulation final : public Simulation {
     ++counters_.vanished_vehicles;
   }
   bool EndReached() {
-    if (end_time_s_ <= 0.0 || current_.time_s + 0.5 * step_length_s_ < end_time_s_) return false;
+    if (end_time_s_ <= 0.0 || current_.time_s + 1.5 * step_length_s_ < end_time_s_) return false;
     running_ = false;
     last_error_ = {StatusCode::kSimulationEnded,
                    "the end time " + std::to_string(end_time_s_) + " s was reached"};
@@ -564,14 +624,12 @@ Status TraciBatchedSimulation::DescribeRoute(const std::vector<std::string>& edg
   for (std::size_t k = 0; k < edge_ids.size(); ++k) {
     const std::string& edge = edge_ids[k];
     int lanes = 0;
-    double length = 0.0;
+    PathSegment segment;
     if (Status s = GetInt(libsumo::CMD_GET_EDGE_VARIABLE, libsumo::VAR_LANE_INDEX, edge, &lanes);
         !s.Ok())
       return fail(s);
-    if (Status s = GetDouble(kLane, libsumo::VAR_LENGTH, edge + "_0", &length); !s.Ok()) {
-      return fail(s);
-    }
-    segments->push_back({edge, length, false});
+    if (Status s = GetSegment(edge, edge + "_0", false, lanes, &segment); !s.Ok()) return fail(s);
+    segments->push_back(segment);
     if (k + 1 == edge_ids.size()) break;
     const std::string& next = edge_ids[k + 1];
     // The first lane of `edge` with a link into `next` gives the junction's internal lanes.
@@ -603,8 +661,8 @@ Status TraciBatchedSimulation::DescribeRoute(const std::vector<std::string>& edg
       if (Status s = GetString(kLane, libsumo::LANE_EDGE_ID, via, &via_edge); !s.Ok()) {
         return fail(s);
       }
-      if (Status s = GetDouble(kLane, libsumo::VAR_LENGTH, via, &length); !s.Ok()) return fail(s);
-      segments->push_back({via_edge, length, true});
+      if (Status s = GetSegment(via_edge, via, true, 1, &segment); !s.Ok()) return fail(s);
+      segments->push_back(segment);
       if (Status s = GetLinks(via, &links); !s.Ok()) return fail(s);
       if (links.empty()) break;
       via = !links.front().second.empty() ? links.front().second : links.front().first;
@@ -617,7 +675,7 @@ Status TraciBatchedSimulation::ReadStep(t::Reader& in) {
   Values simulation;
   std::unordered_map<std::string, Values> vehicles;
   if (Status s = ReadSubscriptions(in, &simulation, &vehicles); !s.Ok()) return s;
-  ResetLists(DoubleOr(simulation, libsumo::VAR_TIME, current_.time_s + step_length_s_));
+  ResetLists(DoubleOr(simulation, libsumo::VAR_TIME, current_.time_s + 2.0 * step_length_s_));
   current_.command_errors = std::move(command_errors_);
   command_errors_.clear();
   auto list = [&](int variable, std::vector<std::string>* out) {
@@ -744,7 +802,13 @@ void TraciBatchedSimulation::BuildVehicles(const std::unordered_map<std::string,
     const auto route = v.strings.find(libsumo::VAR_ROUTE_ID);
     s.road_id = road == v.strings.end() ? "" : road->second;
     s.route_id = route == v.strings.end() ? "" : route->second;
+    const auto lane = v.ints.find(libsumo::VAR_LANE_INDEX);
+    s.lane_index = lane == v.ints.end() ? 0 : lane->second;
     s.lane_position_m = DoubleOr(v, libsumo::VAR_LANEPOSITION, libsumo::INVALID_DOUBLE_VALUE);
+    if (const auto xy = v.positions.find(libsumo::VAR_POSITION); xy != v.positions.end()) {
+      s.x_m = xy->second.first;
+      s.y_m = xy->second.second;
+    }
     s.speed_mps = DoubleOr(v, libsumo::VAR_SPEED, libsumo::INVALID_DOUBLE_VALUE);
     s.accel_mps2 = DoubleOr(v, libsumo::VAR_ACCELERATION, libsumo::INVALID_DOUBLE_VALUE);
     s.length_m = DoubleOr(v, libsumo::VAR_LENGTH, libsumo::INVALID_DOUBLE_VALUE);

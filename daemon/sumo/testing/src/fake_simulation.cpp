@@ -191,6 +191,12 @@ Status FakeSimulation::Step() {
         if (v.x_m < start + segment.length_m || &segment == &v.route.segments().back()) {
           s.road_id = segment.edge_id;
           s.lane_position_m = v.x_m - start;
+          const auto origin = network_.origins_m.find(segment.edge_id);
+          const auto [x0, y0] =
+              origin == network_.origins_m.end() ? std::pair{0.0, 0.0} : origin->second;
+          constexpr double kRadians = 0.017453292519943295;  // pi / 180
+          s.x_m = x0 + s.lane_position_m * std::cos(segment.start_heading_deg * kRadians);
+          s.y_m = y0 + s.lane_position_m * std::sin(segment.start_heading_deg * kRadians);
           break;
         }
         start += segment.length_m;

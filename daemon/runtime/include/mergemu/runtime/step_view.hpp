@@ -37,8 +37,8 @@ struct TrackedVehicle {
 struct RoadSlot {
   const std::string* id{nullptr};
   TrackedVehicle* vehicle{nullptr};
-  double position_m{0.0};  // From the merge point along its road.
-  double speed_mps{0.0};   // As read (not capped at v_max).
+  double position_m{0.0};                      // From the merge point along its road.
+  double speed_mps{0.0};                       // As read (not capped at v_max).
   const sumo::VehicleState* reading{nullptr};  // SUMO's state of it this step (edge, lane, x, y).
 };
 

@@ -7,14 +7,16 @@
 //   v' = u,   a = (v' - v) / dt,   x' = x + (v + v') dt / 2,
 //
 // so a command SetSpeed(v + a dt) is realised exactly; without a command the vehicle keeps its
-// free acceleration (0 by default), speed floored at 0. A vehicle whose front passes the end of
-// its route arrives. Tests script departures, vanishing (gone without an arrival, as when
-// another TraCI client removes it), teleports, a lost connection and an end time.
+// free acceleration (0 by default), speed floored at 0. Every lane is lane 0 of its edge. A vehicle
+// whose front passes the end of its route arrives. Tests script departures, vanishing (gone without
+// an arrival, as when another TraCI client removes it), teleports, a lost connection and an end
+// time.
 #pragma once
 
 #include <map>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "mergemu/sumo/road_path.hpp"
@@ -30,6 +32,10 @@ struct FakeNetwork {
     PathSegment internal;  // The junction's internal lane between `from` and `to`.
   };
   std::vector<Via> vias;  // A pair of edges without one is joined directly.
+  // Where an edge (or internal segment) starts in network coordinates (m); (0, 0) when absent.
+  // Each is a straight lane along its start_heading_deg: a vehicle at lane position s is at
+  // origin + s (cos h, sin h).
+  std::map<std::string, std::pair<double, double>> origins_m;
 };
 
 struct FakeVehicleSpec {
