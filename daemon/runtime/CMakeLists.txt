@@ -4,6 +4,7 @@ add_library(mergemu_runtime
   src/road.cpp
   src/command.cpp
   src/describe_roads.cpp
+  src/mixed_traffic.cpp
   src/control_loop.cpp
   src/latency_histogram.cpp
   src/merge_ledger.cpp

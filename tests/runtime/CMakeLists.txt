@@ -3,6 +3,7 @@
 mergemu_test(runtime_tests
   road_test.cpp
   control_loop_test.cpp
+  mixed_traffic_test.cpp
   latency_histogram_test.cpp
   switchable_policy_test.cpp
   network_policy_test.cpp)

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "mergemu/model/controller.hpp"
+#include "mergemu/runtime/mixed_traffic.hpp"
 #include "mergemu/sumo/fake_simulation.hpp"
 
 namespace mergemu::runtime {
@@ -400,6 +401,129 @@ TEST(ControlLoop, ColoursVehiclesByRoleOnlyWhenAskedAndOnlyOnChange) {
   // The ramp vehicle is painted once per role it takes (SUMO-driven, held or planned).
   EXPECT_GE(painted.at("r"), 1);
   EXPECT_LE(painted.at("r"), 3);
+}
+
+// The commands the fake received by vehicle and kind.
+std::map<std::string, int> SpeedCommands(const sumo::FakeSimulation& sim) {
+  std::map<std::string, int> count;
+  for (const auto& c : sim.commands()) {
+    if (c.kind == sumo::FakeSimulation::Command::Kind::kSpeed ||
+        c.kind == sumo::FakeSimulation::Command::Kind::kSpeedMode) {
+      ++count[c.id];
+    }
+  }
+  return count;
+}
+
+TEST(ControlLoop, AtPenetrationZeroNoVehicleIsCommandedButAllAreObserved) {
+  sumo::FakeSimulation sim(Bronx(), kStep);
+  ASSERT_TRUE(sim.AddVehicle(Main("a", 400.0, 30.0)).Ok());
+  ASSERT_TRUE(sim.AddVehicle(Main("b", 340.0, 30.0)).Ok());
+  ASSERT_TRUE(sim.AddVehicle(Ramp("r", 100.0, 25.0, 0.0)).Ok());
+  const coordinator::FixedGainPolicy policy;
+  RuntimeParams params;
+  params.loop.penetration = 0.0;
+  Recorder recorder;
+  ControlLoop loop(params, sim, policy, &recorder);
+  ASSERT_TRUE(loop.Initialise().Ok());
+  ASSERT_TRUE(loop.Run(3.0).complete);
+  EXPECT_TRUE(SpeedCommands(sim).empty());
+  EXPECT_EQ(loop.metrics().controlled_vehicles, 0);
+  EXPECT_EQ(loop.metrics().uncontrolled_vehicles, 3);
+  EXPECT_EQ(loop.metrics().plans, 0);  // An uncontrolled ramp vehicle is not scheduled.
+  ASSERT_FALSE(recorder.all_rows.empty());
+  for (const TrajectoryRow& r : recorder.all_rows) {
+    EXPECT_TRUE(std::isnan(r.accel_cmd_mps2)) << r.vehicle;
+    EXPECT_TRUE(std::isnan(r.mu)) << r.vehicle;
+  }
+}
+
+TEST(ControlLoop, UncontrolledVehiclesAreNeighboursOfTheControlledOnes) {
+  // Whichever of two vehicles 20 m apart is drawn controlled, its command is the controller's
+  // with the other as its neighbour; the other gets none.
+  RuntimeParams params;
+  params.loop.penetration = 0.5;
+  for (std::uint64_t seed = 1; seed <= 8; ++seed) {
+    params.loop.penetration_seed = seed;
+    sumo::FakeSimulation sim(Bronx(), kStep);
+    ASSERT_TRUE(sim.AddVehicle(Main("lead", 320.0, 30.0)).Ok());
+    ASSERT_TRUE(sim.AddVehicle(Main("follow", 300.0, 30.0)).Ok());
+    const coordinator::FixedGainPolicy policy;
+    ControlLoop loop(params, sim, policy, nullptr);
+    ASSERT_TRUE(loop.Initialise().Ok());
+    ASSERT_TRUE(loop.StepOnce().Ok());
+    const bool lead = DrawnControlled(0.5, seed, "lead");
+    const bool follow = DrawnControlled(0.5, seed, "follow");
+    EXPECT_EQ(loop.metrics().controlled_vehicles, (lead ? 1 : 0) + (follow ? 1 : 0));
+    const std::map<std::string, int> sent = SpeedCommands(sim);
+    EXPECT_EQ(sent.count("lead"), lead ? 1u : 0u);
+    EXPECT_EQ(sent.count("follow"), follow ? 1u : 0u);
+    for (const auto& c : sim.commands()) {
+      if (c.kind != sumo::FakeSimulation::Command::Kind::kSpeed) continue;
+      const bool is_lead = c.id == "lead";
+      const double a = model::CruiseAcceleration(params.controller, 30.0, params.loop.initial_mu,
+                                                 is_lead ? model::kNoNeighbour : 20.0,
+                                                 is_lead ? 20.0 : model::kNoNeighbour);
+      EXPECT_NEAR(c.value, 30.0 + a * kStep, kRealisedTolerance) << c.id << " seed " << seed;
+    }
+  }
+}
+
+TEST(ControlLoop, WithoutPenetrationOrLagTheRunIsTheDefaultRun) {
+  auto rows = [](const RuntimeParams& params) {
+    sumo::FakeSimulation sim(Bronx(), kStep);
+    EXPECT_TRUE(sim.AddVehicle(Main("a", 330.0, 31.0)).Ok());
+    EXPECT_TRUE(sim.AddVehicle(Main("b", 300.0, 29.0)).Ok());
+    EXPECT_TRUE(sim.AddVehicle(Ramp("r", 60.0, 24.0, 0.0)).Ok());
+    const coordinator::FixedGainPolicy policy;
+    Recorder recorder;
+    ControlLoop loop(params, sim, policy, &recorder);
+    EXPECT_TRUE(loop.Initialise().Ok());
+    (void)loop.Run(12.0);
+    return recorder.all_rows;
+  };
+  RuntimeParams explicit_off;
+  explicit_off.loop.penetration = 1.0;
+  explicit_off.loop.actuation_lag_s = 0.0;
+  explicit_off.loop.penetration_seed = 99;  // The seed does not matter at P = 1.
+  const RuntimeParams defaults;
+  const std::vector<TrajectoryRow> a = rows(defaults);
+  const std::vector<TrajectoryRow> b = rows(explicit_off);
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    EXPECT_EQ(a[k].vehicle, b[k].vehicle);
+    EXPECT_EQ(a[k].speed_mps, b[k].speed_mps) << k;  // Bit for bit.
+    EXPECT_EQ(std::isnan(a[k].accel_cmd_mps2), std::isnan(b[k].accel_cmd_mps2));
+    if (!std::isnan(a[k].accel_cmd_mps2)) {
+      EXPECT_EQ(a[k].accel_cmd_mps2, b[k].accel_cmd_mps2);
+    }
+  }
+}
+
+TEST(ControlLoop, AnActuationLagFiltersTheCommandFromTheRealisedAcceleration) {
+  // A lone vehicle below v*: each step's command is alpha u + (1 - alpha) a_prev, with a_prev
+  // what the fake realised over the step before (the previous lagged command from the second
+  // step on; 0 at departure).
+  RuntimeParams params;
+  params.loop.actuation_lag_s = 0.4;
+  const double alpha = kStep / (0.4 + kStep);
+  sumo::FakeSimulation sim(Bronx(), kStep);
+  ASSERT_TRUE(sim.AddVehicle(Main("a", 100.0, 20.0)).Ok());
+  const coordinator::FixedGainPolicy policy;
+  ControlLoop loop(params, sim, policy, nullptr);
+  ASSERT_TRUE(loop.Initialise().Ok());
+  double realised = 0.0;
+  for (int k = 0; k < 20; ++k) {
+    ASSERT_TRUE(loop.StepOnce().Ok());
+    const sumo::VehicleState& v = sim.Current().vehicles.front();
+    EXPECT_NEAR(v.accel_mps2, realised, kRealisedTolerance) << k;
+    const double u =
+        model::CruiseAcceleration(params.controller, v.speed_mps, params.loop.initial_mu,
+                                  model::kNoNeighbour, model::kNoNeighbour);
+    const double lagged = alpha * u + (1.0 - alpha) * v.accel_mps2;
+    EXPECT_NEAR(sim.commands().back().value, v.speed_mps + lagged * kStep, kRealisedTolerance) << k;
+    realised = lagged;
+  }
 }
 
 }  // namespace

@@ -41,7 +41,12 @@ const std::vector<FlagSpec> kRunFlags = {
      "process, one TraCI round trip a step)"},
     {"policy", "NAME", "gain policy at each merge: fixed, learned or optimal"},
     {"mu", "M", "the fixed policy's gain (implies --policy fixed unless --policy is given)"},
-    {"seed", "S", "seed of SUMO and of the terminal-speed draws; recorded in the summary"},
+    {"seed", "S",
+     "seed of SUMO, of the terminal-speed draws and of which vehicles are controlled; recorded "
+     "in the summary"},
+    {"penetration", "P",
+     "share of vehicles controlled, in [0, 1] (loop.penetration; the others drive SUMO's own "
+     "car-following model)"},
     {"duration", "SECONDS", "simulated time to run"},
     {"out", "DIR", "output directory (trajectories.csv, merges.jsonl, summary.json)"},
     {"weights", "FILE", "the mu network's weights (learned policy)"},
@@ -155,6 +160,7 @@ void ApplyRunFlags(const Args& args, config::Config& cfg) {
     cfg.run.seed = static_cast<std::uint64_t>(*seed);
   }
   if (const auto d = args.GetDouble("duration", 1e-3, 1e7)) cfg.run.duration_s = *d;
+  if (const auto p = args.GetDouble("penetration", 0.0, 1.0)) cfg.loop.penetration = *p;
   if (const auto out = args.Get("out")) cfg.run.out_dir = *out;
   if (const auto w = args.Get("weights")) gain.weights_file = *w;
   if (args.Has("no-trajectories")) cfg.run.write_trajectories = false;
@@ -170,9 +176,10 @@ void ApplyRunFlags(const Args& args, config::Config& cfg) {
 // whole before anything starts; the loop's parameters as they will run.
 runtime::RuntimeParams CheckRunConfig(config::Config& cfg,
                                       const std::optional<fs::path>& config_dir) {
-  // One seed for every draw of the run: SUMO's demand and the terminal speeds.
+  // One seed for every draw of the run: SUMO's demand, the terminal speeds, the controlled share.
   cfg.sumo.launch.seed = cfg.run.seed;
   cfg.coordinator.terminal_speed.seed = cfg.run.seed;
+  cfg.loop.penetration_seed = cfg.run.seed;
   cfg.sumo.launch.config_file = FindScenario(cfg.scenario, config_dir);
   runtime::RuntimeParams params{cfg.controller, cfg.coordinator, cfg.scenario.road, cfg.loop};
   std::string message;
@@ -313,7 +320,8 @@ void PrintRunSummary(std::ostream& o, const config::RunSummary& s, const std::st
     << "  simulated " << Fixed(m.simulated_s, 1) << " s in " << Fixed(m.wall_s, 1) << " s ("
     << Fixed(m.wall_s > 0 ? m.steps / m.wall_s : 0.0, 0) << " steps/s; controller "
     << Fixed(1e6 * m.controller_wall_s / std::max<std::int64_t>(1, m.steps), 0) << " us/step)\n"
-    << "  vehicles " << m.vehicles_seen << ", merges " << m.merges << ", collisions "
+    << "  vehicles " << m.vehicles_seen << " (" << m.controlled_vehicles << " controlled, "
+    << m.uncontrolled_vehicles << " driven by SUMO), merges " << m.merges << ", collisions "
     << m.collision_reports << ", teleports " << m.teleports << ", infeasible plans "
     << m.infeasible_plans << "\n"
     << "  min spacing " << Fixed(m.min_spacing_m, 2) << " m, min merge time gap "

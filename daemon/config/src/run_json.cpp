@@ -146,6 +146,8 @@ void FromJson(const json& j, const std::string& path, runtime::LoopParams& out) 
   r.Read("hold_distance_m", out.hold_distance_m);
   r.Read("hold_margin_m", out.hold_margin_m);
   r.Read("fallback_decel_mps2", out.fallback_decel_mps2);
+  r.Read("penetration", out.penetration);
+  r.Read("actuation_lag_s", out.actuation_lag_s);
   r.Finish();
   std::string message;
   ThrowIfInvalid(out.IsValid(&message), path, message);
@@ -194,7 +196,9 @@ json ToJson(const runtime::LoopParams& l) {
           {"terminal_speed_step_mps", l.terminal_speed_step_mps},
           {"hold_distance_m", l.hold_distance_m},
           {"hold_margin_m", l.hold_margin_m},
-          {"fallback_decel_mps2", l.fallback_decel_mps2}};
+          {"fallback_decel_mps2", l.fallback_decel_mps2},
+          {"penetration", l.penetration},
+          {"actuation_lag_s", l.actuation_lag_s}};
 }
 
 void WriteTrajectoryRow(std::ostream& csv, const runtime::TrajectoryRow& row) {
@@ -237,6 +241,8 @@ json ToJson(const runtime::RunMetrics& m) {
   return {{"steps", m.steps},
           {"simulated_s", m.simulated_s},
           {"vehicles_seen", m.vehicles_seen},
+          {"controlled_vehicles", m.controlled_vehicles},
+          {"uncontrolled_vehicles", m.uncontrolled_vehicles},
           {"vehicles_arrived", m.vehicles_arrived},
           {"merges", m.merges},
           {"plans", m.plans},

@@ -9,6 +9,7 @@
 #include "mergemu/coordinator/zone.hpp"
 #include "mergemu/model/controller.hpp"
 #include "mergemu/runtime/describe_roads.hpp"
+#include "mergemu/runtime/mixed_traffic.hpp"
 
 namespace mergemu::runtime {
 
@@ -162,6 +163,8 @@ void ControlLoop::Track(const sumo::VehicleState& v, double dt) {
     t.metrics.id = v.id;
     t.metrics.entered_s = now_s;
     ++metrics_.vehicles_seen;
+    t.controlled = DrawnControlled(params_.loop.penetration, params_.loop.penetration_seed, v.id);
+    ++(t.controlled ? metrics_.controlled_vehicles : metrics_.uncontrolled_vehicles);
   }
   t.metrics.last_seen_s = now_s;
   if (!v.on_road) {
@@ -312,6 +315,7 @@ void ControlLoop::Control() {
     const double behind =
         i + 1 < n ? s.position_m - view_.main[i + 1].position_m : model::kNoNeighbour;
     TrackedVehicle& t = *s.vehicle;
+    if (!t.controlled) continue;  // A neighbour of the others, driven by SUMO.
     if (std::isnan(t.mu)) t.mu = params_.loop.initial_mu;
     commands_.push_back({&s, model::CruiseAcceleration(p, std::min(s.speed_mps, p.max_speed_mps),
                                                        t.mu, ahead, behind)});
@@ -320,6 +324,10 @@ void ControlLoop::Control() {
   const coordinator::HoldLine hold{params_.loop.hold_distance_m, params_.loop.hold_margin_m};
   double ahead_m = std::numeric_limits<double>::infinity();  // The ramp vehicle ahead's position.
   for (const RoadSlot& s : view_.ramp) {
+    if (!s.vehicle->controlled) {
+      ahead_m = s.position_m;
+      continue;
+    }
     const coordinator::RampPlanState& plan = s.vehicle->schedule;
     if (plan.plan) {
       // The cubic's speed one step ahead; past t_f (the front not yet on the merge edge) the
@@ -339,6 +347,12 @@ void ControlLoop::Actuate() {
   const coordinator::PlannerParams& planner = params_.coordinator.planner;
   const ActuationLimits limits{params_.controller.max_speed_mps, params_.loop.fallback_decel_mps2,
                                planner.min_accel_mps2, planner.max_accel_mps2};
+  if (params_.loop.actuation_lag_s > 0.0) {
+    for (Command& c : commands_) {
+      c.accel_mps2 = LaggedAcceleration(c.slot->reading->accel_mps2, c.accel_mps2,
+                                        params_.loop.actuation_lag_s, view_.step_s);
+    }
+  }
   SendCommands(sim_, commands_, limits, time_s_, view_.step_s, metrics_);
   Paint();
 }
@@ -349,6 +363,7 @@ void ControlLoop::Paint() {
   const model::OptimizerOptions range;  // The gains' range, for the shade.
   const auto paint = [&](const RoadSlot& s, Role role) {
     TrackedVehicle& t = *s.vehicle;
+    if (!t.controlled) role = Role::kRampSumo;  // SUMO drives it wherever it is.
     const sumo::Color c = RoleColour(role, t.mu, range.mu_min, range.mu_max);
     if (t.painted && t.painted->r == c.r && t.painted->g == c.g && t.painted->b == c.b) return;
     if (sim_.SetColor(*s.id, c) == sumo::CommandStatus::kOk) t.painted = c;
@@ -377,7 +392,9 @@ void ControlLoop::Report() {
                          r.lane_index, r.lane_position_m,
                          r.x_m,        r.y_m};
   };
-  for (const RoadSlot& s : view_.main) rows_.push_back(row(s, Road::kMain, s.vehicle->mu));
+  for (const RoadSlot& s : view_.main) {
+    rows_.push_back(row(s, Road::kMain, s.vehicle->controlled ? s.vehicle->mu : kNone));
+  }
   for (const RoadSlot& s : view_.ramp) rows_.push_back(row(s, Road::kRamp, kNone));
   if (observer_) observer_->OnStep(rows_);
 }

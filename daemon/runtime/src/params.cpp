@@ -66,6 +66,13 @@ bool LoopParams::IsValid(std::string* message) const {
     return model::FailField(message, "fallback_decel_mps2", fallback_decel_mps2,
                             "a finite value < 0");
   }
+  if (!(penetration >= 0.0 && penetration <= 1.0)) {
+    return model::FailField(message, "penetration", penetration, "a share in [0, 1]");
+  }
+  if (!std::isfinite(actuation_lag_s) || actuation_lag_s < 0.0) {
+    return model::FailField(message, "actuation_lag_s", actuation_lag_s,
+                            "a finite time >= 0 (0: no lag)");
+  }
   return true;
 }
 

@@ -22,6 +22,7 @@ void CompleteView(StepView& view) {
   }
   view.ramp_vehicles.clear();
   for (const RoadSlot& s : view.ramp) {
+    if (!s.vehicle->controlled) continue;  // SUMO drives it: nothing to schedule.
     view.ramp_vehicles.push_back(
         {s.vehicle->ordinal, s.position_m, s.speed_mps, &s.vehicle->schedule});
   }

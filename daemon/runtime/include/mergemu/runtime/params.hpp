@@ -3,6 +3,7 @@
 // scenario's edge names).
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -47,6 +48,16 @@ struct LoopParams {
   // The deceleration commanded when the controller's force is not finite (a gap at or below L:
   // the model has left its state space, which only a disturbance can cause).
   double fallback_decel_mps2{-9.0};
+  // Mixed traffic: the share of vehicles the loop controls, in [0, 1]. Each vehicle is drawn
+  // once, from penetration_seed and its id (runtime/mixed_traffic.hpp), so the same vehicles are
+  // controlled on every backend and in every run with the seed; the others drive SUMO's own
+  // car-following model and are observed neighbours of the controlled ones. The seed is the
+  // run's (run.seed, set by the caller), not a key of its own.
+  double penetration{1.0};
+  std::uint64_t penetration_seed{1};
+  // The first-order actuation lag tau (s) between the commanded and the realised acceleration,
+  // as Plexe's engine lag; 0 (the default) sends the command as it is.
+  double actuation_lag_s{0.0};
 
   [[nodiscard]] bool IsValid(std::string* message) const;
 };

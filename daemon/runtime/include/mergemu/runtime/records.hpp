@@ -83,6 +83,8 @@ struct RunMetrics {
   std::int64_t steps{0};
   double simulated_s{0.0};
   std::int64_t vehicles_seen{0};
+  std::int64_t controlled_vehicles{0};    // Drawn controlled (LoopParams::penetration).
+  std::int64_t uncontrolled_vehicles{0};  // Left to SUMO's own car-following model.
   std::int64_t vehicles_arrived{0};
   std::int64_t merges{0};
   std::int64_t plans{0};
@@ -92,8 +94,8 @@ struct RunMetrics {
   std::int64_t replans{0};  // Plans dropped because a main-road vehicle entered in conflict.
   std::int64_t terminal_speed_fallbacks{0};  // Plans made with another than the drawn v_f.
   std::int64_t held_vehicle_steps{0};        // Steps an unplanned ramp vehicle was held back.
-  std::int64_t predictions{0};         // Main-road arrival predictions integrated.
-  std::int64_t predictions_reused{0};  // Schedules that reused the kept prediction instead.
+  std::int64_t predictions{0};               // Main-road arrival predictions integrated.
+  std::int64_t predictions_reused{0};        // Schedules that reused the kept prediction instead.
   std::int64_t collision_reports{0};  // Vehicles SUMO reported in a collision (real overlaps).
   std::int64_t teleports{0};
   std::int64_t vanished{0};

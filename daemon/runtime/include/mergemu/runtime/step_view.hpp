@@ -24,6 +24,7 @@ struct TrackedVehicle {
   double position_m{0.0};
   bool seen_before{false};  // On a road in the previous reading (a crossing needs two).
   double mu{kNone};         // Its gain; NaN until it is first driven on the main road.
+  bool controlled{true};    // Drawn at first sight (LoopParams::penetration); else SUMO drives it.
   coordinator::RampPlanState schedule;
   bool speed_mode_sent{false};
   double speed_mode_time_s{0.0};
