@@ -48,9 +48,10 @@ set(MERGEMU_MODULE_DIR ${CMAKE_BINARY_DIR}/lib)
 list(APPEND CMAKE_BUILD_RPATH ${MERGEMU_MODULE_DIR})
 
 # Layers, each one library, in an order where every library follows the ones it links
-# (README.md draws the graph): model at the root; net, coordinator, sumo, batch and endpoint
-# beside each other on it; runtime wires coordinator, net and sumo; config maps them all to
-# JSON; cli builds the commands on config.
+# (README.md draws the graph): common (standard library only) under everything; model at the
+# root of the math; net, coordinator, sumo, batch and endpoint beside each other on it; runtime
+# wires coordinator, net and sumo; config maps them all to JSON; cli builds the commands on config.
+add_subdirectory(daemon/common)
 add_subdirectory(daemon/model)
 add_subdirectory(net)
 add_subdirectory(daemon/coordinator)

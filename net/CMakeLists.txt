@@ -6,5 +6,5 @@ add_library(mergemu_net
   src/training.cpp)
 target_include_directories(mergemu_net PUBLIC include)
 target_link_libraries(mergemu_net
-  PUBLIC mergemu_model
+  PUBLIC mergemu_common mergemu_model
   PRIVATE mergemu_warnings)

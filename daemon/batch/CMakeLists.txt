@@ -6,5 +6,5 @@ add_library(mergemu_batch
   src/report.cpp)
 target_include_directories(mergemu_batch PUBLIC include)
 target_link_libraries(mergemu_batch
-  PUBLIC mergemu_model
+  PUBLIC mergemu_common mergemu_model
   PRIVATE mergemu_warnings)

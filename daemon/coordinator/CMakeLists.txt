@@ -14,5 +14,5 @@ add_library(mergemu_coordinator
   src/gain_policy.cpp)
 target_include_directories(mergemu_coordinator PUBLIC include)
 target_link_libraries(mergemu_coordinator
-  PUBLIC mergemu_model Eigen3::Eigen Boost::headers
+  PUBLIC mergemu_common mergemu_model Eigen3::Eigen Boost::headers
   PRIVATE mergemu_warnings)

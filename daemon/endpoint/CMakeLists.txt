@@ -6,5 +6,5 @@ add_library(mergemu_endpoint
   src/server.cpp)
 target_include_directories(mergemu_endpoint PUBLIC include)
 target_link_libraries(mergemu_endpoint
-  PUBLIC Boost::headers Threads::Threads
+  PUBLIC mergemu_common Boost::headers Threads::Threads
   PRIVATE mergemu_model nlohmann_json::nlohmann_json mergemu_warnings)

@@ -10,5 +10,5 @@ add_library(mergemu_model
   src/statistics.cpp)
 target_include_directories(mergemu_model PUBLIC include)
 target_link_libraries(mergemu_model
-  PUBLIC Eigen3::Eigen Boost::headers Threads::Threads
+  PUBLIC mergemu_common Eigen3::Eigen Boost::headers Threads::Threads
   PRIVATE mergemu_warnings)

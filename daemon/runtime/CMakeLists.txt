@@ -15,5 +15,5 @@ add_library(mergemu_runtime
   src/run_session.cpp)
 target_include_directories(mergemu_runtime PUBLIC include)
 target_link_libraries(mergemu_runtime
-  PUBLIC mergemu_coordinator mergemu_net mergemu_sumo
+  PUBLIC mergemu_common mergemu_coordinator mergemu_net mergemu_sumo
   PRIVATE mergemu_warnings)

@@ -29,14 +29,18 @@ add_library(mergemu_sumo
 target_include_directories(mergemu_sumo PUBLIC include PRIVATE src)
 target_include_directories(mergemu_sumo SYSTEM PRIVATE ${MERGEMU_LIBSUMO_INCLUDE_DIR})
 target_link_libraries(mergemu_sumo
+  PUBLIC mergemu_common
   PRIVATE ${MERGEMU_TRACICPP_LIBRARY} ${CMAKE_DL_LIBS} Boost::headers
   Threads::Threads mergemu_model
   mergemu_warnings)
 
-# options.cpp builds the sumo command line for both sides (a copy in each, no shared state).
-add_library(mergemu_libsumo MODULE src/libsumo_simulation.cpp src/options.cpp)
+# options.cpp builds the sumo command line for both sides (a copy in each, no shared state), with
+# the field error and number formatting of mergemu_common it uses (stateless too).
+add_library(mergemu_libsumo MODULE src/libsumo_simulation.cpp src/options.cpp
+  ../common/src/field_error.cpp ../common/src/number.cpp)
 target_include_directories(mergemu_libsumo PRIVATE include src
-  $<TARGET_PROPERTY:mergemu_model,INTERFACE_INCLUDE_DIRECTORIES>)
+  $<TARGET_PROPERTY:mergemu_model,INTERFACE_INCLUDE_DIRECTORIES>
+  $<TARGET_PROPERTY:mergemu_common,INTERFACE_INCLUDE_DIRECTORIES>)
 target_include_directories(mergemu_libsumo SYSTEM PRIVATE ${MERGEMU_LIBSUMO_INCLUDE_DIR})
 target_link_libraries(mergemu_libsumo PRIVATE ${MERGEMU_SUMOCPP_LIBRARY} Eigen3::Eigen
   mergemu_warnings)

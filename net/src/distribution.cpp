@@ -2,37 +2,39 @@
 
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 #include <vector>
 
 namespace mergemu::net {
 
-bool MergeDistribution::IsValid(std::string* message) const {
-  std::ostringstream out;
-  out.precision(17);
+std::optional<common::FieldError> MergeDistribution::Validate() const {
+  using common::Invalid;
   auto finite = [](double v) { return std::isfinite(v); };
   if (vehicles < 2 || vehicles > 10000) {
-    out << "vehicles = " << vehicles << ": expected an integer in [2, 10000]";
-  } else if (!finite(merged_gap_min_m) || merged_gap_min_m <= 0.0) {
-    out << "merged_gap_min_m = " << merged_gap_min_m << ": expected a finite value > 0";
-  } else if (!finite(spacing_min_m) || spacing_min_m < 2.0 * merged_gap_min_m) {
-    out << "spacing_min_m = " << spacing_min_m << ": expected a finite value >= 2 merged_gap_min_m";
-  } else if (!finite(spacing_max_m) || spacing_max_m < spacing_min_m) {
-    out << "spacing_max_m = " << spacing_max_m << ": expected a finite value >= spacing_min_m";
-  } else if (!finite(speed_min_mps) || speed_min_mps < 0.0) {
-    out << "speed_min_mps = " << speed_min_mps << ": expected a finite value >= 0";
-  } else if (!finite(speed_max_mps) || speed_max_mps < speed_min_mps) {
-    out << "speed_max_mps = " << speed_max_mps << ": expected a finite value >= speed_min_mps";
-  } else if (!finite(merged_speed_min_mps) || merged_speed_min_mps < 0.0) {
-    out << "merged_speed_min_mps = " << merged_speed_min_mps << ": expected a finite value >= 0";
-  } else if (!finite(merged_speed_max_mps) || merged_speed_max_mps < merged_speed_min_mps) {
-    out << "merged_speed_max_mps = " << merged_speed_max_mps
-        << ": expected a finite value >= merged_speed_min_mps";
-  } else {
-    return true;
+    return Invalid("vehicles", vehicles, "an integer in [2, 10000]");
   }
-  if (message != nullptr) *message = out.str();
-  return false;
+  if (!finite(merged_gap_min_m) || merged_gap_min_m <= 0.0) {
+    return Invalid("merged_gap_min_m", merged_gap_min_m, "a finite value > 0");
+  }
+  if (!finite(spacing_min_m) || spacing_min_m < 2.0 * merged_gap_min_m) {
+    return Invalid("spacing_min_m", spacing_min_m, "a finite value >= 2 merged_gap_min_m");
+  }
+  if (!finite(spacing_max_m) || spacing_max_m < spacing_min_m) {
+    return Invalid("spacing_max_m", spacing_max_m, "a finite value >= spacing_min_m");
+  }
+  if (!finite(speed_min_mps) || speed_min_mps < 0.0) {
+    return Invalid("speed_min_mps", speed_min_mps, "a finite value >= 0");
+  }
+  if (!finite(speed_max_mps) || speed_max_mps < speed_min_mps) {
+    return Invalid("speed_max_mps", speed_max_mps, "a finite value >= speed_min_mps");
+  }
+  if (!finite(merged_speed_min_mps) || merged_speed_min_mps < 0.0) {
+    return Invalid("merged_speed_min_mps", merged_speed_min_mps, "a finite value >= 0");
+  }
+  if (!finite(merged_speed_max_mps) || merged_speed_max_mps < merged_speed_min_mps) {
+    return Invalid("merged_speed_max_mps", merged_speed_max_mps,
+                   "a finite value >= merged_speed_min_mps");
+  }
+  return std::nullopt;
 }
 
 model::PlatoonState SampleMerge(const MergeDistribution& d, std::uint64_t seed,

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 #include <stdexcept>
 #include <utility>
 
@@ -13,44 +12,41 @@ namespace {
 using Buffer = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxWidth, 1>;
 using WideBuffer = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 2 * kMaxWidth, 1>;
 
-bool Fail(std::string* message, const std::string& text) {
-  if (message != nullptr) *message = text;
-  return false;
-}
+using common::FieldError;
+using MaybeError = std::optional<FieldError>;
 
 std::string Shape(Eigen::Index rows, Eigen::Index cols) {
   return std::to_string(rows) + "x" + std::to_string(cols);
 }
 
-bool CheckLayer(const DenseLayer& layer, const std::string& name, int inputs, int outputs,
-                std::string* message) {
+MaybeError CheckLayer(const DenseLayer& layer, const std::string& name, int inputs, int outputs) {
   if (layer.weight.rows() != outputs || layer.weight.cols() != inputs) {
-    return Fail(message, name + ".weight = " + Shape(layer.weight.rows(), layer.weight.cols()) +
-                             ": expected " + Shape(outputs, inputs) + " (outputs x inputs)");
+    return FieldError{name + ".weight", Shape(layer.weight.rows(), layer.weight.cols()),
+                      Shape(outputs, inputs) + " (outputs x inputs)"};
   }
   if (layer.bias.size() != outputs) {
-    return Fail(message, name + ".bias = " + std::to_string(layer.bias.size()) +
-                             " elements: expected " + std::to_string(outputs));
+    return FieldError{name + ".bias", std::to_string(layer.bias.size()) + " elements",
+                      std::to_string(outputs)};
   }
-  if (!layer.weight.allFinite()) return Fail(message, name + ".weight: expected finite values");
-  if (!layer.bias.allFinite()) return Fail(message, name + ".bias: expected finite values");
-  return true;
+  if (!layer.weight.allFinite()) return FieldError{name + ".weight", "not finite", "finite values"};
+  if (!layer.bias.allFinite()) return FieldError{name + ".bias", "not finite", "finite values"};
+  return std::nullopt;
 }
 
-bool CheckStack(const std::vector<DenseLayer>& layers, const std::string& name, int inputs,
-                const std::vector<int>& widths, std::string* message) {
+MaybeError CheckStack(const std::vector<DenseLayer>& layers, const std::string& name, int inputs,
+                      const std::vector<int>& widths) {
   if (layers.size() != widths.size()) {
-    return Fail(message, name + " = " + std::to_string(layers.size()) + " layers: expected " +
-                             std::to_string(widths.size()));
+    return FieldError{name, std::to_string(layers.size()) + " layers",
+                      std::to_string(widths.size())};
   }
   int in = inputs;
   for (std::size_t l = 0; l < layers.size(); ++l) {
-    if (!CheckLayer(layers[l], name + "[" + std::to_string(l) + "]", in, widths[l], message)) {
-      return false;
+    if (auto error = CheckLayer(layers[l], name + "[" + std::to_string(l) + "]", in, widths[l])) {
+      return error;
     }
     in = widths[l];
   }
-  return true;
+  return std::nullopt;
 }
 
 // The layers of a stack applied to `in` with ReLU after each; `linear_last` leaves the last
@@ -71,75 +67,60 @@ void ApplyStack(const std::vector<DenseLayer>& layers, const In& in, bool linear
 
 }  // namespace
 
-bool Architecture::IsValid(std::string* message) const {
+std::optional<common::FieldError> Architecture::Validate() const {
   if (branch_widths.size() != 2) {
-    return Fail(message, "branch_widths = " + std::to_string(branch_widths.size()) +
-                             " layers: expected 2 (the seed's two separate layers)");
+    return FieldError{"branch_widths", std::to_string(branch_widths.size()) + " layers",
+                      "2 (the seed's two separate layers)"};
   }
   if (merge_widths.empty() || merge_widths.size() > 8) {
-    return Fail(message, "merge_widths = " + std::to_string(merge_widths.size()) +
-                             " layers: expected 1 to 8 hidden merge layers");
+    return FieldError{"merge_widths", std::to_string(merge_widths.size()) + " layers",
+                      "1 to 8 hidden merge layers"};
   }
+  const std::string width = "an integer in [1, " + std::to_string(kMaxWidth) + "]";
   for (std::size_t i = 0; i < branch_widths.size(); ++i) {
     if (branch_widths[i] < 1 || branch_widths[i] > kMaxWidth) {
-      return Fail(message, "branch_widths[" + std::to_string(i) +
-                               "] = " + std::to_string(branch_widths[i]) +
-                               ": expected an integer in [1, " + std::to_string(kMaxWidth) + "]");
+      return common::Invalid("branch_widths[" + std::to_string(i) + "]", branch_widths[i], width);
     }
   }
   for (std::size_t i = 0; i < merge_widths.size(); ++i) {
     if (merge_widths[i] < 1 || merge_widths[i] > kMaxWidth) {
-      return Fail(message, "merge_widths[" + std::to_string(i) +
-                               "] = " + std::to_string(merge_widths[i]) +
-                               ": expected an integer in [1, " + std::to_string(kMaxWidth) + "]");
+      return common::Invalid("merge_widths[" + std::to_string(i) + "]", merge_widths[i], width);
     }
   }
-  return true;
+  return std::nullopt;
 }
 
-bool MuNetworkWeights::IsValid(std::string* message) const {
-  if (!architecture.IsValid(message)) return false;
+std::optional<common::FieldError> MuNetworkWeights::Validate() const {
+  using common::Invalid;
+  if (auto error = architecture.Validate()) return error;
   const Normalisation& n = normalisation;
   for (int i = 0; i < kInputs; ++i) {
-    std::ostringstream out;
-    out.precision(17);
+    const std::string index = "[" + std::to_string(i) + "]";
     if (!std::isfinite(n.input_mean(i))) {
-      out << "input_mean[" << i << "] = " << n.input_mean(i) << ": expected a finite value";
-      return Fail(message, out.str());
+      return Invalid("input_mean" + index, n.input_mean(i), "a finite value");
     }
     if (!std::isfinite(n.input_scale(i)) || n.input_scale(i) <= 0.0) {
-      out << "input_scale[" << i << "] = " << n.input_scale(i) << ": expected a finite value > 0";
-      return Fail(message, out.str());
+      return Invalid("input_scale" + index, n.input_scale(i), "a finite value > 0");
     }
   }
-  {
-    std::ostringstream out;
-    out.precision(17);
-    if (!std::isfinite(n.mu_min) || n.mu_min <= 0.0) {
-      out << "mu_min = " << n.mu_min << ": expected a finite value > 0";
-      return Fail(message, out.str());
-    }
-    if (!std::isfinite(n.mu_max) || n.mu_max <= n.mu_min) {
-      out << "mu_max = " << n.mu_max << ": expected a finite value > mu_min";
-      return Fail(message, out.str());
-    }
-    if (!std::isfinite(zone_rule.padding_spacing_m) || zone_rule.padding_spacing_m <= 0.0) {
-      out << "padding_spacing_m = " << zone_rule.padding_spacing_m
-          << ": expected a finite value > 0";
-      return Fail(message, out.str());
-    }
-    if (!std::isfinite(zone_rule.padding_speed_mps) || zone_rule.padding_speed_mps < 0.0) {
-      out << "padding_speed_mps = " << zone_rule.padding_speed_mps
-          << ": expected a finite value >= 0";
-      return Fail(message, out.str());
-    }
+  if (!std::isfinite(n.mu_min) || n.mu_min <= 0.0) {
+    return Invalid("mu_min", n.mu_min, "a finite value > 0");
+  }
+  if (!std::isfinite(n.mu_max) || n.mu_max <= n.mu_min) {
+    return Invalid("mu_max", n.mu_max, "a finite value > mu_min");
+  }
+  if (!std::isfinite(zone_rule.padding_spacing_m) || zone_rule.padding_spacing_m <= 0.0) {
+    return Invalid("padding_spacing_m", zone_rule.padding_spacing_m, "a finite value > 0");
+  }
+  if (!std::isfinite(zone_rule.padding_speed_mps) || zone_rule.padding_speed_mps < 0.0) {
+    return Invalid("padding_speed_mps", zone_rule.padding_speed_mps, "a finite value >= 0");
   }
   const std::vector<int>& b = architecture.branch_widths;
-  if (!CheckStack(speed_branch, "speed_branch", kZoneVehicles, b, message)) return false;
-  if (!CheckStack(position_branch, "position_branch", kZoneVehicles, b, message)) return false;
+  if (auto error = CheckStack(speed_branch, "speed_branch", kZoneVehicles, b)) return error;
+  if (auto error = CheckStack(position_branch, "position_branch", kZoneVehicles, b)) return error;
   std::vector<int> merge_out = architecture.merge_widths;
   merge_out.push_back(1);
-  return CheckStack(merge, "merge", 2 * b.back(), merge_out, message);
+  return CheckStack(merge, "merge", 2 * b.back(), merge_out);
 }
 
 MuNetworkWeights ShapedWeights(const Architecture& architecture) {
@@ -209,8 +190,7 @@ model::PlatoonState ZoneState(const model::PlatoonState& zone, const ZoneRule& r
 }
 
 MuNetwork::MuNetwork(MuNetworkWeights weights) : weights_(std::move(weights)) {
-  std::string message;
-  if (!weights_.IsValid(&message)) throw std::invalid_argument(message);
+  if (const auto error = weights_.Validate()) throw std::invalid_argument(error->Message());
 }
 
 double MuNetwork::PredictNormalised(const InputVector& raw_input) const {

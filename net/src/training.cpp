@@ -6,16 +6,10 @@
 #include <numbers>
 #include <sstream>
 
-#include "mergemu/model/field_error.hpp"
-
 #include "mergemu/model/sampling.hpp"
 
 namespace mergemu::net {
 namespace {
-
-bool Fail(std::string* message, const char* field, double value, const char* expected) {
-  return model::FailField(message, field, value, expected);
-}
 
 // Activations of one stack on a batch, kept for backpropagation: activations[0] is the input,
 // activations[l + 1] the output of layer l.
@@ -95,33 +89,33 @@ void Shuffle(std::vector<int>& v, model::SplitMix64& rng) {
 
 }  // namespace
 
-bool TrainingOptions::IsValid(std::string* message) const {
+std::optional<common::FieldError> TrainingOptions::Validate() const {
   if (epochs < 1 || epochs > 1000000) {
-    return Fail(message, "epochs", epochs, "an integer in [1, 1000000]");
+    return common::Invalid("epochs", epochs, "an integer in [1, 1000000]");
   }
   if (!std::isfinite(learning_rate) || learning_rate <= 0.0) {
-    return Fail(message, "learning_rate", learning_rate, "a finite value > 0");
+    return common::Invalid("learning_rate", learning_rate, "a finite value > 0");
   }
   if (batch_size < 1 || batch_size > 1000000) {
-    return Fail(message, "batch_size", batch_size, "an integer in [1, 1000000]");
+    return common::Invalid("batch_size", batch_size, "an integer in [1, 1000000]");
   }
   if (!(adam_beta1 >= 0.0 && adam_beta1 < 1.0)) {
-    return Fail(message, "adam_beta1", adam_beta1, "a value in [0, 1)");
+    return common::Invalid("adam_beta1", adam_beta1, "a value in [0, 1)");
   }
   if (!(adam_beta2 >= 0.0 && adam_beta2 < 1.0)) {
-    return Fail(message, "adam_beta2", adam_beta2, "a value in [0, 1)");
+    return common::Invalid("adam_beta2", adam_beta2, "a value in [0, 1)");
   }
   if (!std::isfinite(adam_epsilon) || adam_epsilon <= 0.0) {
-    return Fail(message, "adam_epsilon", adam_epsilon, "a finite value > 0");
+    return common::Invalid("adam_epsilon", adam_epsilon, "a finite value > 0");
   }
   if (!(train_fraction > 0.0 && train_fraction < 1.0)) {
-    return Fail(message, "train_fraction", train_fraction, "a value in (0, 1)");
+    return common::Invalid("train_fraction", train_fraction, "a value in (0, 1)");
   }
   if (!(validation_fraction > 0.0 && train_fraction + validation_fraction < 1.0)) {
-    return Fail(message, "validation_fraction", validation_fraction,
-                "a value > 0 with train_fraction + validation_fraction < 1");
+    return common::Invalid("validation_fraction", validation_fraction,
+                           "a value > 0 with train_fraction + validation_fraction < 1");
   }
-  return true;
+  return std::nullopt;
 }
 
 Split SplitIndices(int count, const TrainingOptions& options) {

@@ -47,13 +47,15 @@ TEST(Describe, KnownVector) {
 TEST(BootstrapParams, RejectsZeroResamplesAndConfidenceOutsideUnitInterval) {
   std::string message;
   BootstrapParams p;
-  EXPECT_TRUE(p.IsValid(&message)) << message;
+  EXPECT_FALSE(p.Validate().has_value()) << p.Validate()->Message();
   p.resamples = 0;
-  EXPECT_FALSE(p.IsValid(&message));
+  ASSERT_TRUE(p.Validate().has_value());
+  message = p.Validate()->Message();
   EXPECT_NE(message.find("resamples = 0"), std::string::npos) << message;
   p = BootstrapParams{};
   p.confidence = 1.0;
-  EXPECT_FALSE(p.IsValid(&message));
+  ASSERT_TRUE(p.Validate().has_value());
+  message = p.Validate()->Message();
   EXPECT_NE(message.find("confidence = 1"), std::string::npos) << message;
 }
 

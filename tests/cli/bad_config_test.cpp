@@ -150,8 +150,8 @@ TEST_F(BadConfigTest, ShippedConfigPassesEveryCheckTheTableBreaks) {
   const std::string file = (dir_ / "base.json").string();
   std::ofstream(file) << Base().dump(1);
   const config::Config cfg = config::LoadConfig(file);
-  EXPECT_EQ(cfg.coordinator.gain.kind, coordinator::GainPolicyKind::kLearned);
-  const config::NetFile net = config::LoadNetFile(cfg.coordinator.gain.weights_file);
+  EXPECT_EQ(cfg.coordinator.gain.policy, coordinator::GainPolicyKind::kLearned);
+  const config::NetFile net = config::LoadNetFile(cfg.coordinator.gain.weights);
   EXPECT_NO_THROW(config::CheckTrainedFor(net.trained_for, cfg.controller, cfg.horizon,
                                           cfg.acceleration_bounds, cfg.optimizer));
   EXPECT_TRUE(fs::exists(fs::path(MERGEMU_SCENARIO_DIR) / cfg.scenario.name /

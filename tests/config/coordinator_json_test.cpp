@@ -102,9 +102,9 @@ TEST(CoordinatorConfig, ReadsEverySectionAndRoundTrips) {
   EXPECT_EQ(p.planner.min_time_gap_s, 1.5);
   EXPECT_EQ(p.planner.ramp_zone_length_m, 180.0);
   EXPECT_EQ(p.zone.max_vehicles, 5);
-  EXPECT_EQ(p.terminal_speed.mode, coordinator::TerminalSpeedMode::kMatchMainRoad);
+  EXPECT_EQ(p.terminal_speed.policy, coordinator::TerminalSpeedMode::kMatchMainRoad);
   EXPECT_EQ(p.terminal_speed.seed, 99u);
-  EXPECT_EQ(p.gain.kind, coordinator::GainPolicyKind::kOptimal);
+  EXPECT_EQ(p.gain.policy, coordinator::GainPolicyKind::kOptimal);
   EXPECT_EQ(p.prediction.horizon_s, 40.0);
   // Written back and read again over the defaults, every value survives.
   Config again;

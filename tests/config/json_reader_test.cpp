@@ -61,9 +61,9 @@ TEST(ObjectReader, KeepsDefaultsForAbsentKeysAndReadsPresentOnes) {
   EXPECT_TRUE(b);
 }
 
-TEST(ThrowIfInvalid, SplitsTheStructsMessageIntoPathValueAndExpectation) {
+TEST(ThrowIfInvalid, PutsTheStructsFieldUnderThePath) {
   try {
-    ThrowIfInvalid(false, "controller", "min_spacing_m = -1: expected a finite value > 0");
+    ThrowIfInvalid(common::FieldError{"min_spacing_m", "-1", "a finite value > 0"}, "controller");
     FAIL() << "no error";
   } catch (const ConfigError& e) {
     EXPECT_EQ(e.path(), "controller.min_spacing_m");
@@ -71,7 +71,7 @@ TEST(ThrowIfInvalid, SplitsTheStructsMessageIntoPathValueAndExpectation) {
     EXPECT_EQ(e.expected(), "a finite value > 0");
     EXPECT_STREQ(e.what(), "controller.min_spacing_m = -1: expected a finite value > 0");
   }
-  EXPECT_NO_THROW(ThrowIfInvalid(true, "controller", ""));
+  EXPECT_NO_THROW(ThrowIfInvalid(std::nullopt, "controller"));
 }
 
 }  // namespace

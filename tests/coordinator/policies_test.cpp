@@ -25,30 +25,35 @@ TEST(CoordinatorParams, NameTheSectionTheFieldAndTheValue) {
   CoordinatorParams p;
   std::string message;
   p.planner.min_accel_mps2 = 1.0;
-  EXPECT_FALSE(p.IsValid(&message));
+  ASSERT_TRUE(p.Validate().has_value());
+  message = p.Validate()->Message();
   EXPECT_EQ(message.rfind("planner.min_accel_mps2 = 1: expected", 0), 0u) << message;
   p = {};
   p.zone.max_vehicles = 0;
-  EXPECT_FALSE(p.IsValid(&message));
+  ASSERT_TRUE(p.Validate().has_value());
+  message = p.Validate()->Message();
   EXPECT_EQ(message.rfind("zone.max_vehicles = 0", 0), 0u) << message;
   p = {};
   p.planner.max_speed_mps = 22.0;  // Below the uniform policy's 23 m/s.
-  EXPECT_FALSE(p.IsValid(&message));
+  ASSERT_TRUE(p.Validate().has_value());
+  message = p.Validate()->Message();
   EXPECT_EQ(message.rfind("terminal_speed.uniform_min_mps = 23", 0), 0u) << message;
   p = {};
   p.prediction.time_step_s = 0.0;
-  EXPECT_FALSE(p.IsValid(&message));
+  ASSERT_TRUE(p.Validate().has_value());
+  message = p.Validate()->Message();
   EXPECT_EQ(message.rfind("prediction.time_step_s", 0), 0u) << message;
   p = {};
   p.planner.scan_step_s = 1e-7;  // Below tolerance_s.
-  EXPECT_FALSE(p.IsValid(&message));
+  ASSERT_TRUE(p.Validate().has_value());
+  message = p.Validate()->Message();
   EXPECT_EQ(message.rfind("planner.scan_step_s", 0), 0u) << message;
 }
 
 TEST(CoordinatorParams, DefaultsAreValidAndTheSeedsBounds) {
   const CoordinatorParams p;
   std::string message;
-  EXPECT_TRUE(p.IsValid(&message)) << message;
+  EXPECT_FALSE(p.Validate().has_value()) << p.Validate()->Message();
   EXPECT_EQ(p.planner.min_accel_mps2, -4.0);
   EXPECT_EQ(p.planner.max_accel_mps2, 3.5);
   EXPECT_EQ(p.planner.max_speed_mps, 35.0);
@@ -81,10 +86,10 @@ TEST(ChooseTerminalSpeed, UniformDrawIsSeededPerVehicleAndInRange) {
 
 TEST(ChooseTerminalSpeed, FixedAndMatchMainRoad) {
   TerminalSpeedPolicy policy;
-  policy.mode = TerminalSpeedMode::kFixed;
+  policy.policy = TerminalSpeedMode::kFixed;
   policy.fixed_mps = 27.5;
   EXPECT_EQ(ChooseTerminalSpeed(policy, 35.0, 30.0, 3), 27.5);
-  policy.mode = TerminalSpeedMode::kMatchMainRoad;
+  policy.policy = TerminalSpeedMode::kMatchMainRoad;
   EXPECT_EQ(ChooseTerminalSpeed(policy, 35.0, 30.0, 3), 30.0);
 }
 
@@ -184,14 +189,14 @@ TEST(OptimizerGainPolicy, ReturnsTheOptimisersMuAndSaysWhenItIsTheLeastViolation
 
 TEST(MakeGainPolicy, BuildsTheConfiguredPolicy) {
   GainPolicyParams params;
-  params.kind = GainPolicyKind::kFixed;
+  params.policy = GainPolicyKind::kFixed;
   params.fixed_mu = 0.8;
   auto fixed = MakeGainPolicy(params, {}, {}, {}, {});
   EXPECT_STREQ(fixed->Name(), "fixed");
   EXPECT_EQ(fixed->Assign(Road({0.0}, {30.0})).mu(0), 0.8);
-  params.kind = GainPolicyKind::kOptimal;
+  params.policy = GainPolicyKind::kOptimal;
   EXPECT_STREQ(MakeGainPolicy(params, {}, {}, {}, {})->Name(), "optimal");
-  params.kind = GainPolicyKind::kLearned;
+  params.policy = GainPolicyKind::kLearned;
   EXPECT_EQ(MakeGainPolicy(params, {}, {}, {}, {}), nullptr);
 }
 

@@ -17,7 +17,7 @@ constexpr double kMatchTolerance = 1e-9;  // m/s: a candidate reproduced exactly
 
 CoordinatorParams FixedTerminalSpeed(double v_f) {
   CoordinatorParams p;
-  p.terminal_speed.mode = TerminalSpeedMode::kFixed;
+  p.terminal_speed.policy = TerminalSpeedMode::kFixed;
   p.terminal_speed.fixed_mps = v_f;
   return p;
 }

@@ -154,9 +154,8 @@ TEST(EndpointParams, RejectsWhatCannotBeServedSafely) {
   const auto invalid = [](auto change) {
     EndpointParams p = Loopback();
     change(p);
-    std::string message;
-    const bool valid = p.IsValid(&message);
-    return valid ? std::string() : message;
+    const auto error = p.Validate();
+    return error ? error->Message() : std::string();
   };
   EXPECT_EQ(invalid([](EndpointParams& p) { p.host = "localhost"; }).rfind("host = ", 0), 0u);
   EXPECT_EQ(invalid([](EndpointParams& p) { p.host = ""; }).rfind("host = ", 0), 0u);
@@ -204,7 +203,7 @@ TEST(ParseListen, SetsHostAndPort) {
   ASSERT_TRUE(ParseListen("[::1]:0", &p, &message)) << message;
   EXPECT_EQ(p.host, "::1");
   EXPECT_EQ(p.port, 0);
-  EXPECT_TRUE(p.IsValid(&message)) << message;
+  EXPECT_FALSE(p.Validate().has_value()) << p.Validate()->Message();
 }
 
 TEST(Server, InvalidParamsOrABoundPortThrow) {

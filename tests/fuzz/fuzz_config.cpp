@@ -5,6 +5,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
+#include <optional>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -21,14 +22,17 @@ using mergemu::config::ConfigError;
 
 // The run-start checks of daemon/cli/src/run.cpp that need no file system and no SUMO.
 void RunStartChecks(Config cfg) {
-  std::string message;
   const mergemu::runtime::RuntimeParams params{cfg.controller, cfg.coordinator, cfg.scenario.road,
                                                cfg.loop};
-  if (!params.IsValid(&message) && message.empty()) std::abort();
+  // A field error names its field and what was expected.
+  const auto named = [](const std::optional<mergemu::common::FieldError>& error) {
+    if (error && (error->field.empty() || error->expected.empty())) std::abort();
+  };
+  named(params.Validate());
   cfg.sumo.launch.config_file = "scenario.sumocfg";
   cfg.sumo.launch.seed = cfg.run.seed;
-  message.clear();
-  if (!cfg.sumo.launch.IsValid(&message) && message.empty()) std::abort();
+  named(cfg.sumo.launch.Validate());
+  named(cfg.endpoint.params.Validate());
   try {
     mergemu::config::CheckMu(cfg.coordinator.gain.fixed_mu, "coordinator.gain.fixed_mu",
                              cfg.optimizer);

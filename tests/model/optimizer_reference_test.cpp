@@ -7,8 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include "mergemu/common/parallel.hpp"
 #include "mergemu/model/optimizer.hpp"
-#include "mergemu/model/parallel.hpp"
 #include "mergemu/model/sampling.hpp"
 #include "mergemu/net/distribution.hpp"
 
@@ -34,7 +34,7 @@ void ExpectSameAnswers(const char* name, std::uint64_t seed, bool post_merge) {
   constexpr double kCostRelative = 1e-3;
   constexpr double kViolation_mps2 = 1e-3;
   std::vector<Pair> pairs(kZones);
-  ParallelFor(kZones, 0, [&](std::size_t i) {
+  common::ParallelFor(kZones, 0, [&](std::size_t i) {
     const PlatoonState s = post_merge ? net::SampleMerge({}, seed, i) : SampleBox({}, seed, i);
     pairs[i].reference = OptimizeMu(p, Reference(), b, o, s);
     pairs[i].fast = OptimizeMu(p, {}, b, o, s);

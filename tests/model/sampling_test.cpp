@@ -9,11 +9,13 @@ TEST(BoxDistribution, RejectsInvertedRanges) {
   BoxDistribution box;
   box.speed_max_mps = 20.0;
   std::string message;
-  EXPECT_FALSE(box.IsValid(&message));
+  ASSERT_TRUE(box.Validate().has_value());
+  message = box.Validate()->Message();
   EXPECT_NE(message.find("speed_max_mps = 20"), std::string::npos);
   box = {};
   box.vehicles = 0;
-  EXPECT_FALSE(box.IsValid(&message));
+  ASSERT_TRUE(box.Validate().has_value());
+  message = box.Validate()->Message();
   EXPECT_NE(message.find("vehicles"), std::string::npos);
 }
 

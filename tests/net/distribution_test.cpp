@@ -13,17 +13,21 @@ TEST(MergeDistribution, RejectsInconsistentRanges) {
   std::string message;
   MergeDistribution d;
   d.vehicles = 1;
-  EXPECT_FALSE(d.IsValid(&message));
+  ASSERT_TRUE(d.Validate().has_value());
+  message = d.Validate()->Message();
   EXPECT_NE(message.find("vehicles = 1"), std::string::npos);
   d = MergeDistribution{};
   d.spacing_min_m = 1.5 * d.merged_gap_min_m;
-  EXPECT_FALSE(d.IsValid(&message));
+  ASSERT_TRUE(d.Validate().has_value());
+  message = d.Validate()->Message();
   EXPECT_NE(message.find("spacing_min_m"), std::string::npos);
   d = MergeDistribution{};
   d.merged_speed_max_mps = d.merged_speed_min_mps - 1.0;
-  EXPECT_FALSE(d.IsValid(&message));
+  ASSERT_TRUE(d.Validate().has_value());
+  message = d.Validate()->Message();
   EXPECT_NE(message.find("merged_speed_max_mps"), std::string::npos);
-  EXPECT_TRUE(MergeDistribution{}.IsValid(&message));
+  EXPECT_FALSE(MergeDistribution{}.Validate().has_value())
+      << MergeDistribution{}.Validate()->Message();
 }
 
 TEST(MergeDistribution, SamplesLieInTheStateSpaceAndTheRanges) {

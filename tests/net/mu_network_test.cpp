@@ -83,15 +83,18 @@ TEST(Architecture, RejectsWrongLayerCountsAndWidths) {
   std::string message;
   Architecture a;
   a.branch_widths = {16};
-  EXPECT_FALSE(a.IsValid(&message));
+  ASSERT_TRUE(a.Validate().has_value());
+  message = a.Validate()->Message();
   EXPECT_NE(message.find("branch_widths"), std::string::npos);
   a = Architecture{};
   a.merge_widths = {};
-  EXPECT_FALSE(a.IsValid(&message));
+  ASSERT_TRUE(a.Validate().has_value());
+  message = a.Validate()->Message();
   EXPECT_NE(message.find("merge_widths"), std::string::npos);
   a = Architecture{};
   a.merge_widths = {kMaxWidth + 1};
-  EXPECT_FALSE(a.IsValid(&message));
+  ASSERT_TRUE(a.Validate().has_value());
+  message = a.Validate()->Message();
   EXPECT_NE(message.find("merge_widths[0]"), std::string::npos);
 }
 
@@ -99,7 +102,8 @@ TEST(MuNetworkWeights, NamesTheLayerWithAWrongShape) {
   MuNetworkWeights w = RandomWeights(1);
   w.merge[1].weight.resize(16, 31);
   std::string message;
-  EXPECT_FALSE(w.IsValid(&message));
+  ASSERT_TRUE(w.Validate().has_value());
+  message = w.Validate()->Message();
   EXPECT_NE(message.find("merge[1].weight = 16x31: expected 16x32"), std::string::npos) << message;
   EXPECT_THROW(MuNetwork{w}, std::invalid_argument);
 }
@@ -108,15 +112,18 @@ TEST(MuNetworkWeights, RejectsNonFiniteValuesAndBadNormalisation) {
   MuNetworkWeights w = RandomWeights(2);
   w.speed_branch[0].weight(0, 0) = std::nan("");
   std::string message;
-  EXPECT_FALSE(w.IsValid(&message));
+  ASSERT_TRUE(w.Validate().has_value());
+  message = w.Validate()->Message();
   EXPECT_NE(message.find("speed_branch[0].weight"), std::string::npos);
   w = RandomWeights(2);
   w.normalisation.input_scale(3) = 0.0;
-  EXPECT_FALSE(w.IsValid(&message));
+  ASSERT_TRUE(w.Validate().has_value());
+  message = w.Validate()->Message();
   EXPECT_NE(message.find("input_scale[3]"), std::string::npos);
   w = RandomWeights(2);
   w.normalisation.mu_max = w.normalisation.mu_min;
-  EXPECT_FALSE(w.IsValid(&message));
+  ASSERT_TRUE(w.Validate().has_value());
+  message = w.Validate()->Message();
   EXPECT_NE(message.find("mu_max"), std::string::npos);
 }
 

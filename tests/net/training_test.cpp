@@ -31,13 +31,15 @@ TEST(TrainingOptions, RejectsBadValues) {
   std::string message;
   TrainingOptions o;
   o.learning_rate = 0.0;
-  EXPECT_FALSE(o.IsValid(&message));
+  ASSERT_TRUE(o.Validate().has_value());
+  message = o.Validate()->Message();
   EXPECT_NE(message.find("learning_rate"), std::string::npos);
   o = TrainingOptions{};
   o.validation_fraction = 0.2;
-  EXPECT_FALSE(o.IsValid(&message));
+  ASSERT_TRUE(o.Validate().has_value());
+  message = o.Validate()->Message();
   EXPECT_NE(message.find("validation_fraction"), std::string::npos);
-  EXPECT_TRUE(TrainingOptions{}.IsValid(&message));
+  EXPECT_FALSE(TrainingOptions{}.Validate().has_value()) << TrainingOptions{}.Validate()->Message();
 }
 
 TEST(SplitIndices, PartitionsTheSetInTheSeedsProportions) {

@@ -22,14 +22,17 @@ TEST(RoadLayout, RejectsMergeEdgeOffTheMainRoadOrFirst) {
   RoadLayout layout;
   layout.merge_edge = "ramp";
   std::string message;
-  EXPECT_FALSE(layout.IsValid(&message));
+  ASSERT_TRUE(layout.Validate().has_value());
+  message = layout.Validate()->Message();
   EXPECT_NE(message.find("merge_edge"), std::string::npos);
   layout.merge_edge = "main_up";
-  EXPECT_FALSE(layout.IsValid(&message));
+  ASSERT_TRUE(layout.Validate().has_value());
+  message = layout.Validate()->Message();
   layout = {};
   layout.ramp_edges = {"main_down"};
-  EXPECT_FALSE(layout.IsValid(&message));
-  EXPECT_TRUE(RoadLayout{}.IsValid(&message));
+  ASSERT_TRUE(layout.Validate().has_value());
+  message = layout.Validate()->Message();
+  EXPECT_FALSE(RoadLayout{}.Validate().has_value()) << RoadLayout{}.Validate()->Message();
 }
 
 TEST(RoadMap, RejectsAMergeEdgeMissingFromARoad) {

@@ -23,7 +23,8 @@ LaunchOptions Valid() {
 TEST(LaunchOptions, RejectsAMissingConfig) {
   LaunchOptions options;
   std::string message;
-  EXPECT_FALSE(options.IsValid(&message));
+  ASSERT_TRUE(options.Validate().has_value());
+  message = options.Validate()->Message();
   EXPECT_EQ(message.rfind("config_file = ", 0), 0u) << message;
 }
 
@@ -31,19 +32,23 @@ TEST(LaunchOptions, RejectsOutOfRangeValuesNamingTheField) {
   std::string message;
   LaunchOptions options = Valid();
   options.step_length_s = 0.0;
-  EXPECT_FALSE(options.IsValid(&message));
+  ASSERT_TRUE(options.Validate().has_value());
+  message = options.Validate()->Message();
   EXPECT_EQ(message.rfind("step_length_s = 0: expected", 0), 0u) << message;
   options = Valid();
   options.seed = 1ull << 40;
-  EXPECT_FALSE(options.IsValid(&message));
+  ASSERT_TRUE(options.Validate().has_value());
+  message = options.Validate()->Message();
   EXPECT_EQ(message.rfind("seed = ", 0), 0u) << message;
   options = Valid();
   options.collision_action = "explode";
-  EXPECT_FALSE(options.IsValid(&message));
+  ASSERT_TRUE(options.Validate().has_value());
+  message = options.Validate()->Message();
   EXPECT_EQ(message.rfind("collision_action = \"explode\"", 0), 0u) << message;
   options = Valid();
   options.num_clients = 0;
-  EXPECT_FALSE(options.IsValid(&message));
+  ASSERT_TRUE(options.Validate().has_value());
+  message = options.Validate()->Message();
   EXPECT_EQ(message.rfind("num_clients = 0", 0), 0u) << message;
 }
 
@@ -51,10 +56,11 @@ TEST(AttachOptions, RejectsABadPort) {
   AttachOptions options;
   options.port = 70000;
   std::string message;
-  EXPECT_FALSE(options.IsValid(&message));
+  ASSERT_TRUE(options.Validate().has_value());
+  message = options.Validate()->Message();
   EXPECT_EQ(message.rfind("port = 70000", 0), 0u) << message;
   options.port = 8813;
-  EXPECT_TRUE(options.IsValid(&message)) << message;
+  EXPECT_FALSE(options.Validate().has_value()) << options.Validate()->Message();
 }
 
 TEST(Backend, ParsesItsOwnNames) {

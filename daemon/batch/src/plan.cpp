@@ -95,13 +95,12 @@ std::optional<std::vector<PolicySpec>> ParsePolicies(const std::string& text,
   return policies;
 }
 
-bool Shard::IsValid(std::string* message) const {
+std::optional<common::FieldError> Shard::Validate() const {
   if (count < 1 || index < 1 || index > count) {
-    *message = "shard = " + std::to_string(index) + "/" + std::to_string(count) +
-               ": expected i/N with 1 <= i <= N";
-    return false;
+    return common::FieldError{"shard", std::to_string(index) + "/" + std::to_string(count),
+                              "i/N with 1 <= i <= N"};
   }
-  return true;
+  return std::nullopt;
 }
 
 std::optional<Shard> ParseShard(const std::string& text, std::string* message) {
@@ -113,8 +112,8 @@ std::optional<Shard> ParseShard(const std::string& text, std::string* message) {
     return std::nullopt;
   }
   const Shard shard{static_cast<std::size_t>(*i), static_cast<std::size_t>(*n)};
-  if (!shard.IsValid(message)) {
-    *message = "--" + *message;
+  if (const auto error = shard.Validate()) {
+    *message = "--" + error->Message();
     return std::nullopt;
   }
   return shard;

@@ -6,6 +6,7 @@
 #include <set>
 #include <stdexcept>
 
+#include "mergemu/common/fnv1a.hpp"
 #include "mergemu/model/sampling.hpp"
 #include "mergemu/model/statistics.hpp"
 
@@ -13,8 +14,6 @@ namespace mergemu::batch {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-std::string Str(double v) { return std::to_string(v); }
 
 }  // namespace
 
@@ -46,16 +45,12 @@ SampleStats Describe(const std::vector<double>& values) {
   return s;
 }
 
-bool BootstrapParams::IsValid(std::string* message) const {
-  if (resamples < 1) {
-    *message = "resamples = " + std::to_string(resamples) + ": expected at least 1";
-    return false;
-  }
+std::optional<common::FieldError> BootstrapParams::Validate() const {
+  if (resamples < 1) return common::Invalid("resamples", resamples, "at least 1");
   if (!(confidence > 0.0 && confidence < 1.0)) {
-    *message = "confidence = " + Str(confidence) + ": expected in (0, 1)";
-    return false;
+    return common::Invalid("confidence", confidence, "a value in (0, 1)");
   }
-  return true;
+  return std::nullopt;
 }
 
 const char* ToString(PairedStatus status) {
@@ -66,15 +61,6 @@ const char* ToString(PairedStatus status) {
       return "no_pairs";
   }
   return "unknown";
-}
-
-std::uint64_t Fnv1a64(const std::string& text) {
-  std::uint64_t h = 0xcbf29ce484222325ULL;
-  for (unsigned char c : text) {
-    h ^= c;
-    h *= 0x100000001b3ULL;
-  }
-  return h;
 }
 
 PairedDifference PairedBootstrap(const std::vector<double>& baseline,
@@ -166,7 +152,8 @@ Comparison Compare(const std::vector<RunResult>& runs, const std::vector<std::st
         treat.push_back(v);
       }
       m.vs_baseline.push_back(
-          {policies[p], PairedBootstrap(base, treat, params, Fnv1a64(name + "|" + policies[p]))});
+          {policies[p],
+           PairedBootstrap(base, treat, params, common::Fnv1a64(name + "|" + policies[p]))});
     }
     c.metrics.push_back(std::move(m));
   }

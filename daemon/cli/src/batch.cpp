@@ -20,6 +20,7 @@
 #include "lines.hpp"
 #include "mergemu/batch/plan.hpp"
 #include "mergemu/batch/statistics.hpp"
+#include "mergemu/common/fnv1a.hpp"
 #include "mergemu/config/config.hpp"
 #include "mergemu/git_revision.hpp"
 #include "progress.hpp"
@@ -392,7 +393,7 @@ int RunBatch(const std::vector<std::string>& argv, Io io) {
   // The config is loaded here too, so a bad one stops the batch before any run starts.
   const config::Config cfg = ConfigFromArgs(args);
   const std::string config_path = fs::absolute(*args.Get("config")).lexically_normal().string();
-  const std::string config_hash = HashText(batch::Fnv1a64(config::ToJson(cfg).dump()));
+  const std::string config_hash = common::Fnv1a64Text(config::ToJson(cfg).dump());
   const fs::path binary = RunsBinary();
   const fs::path out_dir = args.Get("out").value_or("batch");
   fs::create_directories(out_dir / "runs");

@@ -101,19 +101,19 @@ void CheckVehicleTypes(const std::string& sumocfg, double min_spacing_m, std::os
 // The learned policy's weights against the run's parameters (as `run` checks them).
 void CheckGain(config::Config& cfg, const std::optional<fs::path>& config_dir, std::ostream& out) {
   coordinator::GainPolicyParams& gain = cfg.coordinator.gain;
-  if (gain.kind != coordinator::GainPolicyKind::kLearned) {
+  if (gain.policy != coordinator::GainPolicyKind::kLearned) {
     out << "  gain      "
-        << (gain.kind == coordinator::GainPolicyKind::kFixed
+        << (gain.policy == coordinator::GainPolicyKind::kFixed
                 ? "fixed mu = " + Fixed(gain.fixed_mu, 3)
                 : std::string("optimal (seed eq. 8 at every merge)"))
         << "\n";
     return;
   }
-  gain.weights_file = ResolvePath(gain.weights_file, config_dir);
-  const config::NetFile file = config::LoadNetFile(gain.weights_file);
+  gain.weights = ResolvePath(gain.weights, config_dir);
+  const config::NetFile file = config::LoadNetFile(gain.weights);
   config::CheckTrainedFor(file.trained_for, cfg.controller, cfg.horizon, cfg.acceleration_bounds,
                           cfg.optimizer);
-  out << "  gain      learned, " << gain.weights_file
+  out << "  gain      learned, " << gain.weights
       << ": trained for v* = " << Fixed(file.trained_for.controller.desired_speed_mps, 2)
       << " m/s, L = " << Fixed(file.trained_for.controller.min_spacing_m, 2) << " m, bounds ["
       << Fixed(file.trained_for.acceleration_bounds.min_mps2, 2) << ", "
@@ -138,8 +138,7 @@ int RunCheckScenario(const std::vector<std::string>& argv, Io io) {
     cfg.sumo.backend = *parsed;
   }
   const runtime::RuntimeParams params{cfg.controller, cfg.coordinator, cfg.scenario.road, cfg.loop};
-  std::string message;
-  config::ThrowIfInvalid(params.IsValid(&message), "", message);
+  config::ThrowIfInvalid(params.Validate(), "");
   cfg.sumo.launch.config_file = FindScenario(cfg.scenario, config_dir);
   std::ostream& out = io.out;
   out << "mergemu check-scenario: " << cfg.scenario.name << "\n"

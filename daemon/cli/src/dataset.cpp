@@ -8,11 +8,11 @@
 #include "args.hpp"
 #include "commands.hpp"
 #include "lines.hpp"
+#include "mergemu/common/parallel.hpp"
 #include "mergemu/config/atomic_file.hpp"
 #include "mergemu/config/model_json.hpp"
 #include "mergemu/config/net_json.hpp"
 #include "mergemu/model/optimizer.hpp"
-#include "mergemu/model/parallel.hpp"
 #include "mergemu/net/distribution.hpp"
 #include "progress.hpp"
 
@@ -91,7 +91,7 @@ int RunDataset(const std::vector<std::string>& argv, Io io) {
 
   Progress progress(io.err, "dataset " + name, samples, StderrIsTerminal());
   const auto start = std::chrono::steady_clock::now();
-  model::ParallelFor(
+  common::ParallelFor(
       samples, jobs,
       [&](std::size_t i) {
         config::DataRecord& d = data.records[i];

@@ -9,11 +9,11 @@
 #include "args.hpp"
 #include "commands.hpp"
 #include "lines.hpp"
+#include "mergemu/common/parallel.hpp"
 #include "mergemu/config/atomic_file.hpp"
 #include "mergemu/config/json_reader.hpp"
 #include "mergemu/config/net_json.hpp"
 #include "mergemu/model/optimizer.hpp"
-#include "mergemu/model/parallel.hpp"
 #include "mergemu/model/statistics.hpp"
 #include "mergemu/net/mu_network.hpp"
 #include "mergemu/net/training.hpp"
@@ -257,7 +257,7 @@ int RunEvaluateNet(const std::vector<std::string>& argv, Io io) {
 
   const std::vector<config::DataRecord> records = LoadEvalRecords(*data_list, subset, file, cfg);
   std::vector<Outcome> outcomes(records.size());
-  model::ParallelFor(records.size(), jobs, [&](std::size_t i) {
+  common::ParallelFor(records.size(), jobs, [&](std::size_t i) {
     outcomes[i].mu_net = network.PredictMu(records[i].state);
     outcomes[i].net = model::EvaluateCost(cfg.controller, cfg.horizon, cfg.acceleration_bounds,
                                           records[i].state, outcomes[i].mu_net);

@@ -232,9 +232,8 @@ batch::BootstrapParams BootstrapOf(const json& first, const Args& args, const fs
     b.resamples = static_cast<std::size_t>(*r);
   if (const auto s = args.GetLong("bootstrap-seed", 0, 9223372036854775807L))
     b.seed = static_cast<std::uint64_t>(*s);
-  std::string message;
-  if (!b.IsValid(&message))
-    throw UsageError(dir.string() + "/comparison.json: bootstrap." + message);
+  if (const auto error = b.Validate())
+    throw UsageError(dir.string() + "/comparison.json: " + error->Under("bootstrap").Message());
   return b;
 }
 

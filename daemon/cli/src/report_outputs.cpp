@@ -68,12 +68,6 @@ std::string Tail(const fs::path& file) {
   return tail;
 }
 
-std::string HashText(std::uint64_t hash) {
-  std::ostringstream out;
-  out << "fnv1a64:" << std::hex << std::setw(16) << std::setfill('0') << hash;
-  return out.str();
-}
-
 std::string RunDirName(const batch::PolicySpec& policy, std::uint64_t seed) {
   return policy.dir_name() + "-" + std::to_string(seed);
 }

@@ -62,8 +62,6 @@ struct OutputsWritten {
 // The last few non-empty lines of a file (a failed run's stderr.log), at most a few hundred
 // characters.
 [[nodiscard]] std::string Tail(const std::filesystem::path& file);
-// "fnv1a64:0123456789abcdef".
-[[nodiscard]] std::string HashText(std::uint64_t hash);
 // <policy dir name>-<seed>, the run's directory under DIR/runs/.
 [[nodiscard]] std::string RunDirName(const batch::PolicySpec& policy, std::uint64_t seed);
 

@@ -9,10 +9,10 @@
 #include "args.hpp"
 #include "commands.hpp"
 #include "lines.hpp"
+#include "mergemu/common/parallel.hpp"
 #include "mergemu/config/atomic_file.hpp"
 #include "mergemu/config/model_json.hpp"
 #include "mergemu/model/optimizer.hpp"
-#include "mergemu/model/parallel.hpp"
 #include "mergemu/model/sampling.hpp"
 #include "mergemu/model/statistics.hpp"
 #include "progress.hpp"
@@ -82,7 +82,7 @@ std::vector<Sample> Solve(const config::Config& cfg, const Section4Options& opt,
                           std::ostream& err) {
   std::vector<Sample> results(opt.samples);
   Progress progress(err, "section4", opt.samples, StderrIsTerminal());
-  model::ParallelFor(
+  common::ParallelFor(
       opt.samples, opt.jobs,
       [&](std::size_t i) {
         const model::PlatoonState s = model::SampleBox(opt.box, opt.seed, i);

@@ -12,6 +12,7 @@
 #include "args.hpp"
 #include "commands.hpp"
 #include "lines.hpp"
+#include "mergemu/common/fnv1a.hpp"
 #include "mergemu/config/atomic_file.hpp"
 #include "mergemu/config/json_reader.hpp"
 #include "mergemu/config/model_json.hpp"
@@ -84,18 +85,6 @@ constexpr const char* kHelp =
 
 constexpr int kExitSimulationLost = 3;
 
-// FNV-1a 64 over a canonical (sorted-key) dump, as the weights file's content hash.
-std::string Fnv1a(const std::string& text) {
-  std::uint64_t h = 0xcbf29ce484222325ULL;
-  for (unsigned char c : text) {
-    h ^= c;
-    h *= 0x100000001b3ULL;
-  }
-  std::ostringstream out;
-  out << "fnv1a64:" << std::hex << std::setw(16) << std::setfill('0') << h;
-  return out.str();
-}
-
 // Writes the loop's rows and records as they come, into temporary files renamed at the end.
 class OutputWriter final : public runtime::RunObserver {
  public:
@@ -148,21 +137,20 @@ void ApplyRunFlags(const Args& args, config::Config& cfg) {
     }
     cfg.sumo.backend = *parsed;
     if (cfg.sumo.backend == sumo::Backend::kLibsumo) cfg.sumo.attach = false;
-    cfg.sumo.attach_options.backend = cfg.sumo.backend;
   }
   coordinator::GainPolicyParams& gain = cfg.coordinator.gain;
   if (const auto mu = args.GetDouble("mu", 1e-9, 1e9)) {
     gain.fixed_mu = *mu;
-    gain.kind = coordinator::GainPolicyKind::kFixed;
+    gain.policy = coordinator::GainPolicyKind::kFixed;
   }
-  if (const auto policy = args.Get("policy")) gain.kind = ParsePolicyFlag(*policy);
+  if (const auto policy = args.Get("policy")) gain.policy = ParsePolicyFlag(*policy);
   if (const auto seed = args.GetLong("seed", 0, 2147483647)) {
     cfg.run.seed = static_cast<std::uint64_t>(*seed);
   }
   if (const auto d = args.GetDouble("duration", 1e-3, 1e7)) cfg.run.duration_s = *d;
   if (const auto p = args.GetDouble("penetration", 0.0, 1.0)) cfg.loop.penetration = *p;
   if (const auto out = args.Get("out")) cfg.run.out_dir = *out;
-  if (const auto w = args.Get("weights")) gain.weights_file = *w;
+  if (const auto w = args.Get("weights")) gain.weights = *w;
   if (args.Has("no-trajectories")) cfg.run.write_trajectories = false;
   if (const auto listen = args.Get("listen")) {
     std::string why;
@@ -182,15 +170,14 @@ runtime::RuntimeParams CheckRunConfig(config::Config& cfg,
   cfg.loop.penetration_seed = cfg.run.seed;
   cfg.sumo.launch.config_file = FindScenario(cfg.scenario, config_dir);
   runtime::RuntimeParams params{cfg.controller, cfg.coordinator, cfg.scenario.road, cfg.loop};
-  std::string message;
-  config::ThrowIfInvalid(params.IsValid(&message), "", message);
-  config::ThrowIfInvalid(cfg.sumo.launch.IsValid(&message), "sumo", message);
+  config::ThrowIfInvalid(params.Validate(), "");
+  config::ThrowIfInvalid(cfg.sumo.launch.Validate(), "sumo");
   const coordinator::GainPolicyParams& gain = cfg.coordinator.gain;
-  if (gain.kind == coordinator::GainPolicyKind::kFixed) {
+  if (gain.policy == coordinator::GainPolicyKind::kFixed) {
     config::CheckMu(gain.fixed_mu, "coordinator.gain.fixed_mu", cfg.optimizer);
   }
   // A non-loopback address without a token names endpoint.token (exit 2).
-  config::ThrowIfInvalid(cfg.endpoint.params.IsValid(&message), "endpoint", message);
+  config::ThrowIfInvalid(cfg.endpoint.params.Validate(), "endpoint");
   return params;
 }
 
@@ -207,14 +194,14 @@ struct RunPolicies {
 // with the reason, and the run goes on.
 RunPolicies LoadPolicies(config::Config& cfg, const std::optional<fs::path>& config_dir) {
   coordinator::GainPolicyParams& gain = cfg.coordinator.gain;
-  const bool learned_first = gain.kind == coordinator::GainPolicyKind::kLearned;
+  const bool learned_first = gain.policy == coordinator::GainPolicyKind::kLearned;
   RunPolicies out;
   std::unique_ptr<coordinator::GainPolicy> learned;
   std::string learned_unavailable = "the network is loaded only for --policy learned or --listen";
   if (learned_first || cfg.endpoint.enabled) {
-    gain.weights_file = ResolvePath(gain.weights_file, config_dir);
+    gain.weights = ResolvePath(gain.weights, config_dir);
     try {
-      const config::NetFile file = config::LoadNetFile(gain.weights_file);
+      const config::NetFile file = config::LoadNetFile(gain.weights);
       config::CheckTrainedFor(file.trained_for, cfg.controller, cfg.horizon,
                               cfg.acceleration_bounds, cfg.optimizer);
       out.weights_hash = file.content_hash;
@@ -226,7 +213,7 @@ RunPolicies LoadPolicies(config::Config& cfg, const std::optional<fs::path>& con
     }
   }
   out.policy = std::make_unique<runtime::SwitchableGainPolicy>(
-      gain.kind, gain.fixed_mu, cfg.optimizer.mu_min, cfg.optimizer.mu_max, std::move(learned),
+      gain.policy, gain.fixed_mu, cfg.optimizer.mu_min, cfg.optimizer.mu_max, std::move(learned),
       learned_unavailable,
       std::make_unique<coordinator::OptimizerGainPolicy>(cfg.controller, cfg.horizon,
                                                          cfg.acceleration_bounds, cfg.optimizer));
@@ -259,7 +246,7 @@ runtime::SessionOptions SessionOptionsOf(const config::Config& cfg, bool gui) {
   runtime::SessionOptions options;
   options.colour_by_role = gui;
   options.backend = cfg.sumo.backend;
-  if (cfg.sumo.attach) options.attach = cfg.sumo.attach_options;
+  if (cfg.sumo.attach) options.attach = cfg.sumo.ResolvedAttachOptions();
   options.launch = cfg.sumo.launch;
   options.duration_s = cfg.run.duration_s;
   return options;
@@ -277,8 +264,8 @@ config::RunMeta MetaOf(const config::Config& cfg, const RunPolicies& policies,
   meta.scenario = cfg.scenario.name;
   meta.sumocfg = cfg.sumo.launch.config_file;
   meta.config = config::ToJson(cfg);
-  meta.config_hash = Fnv1a(meta.config.dump());
-  if (policies.network) meta.weights = cfg.coordinator.gain.weights_file;
+  meta.config_hash = common::Fnv1a64Text(meta.config.dump());
+  if (policies.network) meta.weights = cfg.coordinator.gain.weights;
   if (!policies.weights_hash.empty()) meta.weights_hash = policies.weights_hash;
   meta.policy = first_policy;
   meta.policy_label = first_label;

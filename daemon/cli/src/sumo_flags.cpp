@@ -68,7 +68,7 @@ void ApplySumoFlags(const Args& args, config::Config& cfg) {
         "--gui = true: expected a display (DISPLAY is not set; run under xvfb-run, "
         "or without --gui)");
   }
-  if (launch.sumo_binary == "sumo") launch.sumo_binary = "sumo-gui";
+  if (launch.binary == "sumo") launch.binary = "sumo-gui";
   // It starts at once and closes at the end, with no click.
   launch.extra_args.insert(launch.extra_args.end(), {"--start", "true", "--quit-on-end", "true"});
 }

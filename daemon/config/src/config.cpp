@@ -1,28 +1,11 @@
 #include "mergemu/config/config.hpp"
 
 #include "mergemu/config/bounded_file.hpp"
-#include "mergemu/config/coordinator_json.hpp"
-#include "mergemu/config/json_reader.hpp"
-#include "mergemu/config/model_json.hpp"
+#include "mergemu/config/json_archive.hpp"
 
 namespace mergemu::config {
 
-void ApplyJson(const nlohmann::json& j, Config& config) {
-  ObjectReader r(j, "");
-  if (const auto* v = r.Find("controller")) FromJson(*v, "controller", config.controller);
-  if (const auto* v = r.Find("horizon")) FromJson(*v, "horizon", config.horizon);
-  if (const auto* v = r.Find("acceleration_bounds")) {
-    FromJson(*v, "acceleration_bounds", config.acceleration_bounds);
-  }
-  if (const auto* v = r.Find("optimizer")) FromJson(*v, "optimizer", config.optimizer);
-  if (const auto* v = r.Find("coordinator")) FromJson(*v, "coordinator", config.coordinator);
-  if (const auto* v = r.Find("scenario")) FromJson(*v, "scenario", config.scenario);
-  if (const auto* v = r.Find("sumo")) FromJson(*v, "sumo", config.sumo);
-  if (const auto* v = r.Find("loop")) FromJson(*v, "loop", config.loop);
-  if (const auto* v = r.Find("run")) FromJson(*v, "run", config.run);
-  if (const auto* v = r.Find("endpoint")) FromJson(*v, "endpoint", config.endpoint);
-  r.Finish();
-}
+void ApplyJson(const nlohmann::json& j, Config& config) { JsonReadArchive::Read(j, "", config); }
 
 Config LoadConfig(const std::string& file) {
   return ParseConfig(ReadBoundedFile("config file", file, kConfigFileLimitBytes), file);
@@ -39,19 +22,6 @@ Config ParseConfig(const std::string& text, const std::string& file) {
   Config config;
   ApplyJson(j, config);
   return config;
-}
-
-nlohmann::json ToJson(const Config& config) {
-  return {{"controller", ToJson(config.controller)},
-          {"horizon", ToJson(config.horizon)},
-          {"acceleration_bounds", ToJson(config.acceleration_bounds)},
-          {"optimizer", ToJson(config.optimizer)},
-          {"coordinator", ToJson(config.coordinator)},
-          {"scenario", ToJson(config.scenario)},
-          {"sumo", ToJson(config.sumo)},
-          {"loop", ToJson(config.loop)},
-          {"run", ToJson(config.run)},
-          {"endpoint", ToJson(config.endpoint)}};
 }
 
 }  // namespace mergemu::config

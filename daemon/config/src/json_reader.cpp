@@ -66,6 +66,15 @@ void ObjectReader::Read(const char* key, long& field) {
   throw ConfigError(PathOf(key), Show(*v), "an integer");
 }
 
+void ObjectReader::Read(const char* key, unsigned long& field) {
+  const nlohmann::json* v = Find(key);
+  if (v == nullptr) return;
+  long wide = 0;
+  Read(key, wide);
+  if (wide < 0) throw ConfigError(PathOf(key), std::to_string(wide), "an integer >= 0");
+  field = static_cast<unsigned long>(wide);
+}
+
 void ObjectReader::Read(const char* key, int& field) {
   long wide = field;
   Read(key, wide);
@@ -89,6 +98,75 @@ void ObjectReader::Read(const char* key, std::string& field) {
   field = v->get<std::string>();
 }
 
+void ObjectReader::Read(const char* key, std::optional<double>& field) {
+  const nlohmann::json* v = Find(key);
+  if (v == nullptr) return;
+  if (v->is_null()) {
+    field.reset();
+    return;
+  }
+  double d = 0.0;
+  Read(key, d);
+  field = d;
+}
+
+namespace {
+
+// Each element of the array under `path` through `read` (which throws for a bad one).
+template <typename T, typename ReadElement>
+std::vector<T> ReadArray(const nlohmann::json& v, const std::string& path, const char* expected,
+                         ReadElement read) {
+  if (!v.is_array()) throw ConfigError(path, Show(v), expected);
+  std::vector<T> out;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    out.push_back(read(v[i], path + "[" + std::to_string(i) + "]"));
+  }
+  return out;
+}
+
+}  // namespace
+
+void ObjectReader::Read(const char* key, std::vector<std::string>& field) {
+  const nlohmann::json* v = Find(key);
+  if (v == nullptr) return;
+  field = ReadArray<std::string>(*v, PathOf(key), "an array of strings",
+                                 [](const nlohmann::json& e, const std::string& path) {
+                                   if (!e.is_string()) throw ConfigError(path, Show(e), "a string");
+                                   return e.get<std::string>();
+                                 });
+}
+
+void ObjectReader::Read(const char* key, std::vector<int>& field) {
+  const nlohmann::json* v = Find(key);
+  if (v == nullptr) return;
+  field = ReadArray<int>(*v, PathOf(key), "an array of integers",
+                         [](const nlohmann::json& e, const std::string& path) {
+                           const nlohmann::json one = {{"element", e}};
+                           ObjectReader r(one, "");
+                           int i = 0;
+                           try {
+                             r.Read("element", i);
+                           } catch (const ConfigError& error) {
+                             throw ConfigError(path, error.value(), error.expected());
+                           }
+                           return i;
+                         });
+}
+
+void ObjectReader::Read(const char* key, std::vector<double>& field) {
+  const nlohmann::json* v = Find(key);
+  if (v == nullptr) return;
+  field = ReadArray<double>(*v, PathOf(key), "an array of numbers",
+                            [](const nlohmann::json& e, const std::string& path) {
+                              if (!e.is_number()) throw ConfigError(path, Show(e), "a number");
+                              const double d = e.get<double>();
+                              if (!std::isfinite(d)) {
+                                throw ConfigError(path, Show(e), "a finite number");
+                              }
+                              return d;
+                            });
+}
+
 void ObjectReader::Finish() const {
   for (const auto& [key, value] : object_.items()) {
     if (known_.count(key) == 0) {
@@ -100,16 +178,9 @@ void ObjectReader::Finish() const {
   }
 }
 
-void ThrowIfInvalid(bool ok, const std::string& path, const std::string& message) {
-  if (ok) return;
-  // message is "field = value: expected what"; split it back into its parts.
-  const auto eq = message.find(" = ");
-  const auto colon = message.find(": expected ");
-  if (eq == std::string::npos || colon == std::string::npos || colon < eq) {
-    throw ConfigError(path, "?", message);
-  }
-  throw ConfigError(JoinPath(path, message.substr(0, eq)), message.substr(eq + 3, colon - eq - 3),
-                    message.substr(colon + 11));
+void ThrowIfInvalid(const std::optional<common::FieldError>& error, const std::string& path) {
+  if (!error) return;
+  throw ConfigError(JoinPath(path, error->field), error->value, error->expected);
 }
 
 }  // namespace mergemu::config

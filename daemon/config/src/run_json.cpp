@@ -5,32 +5,12 @@
 #include <ostream>
 
 #include "mergemu/config/json_reader.hpp"
-#include "mergemu/model/field_error.hpp"
 
 namespace mergemu::config {
 
 using nlohmann::json;
 
 namespace {
-
-// The strings under `key` (each non-empty), or `fallback` when the key is absent.
-std::vector<std::string> ReadStrings(ObjectReader& r, const char* key,
-                                     std::vector<std::string> fallback, const char* what) {
-  const json* v = r.Find(key);
-  if (v == nullptr) return fallback;
-  if (!v->is_array())
-    throw ConfigError(r.PathOf(key), Show(*v), std::string("an array of ") + what + "s");
-  std::vector<std::string> out;
-  for (std::size_t i = 0; i < v->size(); ++i) {
-    const json& e = (*v)[i];
-    if (!e.is_string() || e.get<std::string>().empty()) {
-      throw ConfigError(r.PathOf(key) + "[" + std::to_string(i) + "]", Show(e),
-                        std::string("a non-empty ") + what);
-    }
-    out.push_back(e.get<std::string>());
-  }
-  return out;
-}
 
 // A finite double or null (NaN and infinities have no JSON form).
 json Finite(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
@@ -47,158 +27,54 @@ json StepLatencyJson(const runtime::StepLatency& l) {
 
 }  // namespace
 
-bool RunOptions::IsValid(std::string* message) const {
-  // FailField writes the value as given (-5, not std::to_string's -5.000000).
+std::optional<common::FieldError> RunOptions::Validate() const {
   if (!std::isfinite(duration_s) || duration_s <= 0.0 || duration_s > 1e7) {
-    return model::FailField(message, "duration_s", duration_s, "a value in (0, 1e7] s");
+    return common::Invalid("duration_s", duration_s, "a value in (0, 1e7] s");
   }
   if (seed > 2147483647ULL) {
-    return model::FailField(message, "seed", seed, "an integer in [0, 2147483647] (SUMO's)");
+    return common::Invalid("seed", seed, "an integer in [0, 2147483647] (SUMO's)");
   }
-  if (out_dir.empty()) return model::FailField(message, "out_dir", "\"\"", "a directory");
-  return true;
+  if (out_dir.empty()) return common::Invalid("out_dir", out_dir, "a directory");
+  return std::nullopt;
 }
 
-void FromJson(const json& j, const std::string& path, ScenarioConfig& out) {
-  ObjectReader r(j, path);
-  r.Read("name", out.name);
-  r.Read("sumocfg", out.sumocfg);
-  if (const json* road = r.Find("road")) {
-    ObjectReader rr(*road, r.PathOf("road"));
-    out.road.main_edges = ReadStrings(rr, "main_edges", out.road.main_edges, "edge id");
-    out.road.ramp_edges = ReadStrings(rr, "ramp_edges", out.road.ramp_edges, "edge id");
-    rr.Read("merge_edge", out.road.merge_edge);
-    rr.Finish();
-    std::string message;
-    ThrowIfInvalid(out.road.IsValid(&message), rr.path(), message);
+std::optional<common::FieldError> ScenarioConfig::Validate() const {
+  if (name.empty() && sumocfg.empty()) {
+    return common::Invalid("name", name, "a scenario name or a sumocfg path");
   }
-  r.Finish();
-  if (out.name.empty() && out.sumocfg.empty()) {
-    throw ConfigError(r.PathOf("name"), "\"\"", "a scenario name or a sumocfg path");
+  return common::Within("road", road.Validate());
+}
+
+std::optional<common::FieldError> SumoConfig::Validate() const {
+  if (launch.binary.empty())
+    return common::Invalid("binary", launch.binary, "a program name or path");
+  for (std::size_t i = 0; i < launch.extra_args.size(); ++i) {
+    if (launch.extra_args[i].empty()) {
+      return common::Invalid("extra_args[" + std::to_string(i) + "]", launch.extra_args[i],
+                             "a non-empty argument");
+    }
   }
-}
-
-void FromJson(const json& j, const std::string& path, SumoConfig& out) {
-  ObjectReader r(j, path);
-  std::string backend = sumo::ToString(out.backend);
-  r.Read("backend", backend);
-  const auto parsed = sumo::ParseBackend(backend);
-  if (!parsed)
-    throw ConfigError(r.PathOf("backend"), "\"" + backend + "\"",
-                      "\"libtraci\", \"libsumo\" or \"traci-batched\"");
-  out.backend = *parsed;
-  r.Read("attach", out.attach);
-  r.Read("binary", out.launch.sumo_binary);
-  r.Read("step_length_s", out.launch.step_length_s);
-  r.Read("time_to_teleport_s", out.launch.time_to_teleport_s);
-  r.Read("collision_action", out.launch.collision_action);
-  r.Read("output_file", out.launch.sumo_output_file);
-  r.Read("num_clients", out.launch.num_clients);
-  r.Read("client_order", out.launch.client_order);
-  r.Read("connect_timeout_s", out.launch.connect_timeout_s);
-  out.launch.extra_args = ReadStrings(r, "extra_args", out.launch.extra_args, "argument");
-  if (const json* a = r.Find("attach_to")) {
-    ObjectReader ar(*a, r.PathOf("attach_to"));
-    ar.Read("host", out.attach_options.host);
-    ar.Read("port", out.attach_options.port);
-    ar.Read("retries", out.attach_options.retries);
-    ar.Read("retry_interval_s", out.attach_options.retry_interval_s);
-    ar.Read("handshake_timeout_s", out.attach_options.handshake_timeout_s);
-    ar.Finish();
-    std::string message;
-    ThrowIfInvalid(out.attach_options.IsValid(&message), ar.path(), message);
+  if (attach && backend == sumo::Backend::kLibsumo) {
+    return common::Invalid("attach", attach,
+                           "the libtraci or traci-batched backend (libsumo cannot attach)");
   }
-  out.attach_options.client_order = out.launch.client_order;
-  out.attach_options.num_clients = out.launch.num_clients;
-  out.attach_options.backend = out.backend;
-  r.Finish();
-  // LaunchOptions::IsValid runs once the scenario is known and names the struct's field
-  // (sumo_binary); the config's key is "binary".
-  if (out.launch.sumo_binary.empty()) {
-    throw ConfigError(r.PathOf("binary"), "\"\"", "a program name or path");
+  if (!attach) return std::nullopt;
+  // attach_to's own fields were checked as it was read; backend, client_order and num_clients
+  // are this section's keys.
+  const std::optional<common::FieldError> error = ResolvedAttachOptions().Validate();
+  if (error && error->field != "backend" && error->field != "client_order" &&
+      error->field != "num_clients") {
+    return error->Under("attach_to");
   }
-  if (out.attach && out.backend == sumo::Backend::kLibsumo) {
-    throw ConfigError(r.PathOf("attach"), "true",
-                      "the libtraci or traci-batched backend (libsumo cannot attach)");
-  }
+  return error;
 }
 
-void FromJson(const json& j, const std::string& path, RunOptions& out) {
-  ObjectReader r(j, path);
-  r.Read("duration_s", out.duration_s);
-  long seed = static_cast<long>(out.seed);
-  r.Read("seed", seed);
-  if (seed < 0) throw ConfigError(r.PathOf("seed"), std::to_string(seed), "an integer >= 0");
-  out.seed = static_cast<std::uint64_t>(seed);
-  r.Read("out_dir", out.out_dir);
-  r.Read("write_trajectories", out.write_trajectories);
-  r.Finish();
-  std::string message;
-  ThrowIfInvalid(out.IsValid(&message), path, message);
-}
-
-void FromJson(const json& j, const std::string& path, runtime::LoopParams& out) {
-  ObjectReader r(j, path);
-  r.Read("initial_mu", out.initial_mu);
-  r.Read("replan_interval_s", out.replan_interval_s);
-  r.Read("merged_window_s", out.merged_window_s);
-  r.Read("terminal_speed_step_mps", out.terminal_speed_step_mps);
-  r.Read("hold_distance_m", out.hold_distance_m);
-  r.Read("hold_margin_m", out.hold_margin_m);
-  r.Read("fallback_decel_mps2", out.fallback_decel_mps2);
-  r.Read("penetration", out.penetration);
-  r.Read("actuation_lag_s", out.actuation_lag_s);
-  r.Finish();
-  std::string message;
-  ThrowIfInvalid(out.IsValid(&message), path, message);
-}
-
-json ToJson(const ScenarioConfig& s) {
-  return {{"name", s.name},
-          {"sumocfg", s.sumocfg},
-          {"road",
-           {{"main_edges", s.road.main_edges},
-            {"ramp_edges", s.road.ramp_edges},
-            {"merge_edge", s.road.merge_edge}}}};
-}
-
-json ToJson(const SumoConfig& s) {
-  return {{"backend", sumo::ToString(s.backend)},
-          {"attach", s.attach},
-          {"binary", s.launch.sumo_binary},
-          {"step_length_s", s.launch.step_length_s},
-          {"time_to_teleport_s", s.launch.time_to_teleport_s},
-          {"collision_action", s.launch.collision_action},
-          {"output_file", s.launch.sumo_output_file},
-          {"num_clients", s.launch.num_clients},
-          {"client_order", s.launch.client_order},
-          {"connect_timeout_s", s.launch.connect_timeout_s},
-          {"extra_args", json(s.launch.extra_args)},
-          {"attach_to",
-           {{"host", s.attach_options.host},
-            {"port", s.attach_options.port},
-            {"retries", s.attach_options.retries},
-            {"retry_interval_s", s.attach_options.retry_interval_s},
-            {"handshake_timeout_s", s.attach_options.handshake_timeout_s}}}};
-}
-
-json ToJson(const RunOptions& r) {
-  return {{"duration_s", r.duration_s},
-          {"seed", r.seed},
-          {"out_dir", r.out_dir},
-          {"write_trajectories", r.write_trajectories}};
-}
-
-json ToJson(const runtime::LoopParams& l) {
-  return {{"initial_mu", l.initial_mu},
-          {"replan_interval_s", l.replan_interval_s},
-          {"merged_window_s", l.merged_window_s},
-          {"terminal_speed_step_mps", l.terminal_speed_step_mps},
-          {"hold_distance_m", l.hold_distance_m},
-          {"hold_margin_m", l.hold_margin_m},
-          {"fallback_decel_mps2", l.fallback_decel_mps2},
-          {"penetration", l.penetration},
-          {"actuation_lag_s", l.actuation_lag_s}};
+sumo::AttachOptions SumoConfig::ResolvedAttachOptions() const {
+  sumo::AttachOptions options = attach_to;
+  options.backend = backend;
+  options.client_order = launch.client_order;
+  options.num_clients = launch.num_clients;
+  return options;
 }
 
 void WriteTrajectoryRow(std::ostream& csv, const runtime::TrajectoryRow& row) {

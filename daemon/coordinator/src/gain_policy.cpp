@@ -69,7 +69,7 @@ std::unique_ptr<GainPolicy> MakeGainPolicy(const GainPolicyParams& params,
                                            const model::HorizonOptions& horizon,
                                            const model::AccelBounds& bounds,
                                            const model::OptimizerOptions& options) {
-  switch (params.kind) {
+  switch (params.policy) {
     case GainPolicyKind::kFixed:
       return std::make_unique<FixedGainPolicy>(params.fixed_mu);
     case GainPolicyKind::kOptimal:

@@ -334,8 +334,8 @@ namespace {
 // A request the planner refuses before searching: invalid input, outside the zone, a speed out
 // of range, or already too close to the preceding ramp vehicle.
 std::optional<MergePlan> RefuseRequest(const PlannerParams& p, const MergeRequest& r) {
-  if (std::string message; !p.IsValid(&message)) {
-    return Fail(PlanStatus::kInvalidInput, Infeasibility::kNone, message);
+  if (const auto error = p.Validate()) {
+    return Fail(PlanStatus::kInvalidInput, Infeasibility::kNone, error->Message());
   }
   for (const auto& [name, value] : {std::pair{"time", r.time_s},
                                     {"position", r.position_m},

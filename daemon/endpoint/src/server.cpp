@@ -22,7 +22,7 @@
 #include <boost/beast/http/string_body.hpp>
 #include <boost/beast/http/write.hpp>
 
-#include "mergemu/model/field_error.hpp"
+#include "mergemu/common/field_error.hpp"
 
 namespace mergemu::endpoint {
 
@@ -31,49 +31,57 @@ namespace beast = boost::beast;
 namespace http = beast::http;
 using tcp = asio::ip::tcp;
 
-bool EndpointParams::IsValid(std::string* message) const {
-  using model::FailField;
+std::optional<common::FieldError> EndpointParams::Validate() const {
+  using common::Invalid;
   boost::system::error_code error;
   const asio::ip::address address = asio::ip::make_address(host, error);
-  if (error) return FailField(message, "host", host, "a numeric IPv4 or IPv6 address");
-  if (port < 0 || port > 65535) return FailField(message, "port", port, "0 to 65535");
+  if (error) return Invalid("host", host, "a numeric IPv4 or IPv6 address");
+  if (port < 0 || port > 65535) return Invalid("port", port, "0 to 65535");
   if (!address.is_loopback() && token.empty())
-    return FailField(message, "token", "\"\"",
-                     "a token when host = " + host + " is not a loopback address");
+    return Invalid("token", token, "a token when host = " + host + " is not a loopback address");
   for (unsigned char c : token) {
-    if (!std::isgraph(c)) return FailField(message, "token", "<hidden>", "printable, no spaces");
+    if (!std::isgraph(c)) return common::FieldError{"token", "<hidden>", "printable, no spaces"};
   }
-  if (body_limit_bytes == 0) return FailField(message, "body_limit_bytes", 0, "> 0");
-  if (header_limit_bytes == 0) return FailField(message, "header_limit_bytes", 0, "> 0");
+  if (body_limit_bytes == 0) return Invalid("body_limit_bytes", 0, "> 0");
+  if (header_limit_bytes == 0) return Invalid("header_limit_bytes", 0, "> 0");
   if (!std::isfinite(read_timeout_s) || read_timeout_s <= 0.0)
-    return FailField(message, "read_timeout_s", read_timeout_s, "a finite number > 0");
-  if (max_connections == 0) return FailField(message, "max_connections", 0, ">= 1");
+    return Invalid("read_timeout_s", read_timeout_s, "a finite number > 0");
+  if (max_connections == 0) return Invalid("max_connections", 0, ">= 1");
   if (!std::isfinite(evict_after_s) || evict_after_s < 0.0)
-    return FailField(message, "evict_after_s", evict_after_s, "a finite number >= 0");
-  if (max_handlers_per_poll == 0) return FailField(message, "max_handlers_per_poll", 0, ">= 1");
+    return Invalid("evict_after_s", evict_after_s, "a finite number >= 0");
+  if (max_handlers_per_poll == 0) return Invalid("max_handlers_per_poll", 0, ">= 1");
   if (!std::isfinite(poll_budget_s) || poll_budget_s <= 0.0)
-    return FailField(message, "poll_budget_s", poll_budget_s, "a finite number > 0");
+    return Invalid("poll_budget_s", poll_budget_s, "a finite number > 0");
   if (!std::isfinite(poll_interval_s) || poll_interval_s < 0.0 || poll_interval_s > 1.0)
-    return FailField(message, "poll_interval_s", poll_interval_s, "a value in [0, 1] s");
-  return true;
+    return Invalid("poll_interval_s", poll_interval_s, "a value in [0, 1] s");
+  return std::nullopt;
 }
+
+namespace {
+
+// `listen = TEXT: expected ...` (the flag's text as typed, unquoted) into *message; false.
+bool BadListen(std::string* message, const std::string& listen, const char* expected) {
+  if (message != nullptr) *message = common::FieldError{"listen", listen, expected}.Message();
+  return false;
+}
+
+}  // namespace
 
 bool ParseListen(const std::string& listen, EndpointParams* params, std::string* message) {
   const auto colon = listen.rfind(':');
   if (colon == std::string::npos || colon == 0 || colon + 1 == listen.size())
-    return model::FailField(message, "listen", listen, "HOST:PORT");
+    return BadListen(message, listen, "HOST:PORT");
   std::string host = listen.substr(0, colon);
   if (host.front() == '[') {
-    if (host.size() < 3 || host.back() != ']')
-      return model::FailField(message, "listen", listen, "[IPv6]:PORT");
+    if (host.size() < 3 || host.back() != ']') return BadListen(message, listen, "[IPv6]:PORT");
     host = host.substr(1, host.size() - 2);
   } else if (host.find(':') != std::string::npos) {
-    return model::FailField(message, "listen", listen, "an IPv6 address in brackets, [::1]:PORT");
+    return BadListen(message, listen, "an IPv6 address in brackets, [::1]:PORT");
   }
   const std::string digits = listen.substr(colon + 1);
   if (digits.size() > 5 || digits.find_first_not_of("0123456789") != std::string::npos ||
       std::stoi(digits) > 65535) {
-    return model::FailField(message, "listen", listen, "a port from 0 to 65535");
+    return BadListen(message, listen, "a port from 0 to 65535");
   }
   params->host = host;
   params->port = std::stoi(digits);
@@ -89,8 +97,9 @@ class Connection;
 class Server::Impl {
  public:
   explicit Impl(EndpointParams params) : params_(std::move(params)), acceptor_(io_) {
-    std::string message;
-    if (!params_.IsValid(&message)) throw std::invalid_argument("endpoint." + message);
+    if (const auto error = params_.Validate()) {
+      throw std::invalid_argument(error->Under("endpoint").Message());
+    }
     options_.token = params_.token;
     const tcp::endpoint endpoint(asio::ip::make_address(params_.host),
                                  static_cast<unsigned short>(params_.port));

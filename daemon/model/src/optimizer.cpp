@@ -93,11 +93,12 @@ struct Search {
 
 // False (with the message set) when an input is unusable.
 bool CheckInputs(const Search& s) {
-  std::string message;
-  if (!s.p.IsValid(&message) || !s.horizon.IsValid(&message) || !s.bounds.IsValid(&message) ||
-      !s.options.IsValid(&message)) {
-    s.result.message = message;
-    return false;
+  for (const auto& error :
+       {s.p.Validate(), s.horizon.Validate(), s.bounds.Validate(), s.options.Validate()}) {
+    if (error) {
+      s.result.message = error->Message();
+      return false;
+    }
   }
   if (const StateProblem problem = CheckState(s.p, s.initial); !problem.Ok()) {
     s.result.message = problem.field + ": expected " + problem.expected;

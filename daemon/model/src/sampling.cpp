@@ -1,7 +1,6 @@
 #include "mergemu/model/sampling.hpp"
 
 #include <cmath>
-#include <sstream>
 
 namespace mergemu::model {
 
@@ -26,24 +25,23 @@ SplitMix64 StreamFor(std::uint64_t seed, std::uint64_t index) {
   return SplitMix64(mix2.Next());
 }
 
-bool BoxDistribution::IsValid(std::string* message) const {
-  std::ostringstream out;
-  out.precision(17);
+std::optional<common::FieldError> BoxDistribution::Validate() const {
   if (vehicles < 1 || vehicles > 10000) {
-    out << "vehicles = " << vehicles << ": expected an integer in [1, 10000]";
-  } else if (!std::isfinite(spacing_min_m) || spacing_min_m <= 0.0) {
-    out << "spacing_min_m = " << spacing_min_m << ": expected a finite value > 0";
-  } else if (!std::isfinite(spacing_max_m) || spacing_max_m < spacing_min_m) {
-    out << "spacing_max_m = " << spacing_max_m << ": expected a finite value >= spacing_min_m";
-  } else if (!std::isfinite(speed_min_mps) || speed_min_mps < 0.0) {
-    out << "speed_min_mps = " << speed_min_mps << ": expected a finite value >= 0";
-  } else if (!std::isfinite(speed_max_mps) || speed_max_mps < speed_min_mps) {
-    out << "speed_max_mps = " << speed_max_mps << ": expected a finite value >= speed_min_mps";
-  } else {
-    return true;
+    return common::Invalid("vehicles", vehicles, "an integer in [1, 10000]");
   }
-  if (message != nullptr) *message = out.str();
-  return false;
+  if (!std::isfinite(spacing_min_m) || spacing_min_m <= 0.0) {
+    return common::Invalid("spacing_min_m", spacing_min_m, "a finite value > 0");
+  }
+  if (!std::isfinite(spacing_max_m) || spacing_max_m < spacing_min_m) {
+    return common::Invalid("spacing_max_m", spacing_max_m, "a finite value >= spacing_min_m");
+  }
+  if (!std::isfinite(speed_min_mps) || speed_min_mps < 0.0) {
+    return common::Invalid("speed_min_mps", speed_min_mps, "a finite value >= 0");
+  }
+  if (!std::isfinite(speed_max_mps) || speed_max_mps < speed_min_mps) {
+    return common::Invalid("speed_max_mps", speed_max_mps, "a finite value >= speed_min_mps");
+  }
+  return std::nullopt;
 }
 
 PlatoonState SampleBox(const BoxDistribution& box, std::uint64_t seed, std::uint64_t index) {

@@ -38,8 +38,9 @@ const char* ToString(CommandStatus status) {
 std::string FindProgram(const std::string& name) { return detail::FindOnPath(name); }
 
 OpenResult Launch(Backend backend, const LaunchOptions& options) {
-  std::string message;
-  if (!options.IsValid(&message)) return {{StatusCode::kInvalidArgument, message}, nullptr};
+  if (const auto error = options.Validate()) {
+    return {{StatusCode::kInvalidArgument, error->Message()}, nullptr};
+  }
   switch (backend) {
     case Backend::kLibtraci:
       return detail::LaunchLibtraci(options);
@@ -55,8 +56,9 @@ OpenResult Launch(Backend backend, const LaunchOptions& options) {
 }
 
 OpenResult Attach(const AttachOptions& options, const std::function<bool()>& stop_requested) {
-  std::string message;
-  if (!options.IsValid(&message)) return {{StatusCode::kInvalidArgument, message}, nullptr};
+  if (const auto error = options.Validate()) {
+    return {{StatusCode::kInvalidArgument, error->Message()}, nullptr};
+  }
   if (options.backend == Backend::kTraciBatched) {
     return detail::AttachTraciBatched(options, stop_requested);
   }

@@ -194,8 +194,8 @@ std::string Tail(const std::string& file, std::size_t lines) {
 }
 
 std::string LaunchedBinary(const LaunchOptions& options) {
-  const std::string found = FindOnPath(options.sumo_binary);
-  return found.empty() ? options.sumo_binary : found;
+  const std::string found = FindOnPath(options.binary);
+  return found.empty() ? options.binary : found;
 }
 
 Status StartSumoChild(const LaunchOptions& options, ChildProcess* child, int* port,
@@ -203,7 +203,7 @@ Status StartSumoChild(const LaunchOptions& options, ChildProcess* child, int* po
   std::string message;
   *port = FindFreePort(&message);
   if (*port < 0) return {StatusCode::kLaunchFailed, message};
-  *output = options.sumo_output_file;
+  *output = options.output_file;
   if (output->empty()) {
     // In the system's temporary directory (TMPDIR), not a fixed path.
     std::string name = (std::filesystem::temp_directory_path() / "mergemu-sumo-XXXXXX").string();

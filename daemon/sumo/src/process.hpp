@@ -58,7 +58,7 @@ class ChildProcess {
 
 // Starts `sumo` as a child listening on a free local port (SumoArguments with --remote-port) and
 // waits until the port listens, at most options.connect_timeout_s. Its output goes to
-// options.sumo_output_file, or to a new temporary file named in *temporary_output (the caller
+// options.output_file, or to a new temporary file named in *temporary_output (the caller
 // removes it) so that a failed launch can quote sumo's last lines. *output names the file used.
 // Waiting for the listening socket instead of letting a client retry saves libtraci's fixed 1 s
 // sleep; a probe connection would be taken by sumo for its client.

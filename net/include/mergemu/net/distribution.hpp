@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <variant>
 
@@ -33,7 +34,19 @@ struct MergeDistribution {
 
   // vehicles in [2, 10000], ranges ordered and finite, merged_gap_min_m > 0 and
   // spacing_min_m >= 2 merged_gap_min_m (so every main-road gap can take the merged vehicle).
-  [[nodiscard]] bool IsValid(std::string* message) const;
+  [[nodiscard]] std::optional<common::FieldError> Validate() const;
+
+  template <class Archive>
+  void Serialize(Archive* a) {
+    a->Visit(MERGEMU_NVP(vehicles));
+    a->Visit(MERGEMU_NVP(spacing_min_m));
+    a->Visit(MERGEMU_NVP(spacing_max_m));
+    a->Visit(MERGEMU_NVP(speed_min_mps));
+    a->Visit(MERGEMU_NVP(speed_max_mps));
+    a->Visit(MERGEMU_NVP(merged_gap_min_m));
+    a->Visit(MERGEMU_NVP(merged_speed_min_mps));
+    a->Visit(MERGEMU_NVP(merged_speed_max_mps));
+  }
 };
 
 [[nodiscard]] model::PlatoonState SampleMerge(const MergeDistribution& d, std::uint64_t seed,

@@ -22,11 +22,14 @@
 //   the coordinator may pass the merged vehicle instead.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <Eigen/Core>
 
+#include "mergemu/common/field_error.hpp"
+#include "mergemu/common/name_value.hpp"
 #include "mergemu/model/closed_loop.hpp"
 
 namespace mergemu::net {
@@ -49,8 +52,13 @@ struct Architecture {
   std::vector<int> branch_widths{32, 32};  // Two layers per branch (the seed's "first and second").
   std::vector<int> merge_widths{32, 16};   // Hidden merge layers; the 1-wide output follows.
 
+  template <class Archive>
+  void Serialize(Archive* a) {
+    a->Visit(MERGEMU_NVP(branch_widths));
+    a->Visit(MERGEMU_NVP(merge_widths));
+  }
   // Two branch layers, at least one merge layer, every width in [1, kMaxWidth].
-  [[nodiscard]] bool IsValid(std::string* message) const;
+  [[nodiscard]] std::optional<common::FieldError> Validate() const;
 };
 
 // Input normalisation z = (u - input_mean) / input_scale (units of u: m/s, then m) and the
@@ -66,6 +74,12 @@ struct Normalisation {
 struct ZoneRule {
   double padding_spacing_m{60.0};  // Spacing of the virtual followers; must be >= lambda.
   double padding_speed_mps{30.0};  // Their speed: v* of the controller trained for.
+
+  template <class Archive>
+  void Serialize(Archive* a) {
+    a->Visit(MERGEMU_NVP(padding_spacing_m));
+    a->Visit(MERGEMU_NVP(padding_speed_mps));
+  }
 };
 
 // Every number of a network. Layer shapes follow from the architecture.
@@ -78,8 +92,8 @@ struct MuNetworkWeights {
   std::vector<DenseLayer> merge;            // 2 w1 -> m0 -> ... -> 1 (last layer linear)
 
   // Checks every shape against the architecture and every value for finiteness, scales > 0,
-  // 0 < mu_min < mu_max and the padding; the message names the field ("merge[1].weight").
-  [[nodiscard]] bool IsValid(std::string* message) const;
+  // 0 < mu_min < mu_max and the padding; the error names the field ("merge[1].weight").
+  [[nodiscard]] std::optional<common::FieldError> Validate() const;
 };
 
 // Zero weights of the right shapes for an architecture (training initialises them).
@@ -97,7 +111,7 @@ struct MuNetworkWeights {
 
 class MuNetwork {
  public:
-  // Throws std::invalid_argument with IsValid's message for inconsistent weights.
+  // Throws std::invalid_argument with Validate's message for inconsistent weights.
   explicit MuNetwork(MuNetworkWeights weights);
 
   // The gain for a zone: mu in [mu_min, mu_max]. No allocation; const, so one network may be

@@ -26,7 +26,19 @@ struct TrainingOptions {
   double validation_fraction{0.075};  // The rest is the test set.
   std::uint64_t seed{1};              // Split, shuffles and initial weights.
 
-  [[nodiscard]] bool IsValid(std::string* message) const;
+  template <class Archive>
+  void Serialize(Archive* a) {
+    a->Visit(MERGEMU_NVP(epochs));
+    a->Visit(MERGEMU_NVP(learning_rate));
+    a->Visit(MERGEMU_NVP(batch_size));
+    a->Visit(MERGEMU_NVP(adam_beta1));
+    a->Visit(MERGEMU_NVP(adam_beta2));
+    a->Visit(MERGEMU_NVP(adam_epsilon));
+    a->Visit(MERGEMU_NVP(train_fraction));
+    a->Visit(MERGEMU_NVP(validation_fraction));
+    a->Visit(MERGEMU_NVP(seed));
+  }
+  [[nodiscard]] std::optional<common::FieldError> Validate() const;
 };
 
 // Indices of a data set of `count` samples, shuffled by `seed` and cut by the fractions.

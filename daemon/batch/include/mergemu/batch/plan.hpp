@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "mergemu/common/field_error.hpp"
+
 namespace mergemu::batch {
 
 // "1-50", "7", "1,3,10-12": ascending ranges, no duplicates. nullopt with `message` set
@@ -32,7 +34,7 @@ struct Shard {
   std::size_t index{1};
   std::size_t count{1};
 
-  [[nodiscard]] bool IsValid(std::string* message) const;
+  [[nodiscard]] std::optional<common::FieldError> Validate() const;
 };
 // "i/N"; nullopt with `message` set when it does not parse or is not a valid shard.
 [[nodiscard]] std::optional<Shard> ParseShard(const std::string& text, std::string* message);

@@ -6,8 +6,12 @@
 #include <cstddef>
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
+
+#include "mergemu/common/field_error.hpp"
+#include "mergemu/common/name_value.hpp"
 
 namespace mergemu::batch {
 
@@ -37,7 +41,13 @@ struct BootstrapParams {
   double confidence{0.95};
   std::uint64_t seed{20260613};
 
-  [[nodiscard]] bool IsValid(std::string* message) const;
+  template <class Archive>
+  void Serialize(Archive* a) {
+    a->Visit(MERGEMU_NVP(resamples));
+    a->Visit(MERGEMU_NVP(confidence));
+    a->Visit(MERGEMU_NVP(seed));
+  }
+  [[nodiscard]] std::optional<common::FieldError> Validate() const;
 };
 
 enum class PairedStatus { kOk, kNoPairs };
@@ -65,10 +75,6 @@ struct PairedDifference {
 [[nodiscard]] PairedDifference PairedBootstrap(const std::vector<double>& baseline,
                                                const std::vector<double>& treatment,
                                                const BootstrapParams& params, std::uint64_t stream);
-
-// FNV-1a 64 of a string: the bootstrap stream of a comparison ("metric|policy"), and the
-// content hashes recorded in a batch's metadata.
-[[nodiscard]] std::uint64_t Fnv1a64(const std::string& text);
 
 // One run's outcome as the comparison sees it: its numeric metrics when it completed.
 struct RunResult {

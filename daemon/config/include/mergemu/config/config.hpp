@@ -1,12 +1,14 @@
 // The project's configuration: one struct per section, defaults in the structs, loaded from a
 // JSON file whose keys override the defaults. Unknown keys, wrong types and out-of-range values
-// stop the load with a ConfigError naming the JSON path and the value.
+// stop the load with a ConfigError naming the JSON path and the value. Each section's keys are
+// its struct's field names (its Serialize); docs/model.md lists them.
 #pragma once
 
 #include <string>
 
 #include <nlohmann/json.hpp>
 
+#include "mergemu/common/name_value.hpp"
 #include "mergemu/config/endpoint_json.hpp"
 #include "mergemu/config/run_json.hpp"
 #include "mergemu/coordinator/params.hpp"
@@ -27,6 +29,20 @@ struct Config {
   runtime::LoopParams loop;
   RunOptions run;
   EndpointConfig endpoint;  // The status and control endpoint (docs/service.md).
+
+  template <class Archive>
+  void Serialize(Archive* a) {
+    a->Visit(MERGEMU_NVP(controller));
+    a->Visit(MERGEMU_NVP(horizon));
+    a->Visit(MERGEMU_NVP(acceleration_bounds));
+    a->Visit(MERGEMU_NVP(optimizer));
+    a->Visit(MERGEMU_NVP(coordinator));
+    a->Visit(MERGEMU_NVP(scenario));
+    a->Visit(MERGEMU_NVP(sumo));
+    a->Visit(MERGEMU_NVP(loop));
+    a->Visit(MERGEMU_NVP(run));
+    a->Visit(MERGEMU_NVP(endpoint));
+  }
 };
 
 // Applies the sections present in `j` over `config`.
@@ -38,7 +54,7 @@ void ApplyJson(const nlohmann::json& j, Config& config);
 // As LoadConfig, from the file's text; `file` names it in errors.
 [[nodiscard]] Config ParseConfig(const std::string& text, const std::string& file);
 
-// The whole config as JSON (every section, every value), for output metadata.
-[[nodiscard]] nlohmann::json ToJson(const Config& config);
+// The whole config as JSON (every section, every value; the endpoint's token hidden), for
+// output metadata: ToJson(config) of json_archive.hpp.
 
 }  // namespace mergemu::config

@@ -1,5 +1,6 @@
-// JSON mappings of the on-ramp coordinator: its parameter sections (read strictly, errors naming
-// the JSON path), the input lines of `mergemu plan-merge` and the plans it writes.
+// JSON mappings of the on-ramp coordinator: the input lines of `mergemu plan-merge` and the plans
+// it writes. Its parameter sections (coordinator.planner, zone, terminal_speed, gain,
+// prediction) are read and written through their field lists (json_archive.hpp).
 #pragma once
 
 #include <cstdint>
@@ -13,25 +14,6 @@
 #include "mergemu/coordinator/planner.hpp"
 
 namespace mergemu::config {
-
-// Each reads its keys over the defaults in `out`, rejects unknown keys and validates. The enums
-// are strings: terminal_speed.policy is "uniform", "fixed" or "match_main_road";
-// gain.policy is "fixed", "learned" or "optimal" (with gain.fixed_mu and gain.weights).
-void FromJson(const nlohmann::json& j, const std::string& path, coordinator::PlannerParams& out);
-void FromJson(const nlohmann::json& j, const std::string& path, coordinator::ZoneParams& out);
-void FromJson(const nlohmann::json& j, const std::string& path,
-              coordinator::TerminalSpeedPolicy& out);
-void FromJson(const nlohmann::json& j, const std::string& path, coordinator::GainPolicyParams& out);
-// {"planner": {...}, "zone": {...}, "terminal_speed": {...}, "gain": {...},
-//  "prediction": {horizon keys}}, then the cross-section checks of CoordinatorParams::IsValid.
-void FromJson(const nlohmann::json& j, const std::string& path,
-              coordinator::CoordinatorParams& out);
-
-[[nodiscard]] nlohmann::json ToJson(const coordinator::PlannerParams& p);
-[[nodiscard]] nlohmann::json ToJson(const coordinator::ZoneParams& z);
-[[nodiscard]] nlohmann::json ToJson(const coordinator::TerminalSpeedPolicy& t);
-[[nodiscard]] nlohmann::json ToJson(const coordinator::GainPolicyParams& g);
-[[nodiscard]] nlohmann::json ToJson(const coordinator::CoordinatorParams& c);
 
 // One input line of `mergemu plan-merge`:
 //   {"time": s, "position": m (negative, before the merge point), "speed": m/s,

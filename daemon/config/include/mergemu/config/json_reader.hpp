@@ -2,11 +2,16 @@
 // expected type and finite, every error naming the JSON path, the value and what was expected.
 #pragma once
 
+#include <cstdint>
+#include <optional>
 #include <set>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
+
+#include "mergemu/common/field_error.hpp"
 
 namespace mergemu::config {
 
@@ -40,8 +45,15 @@ class ObjectReader {
   void Read(const char* key, double& field);
   void Read(const char* key, int& field);
   void Read(const char* key, long& field);
+  // An integer >= 0 that fits in a long (a seed, a size).
+  void Read(const char* key, unsigned long& field);
   void Read(const char* key, bool& field);
   void Read(const char* key, std::string& field);
+  // null clears the field.
+  void Read(const char* key, std::optional<double>& field);
+  void Read(const char* key, std::vector<std::string>& field);
+  void Read(const char* key, std::vector<int>& field);
+  void Read(const char* key, std::vector<double>& field);
 
   // The value under `key` (for nested objects and arrays), or nullptr when absent.
   const nlohmann::json* Find(const char* key);
@@ -57,8 +69,7 @@ class ObjectReader {
   std::set<std::string> known_;
 };
 
-// Turns a struct's IsValid message ("field = value: expected ...") into a ConfigError under
-// `path`; does nothing when ok.
-void ThrowIfInvalid(bool ok, const std::string& path, const std::string& message);
+// A struct's Validate() result as a ConfigError, its field under `path`; nothing when valid.
+void ThrowIfInvalid(const std::optional<common::FieldError>& error, const std::string& path);
 
 }  // namespace mergemu::config

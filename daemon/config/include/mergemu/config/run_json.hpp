@@ -11,6 +11,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include "mergemu/common/field_error.hpp"
+#include "mergemu/common/name_value.hpp"
+#include "mergemu/config/json_archive.hpp"
 #include "mergemu/runtime/params.hpp"
 #include "mergemu/runtime/records.hpp"
 #include "mergemu/runtime/switchable_policy.hpp"
@@ -24,15 +27,42 @@ struct ScenarioConfig {
   std::string name{"bronx_river_parkway"};
   std::string sumocfg;  // Relative paths are taken from the config file's directory.
   runtime::RoadLayout road;
+
+  template <class Archive>
+  void Serialize(Archive* a) {
+    a->Visit(MERGEMU_NVP(name));
+    a->Visit(MERGEMU_NVP(sumocfg));
+    a->Visit(MERGEMU_NVP(road));
+  }
+  // A name or a sumocfg; the road's own checks.
+  [[nodiscard]] std::optional<common::FieldError> Validate() const;
 };
 
-// How SUMO is started or joined.
+// How SUMO is started or joined. The launch options' fields sit beside backend and attach in
+// the section ("sumo": {"backend": ..., "binary": ..., "step_length_s": ...}).
 struct SumoConfig {
   sumo::Backend backend{sumo::Backend::kLibtraci};
-  // Attach to a running sumo on attach.host:attach.port instead of launching one (libtraci).
+  // Attach to a running sumo on attach_to.host:attach_to.port instead of launching one
+  // (libtraci or traci-batched).
   bool attach{false};
-  sumo::AttachOptions attach_options;
+  // backend, client_order and num_clients are this section's (ResolvedAttachOptions() fills them
+  // in).
+  sumo::AttachOptions attach_to;
   sumo::LaunchOptions launch;  // config_file and seed are filled from scenario and run.
+
+  template <class Archive>
+  void Serialize(Archive* a) {
+    a->Visit(MERGEMU_NVP(backend));
+    a->Visit(MERGEMU_NVP(attach));
+    a->Visit(MERGEMU_NVP(attach_to));
+    launch.Serialize(a);
+  }
+  // The checks that need no scenario: a binary, non-empty extra arguments, attach only with
+  // libtraci or traci-batched and then the attach options as ResolvedAttachOptions() gives them
+  // (LaunchOptions::Validate runs once the scenario is known).
+  [[nodiscard]] std::optional<common::FieldError> Validate() const;
+  // attach_to with the section's backend, client_order and num_clients: what sumo::Attach takes.
+  [[nodiscard]] sumo::AttachOptions ResolvedAttachOptions() const;
 };
 
 struct RunOptions {
@@ -40,18 +70,16 @@ struct RunOptions {
   std::uint64_t seed{42};    // SUMO's --seed and the terminal-speed draws.
   std::string out_dir{"runs/latest"};
   bool write_trajectories{true};
-  [[nodiscard]] bool IsValid(std::string* message) const;
+
+  template <class Archive>
+  void Serialize(Archive* a) {
+    a->Visit(MERGEMU_NVP(duration_s));
+    a->Visit(MERGEMU_NVP(seed));
+    a->Visit(MERGEMU_NVP(out_dir));
+    a->Visit(MERGEMU_NVP(write_trajectories));
+  }
+  [[nodiscard]] std::optional<common::FieldError> Validate() const;
 };
-
-void FromJson(const nlohmann::json& j, const std::string& path, ScenarioConfig& out);
-void FromJson(const nlohmann::json& j, const std::string& path, SumoConfig& out);
-void FromJson(const nlohmann::json& j, const std::string& path, RunOptions& out);
-void FromJson(const nlohmann::json& j, const std::string& path, runtime::LoopParams& out);
-
-[[nodiscard]] nlohmann::json ToJson(const ScenarioConfig& s);
-[[nodiscard]] nlohmann::json ToJson(const SumoConfig& s);
-[[nodiscard]] nlohmann::json ToJson(const RunOptions& r);
-[[nodiscard]] nlohmann::json ToJson(const runtime::LoopParams& l);
 
 // Outputs.
 inline constexpr const char* kTrajectoryHeader =

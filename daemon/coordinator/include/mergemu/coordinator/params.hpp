@@ -5,8 +5,12 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
+#include <span>
 #include <string>
 
+#include "mergemu/common/field_error.hpp"
+#include "mergemu/common/name_value.hpp"
 #include "mergemu/model/params.hpp"
 
 namespace mergemu::coordinator {
@@ -28,7 +32,20 @@ struct PlannerParams {
   // Step of the scan for the rear-end constraint inside a window the other constraints allow.
   double scan_step_s{0.01};
 
-  [[nodiscard]] bool IsValid(std::string* message) const;
+  template <class Archive>
+  void Serialize(Archive* a) {
+    a->Visit(MERGEMU_NVP(standstill_gap_m));
+    a->Visit(MERGEMU_NVP(time_headway_s));
+    a->Visit(MERGEMU_NVP(min_time_gap_s));
+    a->Visit(MERGEMU_NVP(min_speed_mps));
+    a->Visit(MERGEMU_NVP(max_speed_mps));
+    a->Visit(MERGEMU_NVP(min_accel_mps2));
+    a->Visit(MERGEMU_NVP(max_accel_mps2));
+    a->Visit(MERGEMU_NVP(ramp_zone_length_m));
+    a->Visit(MERGEMU_NVP(tolerance_s));
+    a->Visit(MERGEMU_NVP(scan_step_s));
+  }
+  [[nodiscard]] std::optional<common::FieldError> Validate() const;
 };
 
 // The main-road control zone whose vehicles get a new gain when a merge completes (seed Remark 3).
@@ -37,7 +54,13 @@ struct ZoneParams {
   double downstream_m{300.0};  // ... and ends this far past it.
   int max_vehicles{7};         // The nearest this many to the merge point (n = 7 of the network).
 
-  [[nodiscard]] bool IsValid(std::string* message) const;
+  template <class Archive>
+  void Serialize(Archive* a) {
+    a->Visit(MERGEMU_NVP(upstream_m));
+    a->Visit(MERGEMU_NVP(downstream_m));
+    a->Visit(MERGEMU_NVP(max_vehicles));
+  }
+  [[nodiscard]] std::optional<common::FieldError> Validate() const;
 };
 
 // How v(t_f) is chosen for each ramp vehicle.
@@ -47,31 +70,60 @@ enum class TerminalSpeedMode {
   kMatchMainRoad,  // The main-road controller's v*.
 };
 
+inline constexpr common::EnumName<TerminalSpeedMode> kTerminalSpeedModeNames[] = {
+    {TerminalSpeedMode::kUniform, "uniform"},
+    {TerminalSpeedMode::kFixed, "fixed"},
+    {TerminalSpeedMode::kMatchMainRoad, "match_main_road"}};
+constexpr std::span<const common::EnumName<TerminalSpeedMode>> EnumNames(TerminalSpeedMode) {
+  return kTerminalSpeedModeNames;
+}
+
 struct TerminalSpeedPolicy {
-  TerminalSpeedMode mode{TerminalSpeedMode::kUniform};
+  TerminalSpeedMode policy{TerminalSpeedMode::kUniform};
   double uniform_min_mps{23.0};
   double fixed_mps{30.0};
   std::uint64_t seed{1};
 
-  [[nodiscard]] bool IsValid(std::string* message) const;
+  template <class Archive>
+  void Serialize(Archive* a) {
+    a->Visit(MERGEMU_NVP(policy));
+    a->Visit(MERGEMU_NVP(uniform_min_mps));
+    a->Visit(MERGEMU_NVP(fixed_mps));
+    a->Visit(MERGEMU_NVP(seed));
+  }
+  [[nodiscard]] std::optional<common::FieldError> Validate() const;
 };
 
 enum class GainPolicyKind {
   kFixed,    // fixed_mu for every vehicle in the zone (Karafyllis et al. 2022: 0.5).
-  kLearned,  // The mu network of seed Section 3.2 (weights_file), built by the caller.
+  kLearned,  // The mu network of seed Section 3.2 (weights), built by the caller.
   kOptimal,  // model::OptimizeMu on the zone's state (seed eq. 8), online.
 };
+
+inline constexpr common::EnumName<GainPolicyKind> kGainPolicyKindNames[] = {
+    {GainPolicyKind::kFixed, "fixed"},
+    {GainPolicyKind::kLearned, "learned"},
+    {GainPolicyKind::kOptimal, "optimal"}};
+constexpr std::span<const common::EnumName<GainPolicyKind>> EnumNames(GainPolicyKind) {
+  return kGainPolicyKindNames;
+}
 
 // The one place a run's gain policy is chosen (config "coordinator.gain"; `mergemu run
 // --policy`, `--mu` and `--weights` override it).
 struct GainPolicyParams {
-  GainPolicyKind kind{GainPolicyKind::kLearned};
+  GainPolicyKind policy{GainPolicyKind::kLearned};
   double fixed_mu{model::kBaselineMu};
-  // The network's weights; a relative path is taken from the config file's directory first,
-  // then the working directory.
-  std::string weights_file{"net/weights/mu_net.json"};
+  // The network's weights file; a relative path is taken from the config file's directory
+  // first, then the working directory.
+  std::string weights{"net/weights/mu_net.json"};
 
-  [[nodiscard]] bool IsValid(std::string* message) const;
+  template <class Archive>
+  void Serialize(Archive* a) {
+    a->Visit(MERGEMU_NVP(policy));
+    a->Visit(MERGEMU_NVP(fixed_mu));
+    a->Visit(MERGEMU_NVP(weights));
+  }
+  [[nodiscard]] std::optional<common::FieldError> Validate() const;
 };
 
 // 60 s ahead on a 0.02 s grid: long enough for a vehicle at the upstream end of the zone to
@@ -94,9 +146,17 @@ struct CoordinatorParams {
   // Forward integration of the main road for its predicted arrivals at the merge point.
   model::HorizonOptions prediction{PredictionDefaults()};
 
-  // Each section's IsValid, then the checks across them (the terminal speeds inside the
-  // planner's speed bounds). Field names are prefixed with their section ("planner.t_min ...").
-  [[nodiscard]] bool IsValid(std::string* message) const;
+  // Each section's Validate, then the checks across them (the terminal speeds inside the
+  // planner's speed bounds). Fields are named under their section ("planner.min_time_gap_s").
+  template <class Archive>
+  void Serialize(Archive* a) {
+    a->Visit(MERGEMU_NVP(planner));
+    a->Visit(MERGEMU_NVP(zone));
+    a->Visit(MERGEMU_NVP(terminal_speed));
+    a->Visit(MERGEMU_NVP(gain));
+    a->Visit(MERGEMU_NVP(prediction));
+  }
+  [[nodiscard]] std::optional<common::FieldError> Validate() const;
 };
 
 [[nodiscard]] const char* ToString(TerminalSpeedMode mode);

@@ -88,7 +88,7 @@ struct HandlerResult {
 struct HandlerOptions {
   // When not empty, every mutating request (POST) must carry "Authorization: Bearer <token>":
   // 401 without the field, 403 with another token. Required when the server binds to a
-  // non-loopback address (EndpointParams::IsValid).
+  // non-loopback address (EndpointParams::Validate).
   std::string token;
 };
 

@@ -16,11 +16,14 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <boost/asio/io_context.hpp>
 
+#include "mergemu/common/field_error.hpp"
+#include "mergemu/common/name_value.hpp"
 #include "mergemu/endpoint/handler.hpp"
 
 namespace mergemu::endpoint {
@@ -56,12 +59,27 @@ struct EndpointParams {
   // (poll_budget_s + one handler) / poll_interval_s. 0: every call polls. PollFor always polls.
   double poll_interval_s{1e-3};
 
-  [[nodiscard]] bool IsValid(std::string* message) const;
+  template <class Archive>
+  void Serialize(Archive* a) {
+    a->Visit(MERGEMU_NVP(host));
+    a->Visit(MERGEMU_NVP(port));
+    a->Visit(MERGEMU_NVP(token));
+    a->Visit(MERGEMU_NVP(body_limit_bytes));
+    a->Visit(MERGEMU_NVP(header_limit_bytes));
+    a->Visit(MERGEMU_NVP(read_timeout_s));
+    a->Visit(MERGEMU_NVP(max_connections));
+    a->Visit(MERGEMU_NVP(evict_after_s));
+    a->Visit(MERGEMU_NVP(max_handlers_per_poll));
+    a->Visit(MERGEMU_NVP(poll_budget_s));
+    a->Visit(MERGEMU_NVP(poll_interval_s));
+  }
+  // Nothing when usable; otherwise the first bad field (the token's value shown as <hidden>).
+  [[nodiscard]] std::optional<common::FieldError> Validate() const;
 };
 
 // Sets params->host and params->port from "HOST:PORT" ("127.0.0.1:8080", "[::1]:8080", port 0
 // for an ephemeral one); false with "listen = ...: expected ..." in *message otherwise. The
-// address itself is checked by EndpointParams::IsValid.
+// address itself is checked by EndpointParams::Validate.
 [[nodiscard]] bool ParseListen(const std::string& listen, EndpointParams* params,
                                std::string* message);
 

@@ -5,8 +5,13 @@
 // v_max = 35 m/s, eps = 0.2, acceleration bounds [-4, 3.5] m/s^2, mu in (0, 2].
 #pragma once
 
+#include <optional>
+#include <span>
 #include <string>
 #include <string_view>
+
+#include "mergemu/common/field_error.hpp"
+#include "mergemu/common/name_value.hpp"
 
 namespace mergemu::model {
 
@@ -21,8 +26,16 @@ struct ControllerParams {
   double max_speed_mps{35.0};        // v_max.
   double smoothing_mps2{0.2};        // epsilon of f(x); x is an acceleration, so m/s^2.
 
-  // True when every value is usable; otherwise *message names the field and the value.
-  [[nodiscard]] bool IsValid(std::string* message) const;
+  template <class Archive>
+  void Serialize(Archive* a) {
+    a->Visit(MERGEMU_NVP(min_spacing_m));
+    a->Visit(MERGEMU_NVP(interaction_range_m));
+    a->Visit(MERGEMU_NVP(desired_speed_mps));
+    a->Visit(MERGEMU_NVP(max_speed_mps));
+    a->Visit(MERGEMU_NVP(smoothing_mps2));
+  }
+  // Nothing when every value is usable; otherwise the first bad field.
+  [[nodiscard]] std::optional<common::FieldError> Validate() const;
 };
 
 // How J = integral of sum_i F_i^2 dt is accumulated over the RK4 grid.
@@ -34,6 +47,11 @@ enum class CostRule {
   // The reference numerics (docs/model.md, reading of the seed, item 6): trapezoid over the grid.
   kTrapezoid,
 };
+
+inline constexpr common::EnumName<CostRule> kCostRuleNames[] = {
+    {CostRule::kRk4, "rk4"}, {CostRule::kTrapezoid, "trapezoid"}};
+constexpr std::span<const common::EnumName<CostRule>> EnumNames(CostRule) { return kCostRuleNames; }
+[[nodiscard]] const char* ToString(CostRule rule);
 
 // How the closed loop is integrated over [0, horizon_s] (docs/model.md, Numerics).
 enum class IntegratorKind {
@@ -48,6 +66,11 @@ enum class IntegratorKind {
 };
 
 // Config spelling: "rk4_fixed", "dopri5".
+inline constexpr common::EnumName<IntegratorKind> kIntegratorNames[] = {
+    {IntegratorKind::kRk4Fixed, "rk4_fixed"}, {IntegratorKind::kDopri5, "dopri5"}};
+constexpr std::span<const common::EnumName<IntegratorKind>> EnumNames(IntegratorKind) {
+  return kIntegratorNames;
+}
 [[nodiscard]] const char* ToString(IntegratorKind kind);
 // False (out untouched) for any other name.
 [[nodiscard]] bool ParseIntegrator(std::string_view name, IntegratorKind& out);
@@ -63,7 +86,15 @@ struct HorizonOptions {
   // a step shorter than time_step_s / 2^max_step_halvings).
   int max_step_halvings{20};
 
-  [[nodiscard]] bool IsValid(std::string* message) const;
+  template <class Archive>
+  void Serialize(Archive* a) {
+    a->Visit(MERGEMU_NVP(horizon_s));
+    a->Visit(MERGEMU_NVP(time_step_s));
+    a->Visit(MERGEMU_NVP(integrator));
+    a->Visit(MERGEMU_NVP(cost_rule));
+    a->Visit(MERGEMU_NVP(max_step_halvings));
+  }
+  [[nodiscard]] std::optional<common::FieldError> Validate() const;
 };
 
 // Constraint of seed eq. (8) on every F_i(t) in the horizon.
@@ -71,7 +102,12 @@ struct AccelBounds {
   double min_mps2{-4.0};
   double max_mps2{3.5};
 
-  [[nodiscard]] bool IsValid(std::string* message) const;
+  template <class Archive>
+  void Serialize(Archive* a) {
+    a->Visit(MERGEMU_NVP(min_mps2));
+    a->Visit(MERGEMU_NVP(max_mps2));
+  }
+  [[nodiscard]] std::optional<common::FieldError> Validate() const;
 };
 
 // The 1-D search of seed eq. (8): a grid over [mu_min, mu_max], then Brent.
@@ -82,7 +118,15 @@ struct OptimizerOptions {
   int brent_max_iterations{40};
   int brent_bits{24};  // Brent stops at a relative width of about 2^(1 - bits).
 
-  [[nodiscard]] bool IsValid(std::string* message) const;
+  template <class Archive>
+  void Serialize(Archive* a) {
+    a->Visit(MERGEMU_NVP(mu_min));
+    a->Visit(MERGEMU_NVP(mu_max));
+    a->Visit(MERGEMU_NVP(grid_points));
+    a->Visit(MERGEMU_NVP(brent_max_iterations));
+    a->Visit(MERGEMU_NVP(brent_bits));
+  }
+  [[nodiscard]] std::optional<common::FieldError> Validate() const;
 };
 
 }  // namespace mergemu::model

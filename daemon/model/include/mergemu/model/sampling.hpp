@@ -3,8 +3,11 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 
+#include "mergemu/common/field_error.hpp"
+#include "mergemu/common/name_value.hpp"
 #include "mergemu/model/closed_loop.hpp"
 
 namespace mergemu::model {
@@ -34,7 +37,15 @@ struct BoxDistribution {
   double speed_min_mps{27.0};
   double speed_max_mps{34.0};
 
-  [[nodiscard]] bool IsValid(std::string* message) const;
+  template <class Archive>
+  void Serialize(Archive* a) {
+    a->Visit(MERGEMU_NVP(vehicles));
+    a->Visit(MERGEMU_NVP(spacing_min_m));
+    a->Visit(MERGEMU_NVP(spacing_max_m));
+    a->Visit(MERGEMU_NVP(speed_min_mps));
+    a->Visit(MERGEMU_NVP(speed_max_mps));
+  }
+  [[nodiscard]] std::optional<common::FieldError> Validate() const;
 };
 
 [[nodiscard]] PlatoonState SampleBox(const BoxDistribution& box, std::uint64_t seed,

@@ -4,9 +4,12 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "mergemu/common/field_error.hpp"
+#include "mergemu/common/name_value.hpp"
 #include "mergemu/coordinator/params.hpp"
 #include "mergemu/model/params.hpp"
 
@@ -20,7 +23,15 @@ struct RoadLayout {
   std::vector<std::string> ramp_edges{"ramp"};
   std::string merge_edge{"main_down"};
 
-  [[nodiscard]] bool IsValid(std::string* message) const;
+  // Every edge id non-empty, merge_edge on the main road after its first edge, no ramp edge on
+  // the main road.
+  template <class Archive>
+  void Serialize(Archive* a) {
+    a->Visit(MERGEMU_NVP(main_edges));
+    a->Visit(MERGEMU_NVP(ramp_edges));
+    a->Visit(MERGEMU_NVP(merge_edge));
+  }
+  [[nodiscard]] std::optional<common::FieldError> Validate() const;
 };
 
 struct LoopParams {
@@ -59,7 +70,19 @@ struct LoopParams {
   // as Plexe's engine lag; 0 (the default) sends the command as it is.
   double actuation_lag_s{0.0};
 
-  [[nodiscard]] bool IsValid(std::string* message) const;
+  template <class Archive>
+  void Serialize(Archive* a) {
+    a->Visit(MERGEMU_NVP(initial_mu));
+    a->Visit(MERGEMU_NVP(replan_interval_s));
+    a->Visit(MERGEMU_NVP(merged_window_s));
+    a->Visit(MERGEMU_NVP(terminal_speed_step_mps));
+    a->Visit(MERGEMU_NVP(hold_distance_m));
+    a->Visit(MERGEMU_NVP(hold_margin_m));
+    a->Visit(MERGEMU_NVP(fallback_decel_mps2));
+    a->Visit(MERGEMU_NVP(penetration));
+    a->Visit(MERGEMU_NVP(actuation_lag_s));
+  }
+  [[nodiscard]] std::optional<common::FieldError> Validate() const;
 };
 
 struct RuntimeParams {
@@ -68,7 +91,9 @@ struct RuntimeParams {
   RoadLayout road;
   LoopParams loop;
 
-  [[nodiscard]] bool IsValid(std::string* message) const;
+  // Each part's Validate (fields under "controller.", "coordinator.", "road.", "loop."), then
+  // the planner's v_max against the controller's.
+  [[nodiscard]] std::optional<common::FieldError> Validate() const;
 };
 
 }  // namespace mergemu::runtime

@@ -11,9 +11,13 @@
 
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
+
+#include "mergemu/common/field_error.hpp"
+#include "mergemu/common/name_value.hpp"
 
 namespace mergemu::sumo {
 
@@ -26,17 +30,24 @@ enum class Backend {
   kFake,  // FakeSimulation, constructed directly by tests; Launch() rejects it.
 };
 
+// The selectable backends by name (the fake is constructed directly, never chosen).
+inline constexpr common::EnumName<Backend> kBackendNames[] = {
+    {Backend::kLibtraci, "libtraci"},
+    {Backend::kLibsumo, "libsumo"},
+    {Backend::kTraciBatched, "traci-batched"}};
+constexpr std::span<const common::EnumName<Backend>> EnumNames(Backend) { return kBackendNames; }
+
 [[nodiscard]] const char* ToString(Backend backend);
 // "libtraci", "libsumo" or "traci-batched"; nullopt for anything else (the fake is not
 // selectable).
 [[nodiscard]] std::optional<Backend> ParseBackend(std::string_view text);
 
 struct LaunchOptions {
-  std::string sumo_binary{"sumo"};  // Looked up on PATH unless it contains a '/'.
-  std::string config_file;          // The scenario's .sumocfg (required).
-  double step_length_s{0.1};        // --step-length.
-  std::uint64_t seed{42};           // --seed (SUMO takes an int: at most 2^31 - 1).
-  bool ballistic{true};             // --step-method.ballistic.
+  std::string binary{"sumo"};  // Looked up on PATH unless it contains a '/'.
+  std::string config_file;     // The scenario's .sumocfg (required).
+  double step_length_s{0.1};   // --step-length.
+  std::uint64_t seed{42};      // --seed (SUMO takes an int: at most 2^31 - 1).
+  bool ballistic{true};        // --step-method.ballistic.
   double collision_mingap_factor{0.0};
   std::string collision_action{"warn"};  // none | warn | teleport | remove.
   // --time-to-teleport: a vehicle standing this long is teleported; <= 0 disables it (-1).
@@ -44,7 +55,7 @@ struct LaunchOptions {
   std::optional<double> end_time_s;  // --end; the .sumocfg's value when unset.
   // libtraci: where the child's stdout and stderr go ("" discards them). libsumo: --log FILE,
   // which copies SUMO's messages there; its warnings still reach this process's stderr.
-  std::string sumo_output_file;
+  std::string output_file;
   // False passes --no-warnings (SUMO prints one line per collision, emergency brake and
   // teleport; the boundary reports them as lists anyway). Needed to keep a libsumo run quiet.
   bool sumo_warnings{true};
@@ -54,8 +65,23 @@ struct LaunchOptions {
   double connect_timeout_s{30.0};       // libtraci only: how long to wait for the port.
   std::vector<std::string> extra_args;  // Appended verbatim after the options above.
 
-  // True when every value is usable; otherwise *message is "field = value: expected ...".
-  [[nodiscard]] bool IsValid(std::string* message) const;
+  // The fields a config sets. config_file and seed come from the scenario and the run,
+  // end_time_s and sumo_warnings from the command line; ballistic and collision_mingap_factor
+  // are what the co-simulation relies on.
+  template <class Archive>
+  void Serialize(Archive* a) {
+    a->Visit(MERGEMU_NVP(binary));
+    a->Visit(MERGEMU_NVP(step_length_s));
+    a->Visit(MERGEMU_NVP(time_to_teleport_s));
+    a->Visit(MERGEMU_NVP(collision_action));
+    a->Visit(MERGEMU_NVP(output_file));
+    a->Visit(MERGEMU_NVP(num_clients));
+    a->Visit(MERGEMU_NVP(client_order));
+    a->Visit(MERGEMU_NVP(connect_timeout_s));
+    a->Visit(MERGEMU_NVP(extra_args));
+  }
+  // Nothing when every value is usable (config_file set); otherwise the first bad field.
+  [[nodiscard]] std::optional<common::FieldError> Validate() const;
 };
 
 // Joining a `sumo` that someone else started with --remote-port (libtraci or traci-batched).
@@ -73,7 +99,17 @@ struct AttachOptions {
   // a peer that is silent this long is not taken for SUMO.
   double handshake_timeout_s{10.0};
 
-  [[nodiscard]] bool IsValid(std::string* message) const;
+  // backend, client_order and num_clients are the config's sumo section's (one per client,
+  // whether it launches or attaches).
+  template <class Archive>
+  void Serialize(Archive* a) {
+    a->Visit(MERGEMU_NVP(host));
+    a->Visit(MERGEMU_NVP(port));
+    a->Visit(MERGEMU_NVP(retries));
+    a->Visit(MERGEMU_NVP(retry_interval_s));
+    a->Visit(MERGEMU_NVP(handshake_timeout_s));
+  }
+  [[nodiscard]] std::optional<common::FieldError> Validate() const;
 };
 
 // Resolves a program name on PATH as execvp would (a name with '/' is taken as a path); empty

@@ -11,7 +11,7 @@
 #include <thread>
 #include <vector>
 
-namespace mergemu::model {
+namespace mergemu::common {
 
 // Runs body(i) for every i in [0, count); `done(completed)` is called from the calling thread
 // roughly every 100 ms while the loop runs (for progress bars), and once at the end.
@@ -43,4 +43,4 @@ inline void ParallelFor(std::size_t count, unsigned threads,
   }
 }
 
-}  // namespace mergemu::model
+}  // namespace mergemu::common
