@@ -8,6 +8,7 @@ add_library(mergemu_runtime
   src/control_loop.cpp
   src/latency_histogram.cpp
   src/merge_ledger.cpp
+  src/served_demand.cpp
   src/step_clock.cpp
   src/step_view.cpp
   src/network_policy.cpp

@@ -117,6 +117,16 @@ TEST_F(RunTest, BronxRunMergesSafelyAndRealisesTheCommands) {
   EXPECT_LE(m["max_command_error"].get<double>(), kRealisedTolerance);
   EXPECT_GT(m["min_spacing_m"].get<double>(), 5.0);
   EXPECT_GE(m["min_merge_time_gap_s"].get<double>(), kMinTimeGap - kMergeGapTolerance);
+  // Served demand: every merge is a ramp vehicle that entered the zone; the rest are unserved;
+  // the throughput counts both roads' crossings over the simulated time.
+  EXPECT_EQ(m["ramp_merged"], m["merges"]);
+  EXPECT_EQ(m["ramp_entered"].get<int>(),
+            m["ramp_merged"].get<int>() + m["ramp_unserved"].get<int>());
+  EXPECT_GE(m["merge_crossings"].get<int>(), m["merges"].get<int>());
+  EXPECT_NEAR(m["throughput_vph"].get<double>(),
+              3600.0 * m["merge_crossings"].get<double>() / m["simulated_s"].get<double>(), 1e-9);
+  EXPECT_GE(m["ramp_delay_median_s"].get<double>(), 0.0);
+  EXPECT_LE(m["ramp_delay_median_s"].get<double>(), m["ramp_delay_max_s"].get<double>());
   const auto merges = Merges("bronx");
   EXPECT_EQ(merges.size(), m["merges"].get<std::size_t>());
   for (const auto& r : merges) {

@@ -2,6 +2,7 @@
 # drive a real sumo).
 mergemu_test(runtime_tests
   road_test.cpp
+  served_demand_test.cpp
   control_loop_test.cpp
   mixed_traffic_test.cpp
   latency_histogram_test.cpp

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <span>
 
 #include "mergemu/coordinator/arrivals.hpp"
 #include "mergemu/coordinator/hold.hpp"
@@ -22,7 +23,8 @@ ControlLoop::ControlLoop(RuntimeParams params, sumo::Simulation& simulation,
       policy_(policy),
       observer_(observer),
       ledger_(params_.loop.merged_window_s, params_.coordinator.planner.min_time_gap_s, metrics_,
-              observer) {}
+              observer),
+      served_(params_.controller.desired_speed_mps, params_.coordinator.zone.downstream_m) {}
 
 sumo::Status ControlLoop::Initialise() {
   DescribedRoads roads;
@@ -103,6 +105,7 @@ LoopOutcome ControlLoop::Run(double end_time_s, const std::function<bool()>& bet
   }
   FlushMerges();
   metrics_.simulated_s = time_s_ - start_s;
+  metrics_.served = served_.Figures(metrics_.simulated_s);
   metrics_.wall_s += std::chrono::duration<double>(StepClock::Clock::now() - start).count();
   const sumo::Counters& c = sim_.counters();
   metrics_.vanished_commands = std::max(metrics_.vanished_commands, c.vanished_commands);
@@ -129,6 +132,7 @@ void ControlLoop::Forget(const std::string& id) {
   const auto it = tracked_.find(id);
   if (it == tracked_.end()) return;
   ledger_.Finish(it->second.merge, time_s_);
+  served_.OnLeft(id);
   finished_.push_back(it->second.metrics);
   tracked_.erase(it);
 }
@@ -204,8 +208,10 @@ void ControlLoop::Track(const sumo::VehicleState& v, double dt) {
     // speed at the crossing is not known; the first reading after it is.
     const double fraction = -t.position_m / (place.position_m - t.position_m);
     const bool from_ramp = t.road == Road::kRamp;
-    const MergeLedger::Handle h = ledger_.OnCrossing(v.id, now_s - dt + fraction * dt, from_ramp,
-                                                     t.schedule, v.speed_mps, policy_.Name());
+    const double crossed_s = now_s - dt + fraction * dt;
+    const MergeLedger::Handle h =
+        ledger_.OnCrossing(v.id, crossed_s, from_ramp, t.schedule, v.speed_mps, policy_.Name());
+    served_.OnCrossing(v.id, crossed_s, from_ramp);
     if (from_ramp) {
       t.metrics.merged = true;
       t.merge = h;
@@ -215,8 +221,28 @@ void ControlLoop::Track(const sumo::VehicleState& v, double dt) {
   t.road = place.road;
   t.position_m = place.position_m;
   t.seen_before = true;
+  if (place.road == Road::kMain && t.metrics.first_road == Road::kMain) {
+    served_.OnMainStep(v.id, place.position_m, v.speed_mps, dt);
+  }
+  if (place.road == Road::kRamp && !t.zone_entered &&
+      coordinator::InRampZone(params_.coordinator.planner, place.position_m)) {
+    t.zone_entered = true;
+    served_.OnRampEntered(v.id, now_s, FreeFlowTime(t, place.position_m, v.speed_mps));
+  }
   (place.road == Road::kMain ? view_.main : view_.ramp)
       .push_back({&it->first, &t, place.position_m, v.speed_mps, &v});
+}
+
+// The served-demand figures' free-flow time: the earliest merge the scheduler finds from this
+// state with nothing else on either road (the time to the merge point at the current speed when
+// even that has no plan).
+double ControlLoop::FreeFlowTime(const TrackedVehicle& t, double position_m, double speed_mps) {
+  coordinator::RampPlanState alone;
+  const coordinator::RampVehicle vehicle{t.ordinal, position_m, speed_mps, &alone};
+  (void)coordinator::ScheduleRamp(params_.coordinator, rules_, std::span(&vehicle, 1), {},
+                                  /*recheck=*/false, view_.time_s);
+  if (alone.plan) return alone.plan->end_time_s() - view_.time_s;
+  return -position_m / std::max(speed_mps, 1.0);
 }
 
 void ControlLoop::CompleteMerges() {
@@ -323,6 +349,7 @@ void ControlLoop::Control() {
   const coordinator::PlannerParams& planner = params_.coordinator.planner;
   const coordinator::HoldLine hold{params_.loop.hold_distance_m, params_.loop.hold_margin_m};
   double ahead_m = std::numeric_limits<double>::infinity();  // The ramp vehicle ahead's position.
+  std::int64_t held = 0;
   for (const RoadSlot& s : view_.ramp) {
     if (!s.vehicle->controlled) {
       ahead_m = s.position_m;
@@ -338,9 +365,11 @@ void ControlLoop::Control() {
       commands_.push_back(
           {&s, coordinator::HoldAcceleration(planner, hold, s.position_m, s.speed_mps, ahead_m)});
       ++metrics_.held_vehicle_steps;
+      ++held;
     }
     ahead_m = s.position_m;
   }
+  served_.OnQueue(held);
 }
 
 void ControlLoop::Actuate() {

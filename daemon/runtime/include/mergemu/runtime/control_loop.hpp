@@ -34,6 +34,7 @@
 #include "mergemu/runtime/params.hpp"
 #include "mergemu/runtime/records.hpp"
 #include "mergemu/runtime/road.hpp"
+#include "mergemu/runtime/served_demand.hpp"
 #include "mergemu/runtime/step_clock.hpp"
 #include "mergemu/runtime/step_view.hpp"
 #include "mergemu/sumo/simulation.hpp"
@@ -100,6 +101,7 @@ class ControlLoop {
   void Track(const sumo::VehicleState& v, double dt);
   void ReassignGains(TrackedVehicle& merged);
   [[nodiscard]] bool PredictMainArrivals(std::vector<double>& arrivals);
+  [[nodiscard]] double FreeFlowTime(const TrackedVehicle& t, double position_m, double speed_mps);
   void Forget(const std::string& id);
   void CopyTimes();
   template <class Body>
@@ -122,6 +124,7 @@ class ControlLoop {
   std::vector<TrackedVehicle*> merged_;  // Crossed from the ramp this step.
   std::vector<Command> commands_;        // This step's, in the order they are sent.
   std::vector<double> arrivals_;         // The schedule's main-road crossings (reused buffer).
+  ServedDemand served_;
   coordinator::MainRoadForecast forecast_;  // The last prediction, reused while the road follows.
   std::vector<std::uint64_t> main_keys_;    // The main road's vehicles (ordinals), leader first.
   std::vector<TrajectoryRow> rows_;

@@ -11,6 +11,7 @@
 
 #include "mergemu/runtime/latency_histogram.hpp"
 #include "mergemu/runtime/road.hpp"
+#include "mergemu/runtime/served_demand.hpp"
 
 namespace mergemu::runtime {
 
@@ -122,7 +123,8 @@ struct RunMetrics {
   double output_wall_s{0.0};      //   the observer (writing outputs),
   double command_wall_s{0.0};     //   sending commands (a TraCI round trip each on libtraci).
   double controller_max_step_s{0.0};
-  StepLatency step_latency;  // Every whole step, Simulation::Step() included.
+  ServedDemandFigures served;  // Filled at the end of Run (served_demand.hpp).
+  StepLatency step_latency;    // Every whole step, Simulation::Step() included.
 };
 
 }  // namespace mergemu::runtime

@@ -22,9 +22,10 @@ struct TrackedVehicle {
   std::uint64_t ordinal{0};  // Order of first sight.
   Road road{Road::kOther};
   double position_m{0.0};
-  bool seen_before{false};  // On a road in the previous reading (a crossing needs two).
-  double mu{kNone};         // Its gain; NaN until it is first driven on the main road.
-  bool controlled{true};    // Drawn at first sight (LoopParams::penetration); else SUMO drives it.
+  bool seen_before{false};   // On a road in the previous reading (a crossing needs two).
+  bool zone_entered{false};  // Seen in the ramp's control zone (served demand counts it once).
+  double mu{kNone};          // Its gain; NaN until it is first driven on the main road.
+  bool controlled{true};     // Drawn at first sight (LoopParams::penetration); else SUMO drives it.
   coordinator::RampPlanState schedule;
   bool speed_mode_sent{false};
   double speed_mode_time_s{0.0};
