@@ -7,18 +7,14 @@
 #include <vector>
 
 #include "mergemu/model/sampling.hpp"
+#include "support.hpp"
 
 namespace mergemu::coordinator {
 namespace {
 
 constexpr double kTimeTolerance = 1e-6;
 
-model::PlatoonState Road(std::vector<double> x, std::vector<double> v) {
-  model::PlatoonState s;
-  s.position_m = Eigen::Map<Eigen::VectorXd>(x.data(), static_cast<Eigen::Index>(x.size()));
-  s.speed_mps = Eigen::Map<Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
-  return s;
-}
+using testing::Road;
 
 model::HorizonOptions Horizon(double seconds) {
   model::HorizonOptions h;

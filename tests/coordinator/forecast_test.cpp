@@ -1,4 +1,5 @@
 #include "mergemu/coordinator/forecast.hpp"
+#include "support.hpp"
 
 #include <gtest/gtest.h>
 
@@ -9,12 +10,7 @@
 namespace mergemu::coordinator {
 namespace {
 
-model::PlatoonState Road(std::vector<double> x, std::vector<double> v) {
-  model::PlatoonState s;
-  s.position_m = Eigen::Map<Eigen::VectorXd>(x.data(), static_cast<Eigen::Index>(x.size()));
-  s.speed_mps = Eigen::Map<Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
-  return s;
-}
+using testing::Road;
 
 model::HorizonOptions Grid() {
   model::HorizonOptions h;

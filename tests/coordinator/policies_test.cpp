@@ -10,16 +10,12 @@
 #include "mergemu/coordinator/zone.hpp"
 #include "mergemu/model/optimizer.hpp"
 #include "mergemu/model/sampling.hpp"
+#include "support.hpp"
 
 namespace mergemu::coordinator {
 namespace {
 
-model::PlatoonState Road(std::vector<double> x, std::vector<double> v) {
-  model::PlatoonState s;
-  s.position_m = Eigen::Map<Eigen::VectorXd>(x.data(), static_cast<Eigen::Index>(x.size()));
-  s.speed_mps = Eigen::Map<Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
-  return s;
-}
+using testing::Road;
 
 TEST(CoordinatorParams, NameTheSectionTheFieldAndTheValue) {
   CoordinatorParams p;

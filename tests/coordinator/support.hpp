@@ -1,15 +1,27 @@
 // Helpers shared by the coordinator tests: an independent, densely sampled check of every merge
-// constraint along a planned trajectory, and seeded random scenes.
+// constraint along a planned trajectory, seeded random scenes, and main roads from lists.
 #pragma once
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <vector>
+
+#include <Eigen/Core>
 
 #include "mergemu/coordinator/planner.hpp"
+#include "mergemu/model/closed_loop.hpp"
 #include "mergemu/model/sampling.hpp"
 
 namespace mergemu::coordinator::testing {
+
+// A main road from its positions (m from the merge point, leader first) and speeds (m/s).
+inline model::PlatoonState Road(std::vector<double> x, std::vector<double> v) {
+  model::PlatoonState s;
+  s.position_m = Eigen::Map<Eigen::VectorXd>(x.data(), static_cast<Eigen::Index>(x.size()));
+  s.speed_mps = Eigen::Map<Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
+  return s;
+}
 
 // The worst value of each constraint over `samples` + 1 evenly spaced times of [t0, t_f], each as
 // a margin (>= 0 when met): computed from the evaluators, not from the planner's analysis.
