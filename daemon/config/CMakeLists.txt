@@ -6,4 +6,4 @@ target_include_directories(mergemu_config PUBLIC include)
 target_link_libraries(mergemu_config
   PUBLIC mergemu_common mergemu_model mergemu_net mergemu_coordinator mergemu_sumo mergemu_runtime
          mergemu_batch mergemu_endpoint nlohmann_json::nlohmann_json
-  PRIVATE mergemu_warnings)
+  PRIVATE mergemu_warnings Boost::headers)

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "mergemu/common/name_value.hpp"
+#include "mergemu/config/demand.hpp"
 #include "mergemu/config/endpoint_json.hpp"
 #include "mergemu/config/run_json.hpp"
 #include "mergemu/coordinator/params.hpp"
@@ -28,6 +29,7 @@ struct Config {
   SumoConfig sumo;
   runtime::LoopParams loop;
   RunOptions run;
+  DemandConfig demand;      // The scenario's flow rates (docs/daemon.md, "Demand").
   EndpointConfig endpoint;  // The status and control endpoint (docs/service.md).
 
   template <class Archive>
@@ -41,6 +43,7 @@ struct Config {
     a->Visit(MERGEMU_NVP(sumo));
     a->Visit(MERGEMU_NVP(loop));
     a->Visit(MERGEMU_NVP(run));
+    a->Visit(MERGEMU_NVP(demand));
     a->Visit(MERGEMU_NVP(endpoint));
   }
 };
