@@ -7,10 +7,16 @@
      the departure speeds over about 27-33 m/s around v* = 30 m/s (seed Section 4's box is
      27-34 m/s). Ramp: Poisson 0.08 veh/s (288 veh/h), departing at about 20-25 m/s.
      maxSpeed 40 m/s stays above v_max = 35 m/s so that SUMO never caps a commanded speed;
-     accel and decel are the seed's bounds, used only by SUMO's own model (the baseline). -->
+     accel and decel are the seed's bounds, used only by SUMO's own model (the baseline).
+     Main-road tau 0.1 s (one step): SUMO's secure gap at insertion is minGap + v tau, so the
+     road inserts at most v / (length + minGap + v tau) = 30 / 53 = 0.566 veh/s; with tau 1 s
+     it was 30 / 80 = 0.375 veh/s, below peak demand (0.4-0.5 veh/s). The daemon drives the
+     controlled main-road vehicles itself, so tau acts at insertion and on the vehicles SUMO
+     drives (plain SUMO, uncontrolled vehicles in mixed traffic). mergemu run's main-flow and
+     ramp-flow options run a copy of this file with other rates (docs/daemon.md, "Demand"). -->
 <routes>
   <vType id="main_car" length="5.00" minGap="45.00" accel="3.5" decel="4.0" emergencyDecel="9.0"
-         sigma="0.0" tau="1.0" maxSpeed="40.00" speedFactor="normc(1.0,0.04,0.9,1.1)"/>
+         sigma="0.0" tau="0.1" maxSpeed="40.00" speedFactor="normc(1.0,0.04,0.9,1.1)"/>
   <vType id="ramp_car" length="5.00" minGap="15.00" accel="3.5" decel="4.0" emergencyDecel="9.0"
          sigma="0.0" tau="1.0" maxSpeed="40.00" speedFactor="normc(0.9,0.04,0.8,1.0)"/>
   <route id="main" edges="main_up main_down"/>
