@@ -1,3 +1,4 @@
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -13,7 +14,10 @@
 #include "commands.hpp"
 #include "lines.hpp"
 #include "mergemu/common/fnv1a.hpp"
+#include "mergemu/common/number.hpp"
 #include "mergemu/config/atomic_file.hpp"
+#include "mergemu/config/bounded_file.hpp"
+#include "mergemu/config/demand.hpp"
 #include "mergemu/config/json_reader.hpp"
 #include "mergemu/config/model_json.hpp"
 #include "mergemu/config/net_json.hpp"
@@ -52,6 +56,10 @@ const std::vector<FlagSpec> kRunFlags = {
     {"out", "DIR", "output directory (trajectories.csv, merges.jsonl, summary.json)"},
     {"weights", "FILE", "the mu network's weights (learned policy)"},
     {"no-trajectories", "", "do not write trajectories.csv"},
+    {"main-flow", "VPS",
+     "main-road Poisson rate in veh/s (demand.main_flow_vps; sparse 0.2, moderate 0.3, peak "
+     "0.4-0.5)"},
+    {"ramp-flow", "VPS", "ramp Poisson rate in veh/s (demand.ramp_flow_vps; Bronx default 0.08)"},
     {"quiet", "", "no progress bar and no closing summary"},
     {"listen", "HOST:PORT",
      "serve the status and control endpoint there (port 0: an ephemeral one; docs/service.md)"},
@@ -68,12 +76,15 @@ constexpr const char* kHelp =
     "usage: mergemu run [--config FILE] [--backend libtraci|libsumo|traci-batched]\n"
     "                   [--policy fixed|learned|optimal] [--mu M] [--seed S]\n"
     "                   [--duration SECONDS] [--out DIR] [--weights FILE]\n"
-    "                   [--listen HOST:PORT] [--gui] [--fcd-output FILE]\n"
+    "                   [--main-flow VPS] [--ramp-flow VPS] [--listen HOST:PORT] [--gui] "
+    "[--fcd-output FILE]\n"
     "                   [--tripinfo-output FILE] [--emission-output FILE]\n\n"
     "Co-simulates with SUMO headless: main-road vehicles driven by the bidirectional cruise\n"
     "controller, ramp vehicles merged on cubic plans, gains reassigned at every merge by the\n"
     "policy. Flags override the config. Writes DIR/trajectories.csv, DIR/merges.jsonl and\n"
-    "DIR/summary.json as one set: into a staging folder beside DIR, which then replaces DIR\n"
+    "DIR/summary.json (and DIR/routes.rou.xml, the route file SUMO ran, when --main-flow,\n"
+    "--ramp-flow or the config's demand section set a rate) as one set: into a staging folder "
+    "beside DIR, which then replaces DIR\n"
     "whole (no output of an earlier run stays); DIR.lock refuses a second run into DIR. A run\n"
     "that stops early is kept and marked complete: false.\n"
     "SIGINT, SIGTERM or SIGHUP finish the current step and stop in order; a second one exits\n"
@@ -128,8 +139,28 @@ coordinator::GainPolicyKind ParsePolicyFlag(const std::string& policy) {
   throw UsageError("--policy = " + policy + ": expected fixed, learned or optimal");
 }
 
-// The flags over the config: each one given wins over the config's value.
-void ApplyRunFlags(const Args& args, config::Config& cfg) {
+// --main-flow / --ramp-flow: any number is read, so that a bad one is named with what was
+// expected (a finite rate >= 0; the insertion limit is checked once the scenario is known).
+void ApplyFlowFlag(const Args& args, const std::string& flag, std::optional<double>& rate,
+                   std::string& source) {
+  const auto text = args.Get(flag);
+  if (!text) return;
+  double v = 0.0;
+  const char* end = text->data() + text->size();
+  const auto [ptr, ec] = std::from_chars(text->data(), end, v);
+  source = "--" + flag;
+  if (ec != std::errc() || ptr != end) {
+    throw UsageError(source + " = " + config::Excerpt(*text, config::kQuotedLimitBytes / 2) +
+                     ": expected a rate in veh/s (a finite number >= 0)");
+  }
+  if (const auto error = config::CheckFlowRate(source, v)) throw UsageError(error->Message());
+  rate = v;
+}
+
+// The flags over the config: each one given wins over the config's value. Returns how the
+// demand's rates are to be named in errors (by the flags that set them).
+config::DemandSources ApplyRunFlags(const Args& args, config::Config& cfg) {
+  config::DemandSources sources;
   if (const auto backend = args.Get("backend")) {
     const auto parsed = sumo::ParseBackend(*backend);
     if (!parsed) {
@@ -152,12 +183,15 @@ void ApplyRunFlags(const Args& args, config::Config& cfg) {
   if (const auto out = args.Get("out")) cfg.run.out_dir = *out;
   if (const auto w = args.Get("weights")) gain.weights = *w;
   if (args.Has("no-trajectories")) cfg.run.write_trajectories = false;
+  ApplyFlowFlag(args, "main-flow", cfg.demand.main_flow_vps, sources.main_flow);
+  ApplyFlowFlag(args, "ramp-flow", cfg.demand.ramp_flow_vps, sources.ramp_flow);
   if (const auto listen = args.Get("listen")) {
     std::string why;
     if (!endpoint::ParseListen(*listen, &cfg.endpoint.params, &why)) throw UsageError("--" + why);
     cfg.endpoint.enabled = true;
   }
   ApplySumoFlags(args, cfg);
+  return sources;
 }
 
 // Fills what follows from the rest (the seed everywhere, the scenario's file) and checks the
@@ -179,6 +213,25 @@ runtime::RuntimeParams CheckRunConfig(config::Config& cfg,
   // A non-loopback address without a token names endpoint.token (exit 2).
   config::ThrowIfInvalid(cfg.endpoint.params.Validate(), "endpoint");
   return params;
+}
+
+// The scenario's flows with the configured rates, checked against what the road can insert
+// before anything starts (config/demand.hpp). An attached sumo runs its own route files: rates
+// cannot be set then, and none are described.
+std::optional<config::RunDemand> PrepareRunDemand(const config::Config& cfg,
+                                                  const config::DemandSources& sources) {
+  if (cfg.sumo.attach) {
+    const bool main = cfg.demand.main_flow_vps.has_value();
+    if (main || cfg.demand.ramp_flow_vps) {
+      const double rate = main ? *cfg.demand.main_flow_vps : *cfg.demand.ramp_flow_vps;
+      throw config::ConfigError(main ? sources.main_flow : sources.ramp_flow,
+                                common::FormatNumber(rate),
+                                "no rate with sumo.attach (the running sumo's route files decide "
+                                "its demand)");
+    }
+    return std::nullopt;
+  }
+  return config::PrepareDemand(cfg.sumo.launch.config_file, cfg.demand, sources);
 }
 
 // The gain policies of a run: the one it starts with and those POST /policy may switch to.
@@ -230,8 +283,8 @@ struct Outputs {
 void OpenOutputs(const fs::path& dir, Outputs& outputs) {
   try {
     outputs.lock.emplace(dir);
-    outputs.set.emplace(
-        dir, std::vector<std::string>{"trajectories.csv", "merges.jsonl", "summary.json"});
+    outputs.set.emplace(dir, std::vector<std::string>{"trajectories.csv", "merges.jsonl",
+                                                      "summary.json", "routes.rou.xml"});
   } catch (const config::OutputError& e) {
     using Kind = config::OutputError::Kind;
     const std::string expected = e.kind() == Kind::kInUse     ? "a folder no other run is writing"
@@ -242,12 +295,33 @@ void OpenOutputs(const fs::path& dir, Outputs& outputs) {
   }
 }
 
-runtime::SessionOptions SessionOptionsOf(const config::Config& cfg, bool gui) {
+// The run's own route file, when it has one, written with its outputs (committed with them,
+// removed with an uncommitted set; the scenario's folder is only read): the route files SUMO is
+// to run instead of the .sumocfg's, or none.
+std::vector<std::string> WriteRunRoutes(const std::optional<config::RunDemand>& demand,
+                                        const config::OutputSet& set) {
+  if (!demand || !demand->rewritten) return {};
+  const fs::path routes = fs::absolute(set.Path("routes.rou.xml"));
+  config::WriteFileAtomically(routes.string(), demand->route_text);
+  std::vector<std::string> files = {routes.string()};
+  files.insert(files.end(), demand->other_route_files.begin(), demand->other_route_files.end());
+  return files;
+}
+
+// `route_files`, when not empty, replace the .sumocfg's (SUMO's command line wins over its
+// configuration file); they are not part of the recorded config, whose demand section says it.
+runtime::SessionOptions SessionOptionsOf(const config::Config& cfg, bool gui,
+                                         const std::vector<std::string>& route_files) {
   runtime::SessionOptions options;
   options.colour_by_role = gui;
   options.backend = cfg.sumo.backend;
   if (cfg.sumo.attach) options.attach = cfg.sumo.ResolvedAttachOptions();
   options.launch = cfg.sumo.launch;
+  if (!route_files.empty()) {
+    std::string list;
+    for (const std::string& f : route_files) list += (list.empty() ? "" : ",") + f;
+    options.launch.extra_args.insert(options.launch.extra_args.end(), {"--route-files", list});
+  }
   options.duration_s = cfg.run.duration_s;
   return options;
 }
@@ -276,8 +350,10 @@ config::RunMeta MetaOf(const config::Config& cfg, const RunPolicies& policies,
 }
 
 config::RunSummary SummaryOf(const runtime::RunResult& result, const RunService& service,
-                             const runtime::SwitchableGainPolicy& policy) {
+                             const runtime::SwitchableGainPolicy& policy,
+                             const std::optional<config::RunDemand>& demand) {
   config::RunSummary summary;
+  summary.demand = demand;
   const bool stopped = service.stopped();
   summary.complete = result.outcome.complete && !stopped;
   summary.stop_reason = stopped ? service.stop_reason() : result.outcome.stop_reason;
@@ -310,8 +386,16 @@ void PrintRunSummary(std::ostream& o, const config::RunSummary& s, const std::st
     << "  vehicles " << m.vehicles_seen << " (" << m.controlled_vehicles << " controlled, "
     << m.uncontrolled_vehicles << " driven by SUMO), merges " << m.merges << ", collisions "
     << m.collision_reports << ", teleports " << m.teleports << ", infeasible plans "
-    << m.infeasible_plans << "\n"
-    << "  min spacing " << Fixed(m.min_spacing_m, 2) << " m, min merge time gap "
+    << m.infeasible_plans << "\n";
+  if (s.demand) {
+    const runtime::ServedDemandFigures& d = m.served;
+    o << "  demand: main " << Fixed(s.demand->main.rate_vps, 3) << " veh/s, ramp "
+      << Fixed(s.demand->ramp.rate_vps, 3) << " veh/s; ramp vehicles entered " << d.ramp_entered
+      << ", merged " << d.ramp_merged << ", delay median " << Fixed(d.ramp_delay_median_s, 1)
+      << " s, p95 " << Fixed(d.ramp_delay_p95_s, 1) << " s; throughput "
+      << Fixed(d.throughput_vph, 0) << " veh/h\n";
+  }
+  o << "  min spacing " << Fixed(m.min_spacing_m, 2) << " m, min merge time gap "
     << Fixed(m.min_merge_time_gap_s, 2) << " s, peak |a| " << Fixed(m.peak_abs_accel_mps2, 2)
     << " m/s^2, merged vehicles' peak |a| after merge: mean "
     << Fixed(m.merged_peak_abs_accel_mean_mps2, 2) << ", max "
@@ -341,9 +425,10 @@ int RunRun(const std::vector<std::string>& argv, Io io) {
   config::Config cfg = ConfigFromArgs(args);
   std::optional<fs::path> config_dir;
   if (const auto file = args.Get("config")) config_dir = fs::absolute(*file).parent_path();
-  ApplyRunFlags(args, cfg);
+  const config::DemandSources demand_sources = ApplyRunFlags(args, cfg);
   const bool quiet = args.Has("quiet");
   const runtime::RuntimeParams params = CheckRunConfig(cfg, config_dir);
+  const std::optional<config::RunDemand> demand = PrepareRunDemand(cfg, demand_sources);
   const RunPolicies policies = LoadPolicies(cfg, config_dir);
   runtime::SwitchableGainPolicy& policy = *policies.policy;
   const std::string first_policy = policy.Name();
@@ -353,6 +438,7 @@ int RunRun(const std::vector<std::string>& argv, Io io) {
   Outputs outputs;
   OpenOutputs(out_dir, outputs);
   OutputWriter writer(outputs.set->staging(), cfg.run.write_trajectories);
+  const std::vector<std::string> route_files = WriteRunRoutes(demand, *outputs.set);
   // Signals and the endpoint, bound before SUMO starts so a taken port costs nothing.
   std::optional<RunService> service;
   try {
@@ -388,15 +474,15 @@ int RunRun(const std::vector<std::string>& argv, Io io) {
   // A signal ends the attach and its retries (the attach polls the service): exit 1, nothing
   // written.
   hooks.stop_requested = [&] { return service->StopRequested(); };
-  const runtime::RunResult result =
-      runtime::RunSession(params, SessionOptionsOf(cfg, args.Has("gui")), policy, &*service, hooks);
+  const runtime::RunResult result = runtime::RunSession(
+      params, SessionOptionsOf(cfg, args.Has("gui"), route_files), policy, &*service, hooks);
   if (!result.started) {
     io.err << "mergemu run: " << (service->stopped() ? service->stop_reason() + ", " : "")
            << result.status.message << "\n";
     return ExitCodeOf(result.status);
   }
 
-  config::RunSummary summary = SummaryOf(result, *service, policy);
+  config::RunSummary summary = SummaryOf(result, *service, policy, demand);
   summary.meta = MetaOf(cfg, policies, first_policy, first_label, result);
   try {
     writer.Commit();

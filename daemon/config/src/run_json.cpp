@@ -25,6 +25,19 @@ json StepLatencyJson(const runtime::StepLatency& l) {
           {"worst_phase", l.worst_phase},    {"worst_time_s", l.worst_time_s}};
 }
 
+// The demand beside the served figures, so that batches and reports carry both: the rates, the
+// vehicles due (the expected Poisson counts over the run) and the share of the ramp's served.
+void AddDemandMetrics(const RunDemand& d, double start_s, double span_s,
+                      const runtime::RunMetrics& m, json& out) {
+  const double ramp_due = d.ramp.Due(start_s, span_s);
+  out["main_flow_vps"] = Finite(d.main.rate_vps);
+  out["ramp_flow_vps"] = Finite(d.ramp.rate_vps);
+  out["main_due"] = Finite(d.main.Due(start_s, span_s));
+  out["ramp_due"] = Finite(ramp_due);
+  out["ramp_served_fraction"] =
+      ramp_due > 0.0 ? json(static_cast<double>(m.served.ramp_merged) / ramp_due) : json(nullptr);
+}
+
 }  // namespace
 
 std::optional<common::FieldError> RunOptions::Validate() const {
@@ -209,6 +222,15 @@ json ToJson(const RunSummary& s) {
   summary["reached_time_s"] = s.reached_time_s;
   summary["meta"] = ToJson(s.meta);
   summary["metrics"] = ToJson(s.metrics);
+  summary["demand"] = nullptr;
+  if (s.demand) {
+    // The SUMO time simulated (up to where an incomplete run ended): time stamps are those of
+    // the step's outputs, one step before SUMO's clock after it.
+    const double span_s = s.metrics.simulated_s;
+    const double start_s = s.reached_time_s + s.meta.step_length_s - span_s;
+    summary["demand"] = ToJson(*s.demand, start_s, span_s);
+    AddDemandMetrics(*s.demand, start_s, span_s, s.metrics, summary["metrics"]);
+  }
   // Every POST /policy that changed the policy, so the merges' gains can be told apart.
   json switches = json::array();
   for (const runtime::PolicySwitch& w : s.policy_switches) {

@@ -13,6 +13,7 @@
 
 #include "mergemu/common/field_error.hpp"
 #include "mergemu/common/name_value.hpp"
+#include "mergemu/config/demand.hpp"
 #include "mergemu/config/json_archive.hpp"
 #include "mergemu/runtime/params.hpp"
 #include "mergemu/runtime/records.hpp"
@@ -89,8 +90,9 @@ void WriteTrajectoryRow(std::ostream& csv, const runtime::TrajectoryRow& row);
 [[nodiscard]] nlohmann::json ToJson(const runtime::RunMetrics& m);
 [[nodiscard]] nlohmann::json ToJson(const runtime::VehicleMetrics& v);
 
-// summary.json: what a run was (meta), how it ended, its metrics, the policy switches, the
-// endpoint's counters when it served one, and every vehicle's figures (docs/daemon.md).
+// summary.json: what a run was (meta), how it ended, its metrics, the demand, the policy
+// switches, the endpoint's counters when it served one, and every vehicle's figures
+// (docs/daemon.md).
 struct RunMeta {
   std::string mergemu_git_revision;
   std::string sumo_version;
@@ -126,6 +128,9 @@ struct RunSummary {
   std::vector<runtime::PolicySwitch> policy_switches;
   std::optional<EndpointSummary> endpoint;
   std::vector<runtime::VehicleMetrics> vehicles;
+  // The scenario's two flows as the run ran them (null in the summary when it has none); they
+  // give the metrics' demand keys (main_flow_vps, ramp_due, ...).
+  std::optional<RunDemand> demand;
 };
 [[nodiscard]] nlohmann::json ToJson(const RunMeta& m);
 [[nodiscard]] nlohmann::json ToJson(const RunSummary& s);
