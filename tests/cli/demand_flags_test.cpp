@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <tuple>
 
 #include <gtest/gtest.h>
 
@@ -112,6 +113,18 @@ TEST_F(DemandFlagsTest, AnAttachedSumoTakesNoRate) {
   }());
   EXPECT_NE(err.find("--main-flow = 0.3: expected no rate with sumo.attach"), std::string::npos)
       << err;
+}
+
+TEST_F(DemandFlagsTest, ABatchChecksItsRatesBeforeAnyRunStarts) {
+  for (const auto& [flag, value, line] :
+       {std::tuple{"--main-flow", "0.7", "--main-flow = 0.7: expected a rate in [0, 0.566] veh/s"},
+        std::tuple{"--ramp-flow", "-1", "--ramp-flow = -1: expected a finite rate >= 0 veh/s"}}) {
+    const Outcome o = RunWith({"batch", "--config", Config(), "--seeds", "1", "--policies",
+                               "fixed:0.5", "--out", (dir_ / "batch").string(), flag, value});
+    EXPECT_EQ(o.code, kExitBadInput) << o.err;
+    EXPECT_NE(o.err.find(line), std::string::npos) << o.err;
+    EXPECT_FALSE(fs::exists(dir_ / "batch")) << "no run may start before the check";
+  }
 }
 
 }  // namespace

@@ -17,6 +17,7 @@
 
 #include "args.hpp"
 #include "commands.hpp"
+#include "demand_flags.hpp"
 #include "lines.hpp"
 #include "mergemu/batch/plan.hpp"
 #include "mergemu/batch/statistics.hpp"
@@ -25,6 +26,7 @@
 #include "mergemu/git_revision.hpp"
 #include "progress.hpp"
 #include "report_outputs.hpp"
+#include "scenario_files.hpp"
 
 extern char** environ;
 
@@ -41,6 +43,8 @@ const std::vector<FlagSpec> kFlags = {
     {"jobs", "N", "runs at once (default: the core count)"},
     {"out", "DIR", "output directory (default: batch)"},
     {"duration", "SECONDS", "simulated time of each run (default: the config's)"},
+    {"main-flow", "VPS", "every run's main-road Poisson rate in veh/s (mergemu run --main-flow)"},
+    {"ramp-flow", "VPS", "every run's ramp Poisson rate in veh/s (mergemu run --ramp-flow)"},
     {"shard", "i/N", "run only shard i of N (1 <= i <= N) of the (seed, policy) pairs"},
     {"plot-seed", "S", "the seed whose runs write trajectories for the plots (default: the first)"},
     {"resamples", "N", "bootstrap resamples (default 10000)"},
@@ -50,6 +54,7 @@ const std::vector<FlagSpec> kFlags = {
 constexpr const char* kHelp =
     "usage: mergemu batch --config FILE --seeds 1-50 --policies fixed:0.5,learned[,optimal]\n"
     "                     [--jobs N] [--out DIR] [--duration SECONDS] [--shard i/N]\n"
+    "                     [--main-flow VPS] [--ramp-flow VPS]\n"
     "                     [--plot-seed S] [--resamples N] [--bootstrap-seed S]\n\n"
     "Runs `mergemu run` once per (seed, policy), each in its own process, up to N at once, into\n"
     "DIR/runs/<policy>-<seed>/ (the run's stderr in stderr.log there); only the plot seed's runs\n"
@@ -117,7 +122,7 @@ fs::path RunsBinary() {
 std::vector<std::string> ChildArgs(const fs::path& binary, const std::string& config,
                                    const batch::PolicySpec& policy, std::uint64_t seed,
                                    const fs::path& dir, const std::optional<std::string>& duration,
-                                   bool trajectories) {
+                                   const std::vector<std::string>& demand, bool trajectories) {
   std::vector<std::string> a = {binary.string(), "run",        "--config", config,
                                 "--policy",      policy.kind,  "--seed",   std::to_string(seed),
                                 "--out",         dir.string(), "--quiet"};
@@ -128,6 +133,7 @@ std::vector<std::string> ChildArgs(const fs::path& binary, const std::string& co
     a.insert(a.end(), {"--mu", mu.str()});
   }
   if (duration) a.insert(a.end(), {"--duration", *duration});
+  a.insert(a.end(), demand.begin(), demand.end());
   return a;
 }
 
@@ -164,6 +170,8 @@ struct BatchFlags {
   batch::Shard shard;
   std::size_t jobs{1};
   std::optional<std::string> duration;  // As given, passed on to the runs verbatim.
+  std::vector<std::string> demand;      // --main-flow / --ramp-flow and their values, likewise.
+  config::DemandConfig rates;           // Their values, checked before any run starts.
   batch::BootstrapParams bootstrap;
   std::uint64_t plot_seed{0};
 };
@@ -189,6 +197,13 @@ BatchFlags ParseBatchFlags(const Args& args) {
   const auto hardware = static_cast<long>(std::max(1u, std::thread::hardware_concurrency()));
   f.jobs = static_cast<std::size_t>(args.GetLong("jobs", 1, 4096).value_or(hardware));
   if (const auto d = args.GetDouble("duration", 1e-3, 1e7)) f.duration = *args.Get("duration");
+  for (const char* flag : {"main-flow", "ramp-flow"}) {
+    const auto text = args.Get(flag);
+    if (!text) continue;
+    const double rate = ParseFlowFlag(flag, *text);
+    (std::string(flag) == "main-flow" ? f.rates.main_flow_vps : f.rates.ramp_flow_vps) = rate;
+    f.demand.insert(f.demand.end(), {std::string("--") + flag, *text});
+  }
   if (const auto r = args.GetLong("resamples", 1, 10000000))
     f.bootstrap.resamples = static_cast<std::size_t>(*r);
   if (const auto s = args.GetLong("bootstrap-seed", 0, 9223372036854775807L))
@@ -293,7 +308,7 @@ PoolOutcome RunPool(const BatchFlags& f, const fs::path& binary, const std::stri
       fs::create_directories(run.dir);
       fs::remove(run.dir / "summary.json");
       running[Spawn(ChildArgs(binary, config_path, f.policies[run.policy], run.seed, run.dir,
-                              f.duration, run.seed == f.plot_seed),
+                              f.duration, f.demand, run.seed == f.plot_seed),
                     run.dir / "stderr.log")] = pending[next - 1];
     }
     if (g_signal_count != signals_passed) {
@@ -316,6 +331,20 @@ PoolOutcome RunPool(const BatchFlags& f, const fs::path& binary, const std::stri
   outcome.stop_signal = g_signal_count != 0 ? static_cast<int>(g_signal) : 0;
   return outcome;
 }
+
+// The rates against the scenario's insertion limit, so that a bad one stops the batch (exit 2,
+// naming the flag) before any run starts. On a copy: the batch's config hash is the config
+// file's, whatever the rates, so that batches at several demand levels merge into one report.
+void CheckBatchDemand(const Args& args, const BatchFlags& f, config::Config cfg) {
+  if (!f.rates.Configured()) return;
+  std::optional<fs::path> config_dir = fs::absolute(*args.Get("config")).parent_path();
+  if (f.rates.main_flow_vps) cfg.demand.main_flow_vps = f.rates.main_flow_vps;
+  if (f.rates.ramp_flow_vps) cfg.demand.ramp_flow_vps = f.rates.ramp_flow_vps;
+  (void)config::PrepareDemand(FindScenario(cfg.scenario, config_dir), cfg.demand,
+                              {"--main-flow", "--ramp-flow"});
+}
+
+json RateJson(const std::optional<double>& rate) { return rate ? json(*rate) : json(nullptr); }
 
 // comparison.json's meta: the batch's inputs, and what its runs' summaries say of the weights
 // and SUMO (the first run that knows).
@@ -355,6 +384,10 @@ json BatchMeta(const BatchFlags& f, const BatchOutputs& outputs, const std::stri
           {"shards", json::array({shard_text})},
           {"duration_s", f.duration ? json(std::stod(*f.duration)) : json(config_duration_s)},
           {"plot_seed", f.plot_seed},
+          // Not compared by mergemu report: batches at several demand levels merge into one
+          // report (docs/batch.md).
+          {"main_flow_vps", RateJson(f.rates.main_flow_vps)},
+          {"ramp_flow_vps", RateJson(f.rates.ramp_flow_vps)},
           {"wall_s", wall_s},
           {"runs_wall_s", runs_wall_s}};
 }
@@ -392,6 +425,7 @@ int RunBatch(const std::vector<std::string>& argv, Io io) {
   const BatchFlags f = ParseBatchFlags(args);
   // The config is loaded here too, so a bad one stops the batch before any run starts.
   const config::Config cfg = ConfigFromArgs(args);
+  CheckBatchDemand(args, f, cfg);
   const std::string config_path = fs::absolute(*args.Get("config")).lexically_normal().string();
   const std::string config_hash = common::Fnv1a64Text(config::ToJson(cfg).dump());
   const fs::path binary = RunsBinary();

@@ -1,4 +1,3 @@
-#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -12,11 +11,11 @@
 
 #include "args.hpp"
 #include "commands.hpp"
+#include "demand_flags.hpp"
 #include "lines.hpp"
 #include "mergemu/common/fnv1a.hpp"
 #include "mergemu/common/number.hpp"
 #include "mergemu/config/atomic_file.hpp"
-#include "mergemu/config/bounded_file.hpp"
 #include "mergemu/config/demand.hpp"
 #include "mergemu/config/json_reader.hpp"
 #include "mergemu/config/model_json.hpp"
@@ -139,22 +138,13 @@ coordinator::GainPolicyKind ParsePolicyFlag(const std::string& policy) {
   throw UsageError("--policy = " + policy + ": expected fixed, learned or optimal");
 }
 
-// --main-flow / --ramp-flow: any number is read, so that a bad one is named with what was
-// expected (a finite rate >= 0; the insertion limit is checked once the scenario is known).
+// A rate flag over the config's key; errors in the rate then name the flag.
 void ApplyFlowFlag(const Args& args, const std::string& flag, std::optional<double>& rate,
                    std::string& source) {
   const auto text = args.Get(flag);
   if (!text) return;
-  double v = 0.0;
-  const char* end = text->data() + text->size();
-  const auto [ptr, ec] = std::from_chars(text->data(), end, v);
+  rate = ParseFlowFlag(flag, *text);
   source = "--" + flag;
-  if (ec != std::errc() || ptr != end) {
-    throw UsageError(source + " = " + config::Excerpt(*text, config::kQuotedLimitBytes / 2) +
-                     ": expected a rate in veh/s (a finite number >= 0)");
-  }
-  if (const auto error = config::CheckFlowRate(source, v)) throw UsageError(error->Message());
-  rate = v;
 }
 
 // The flags over the config: each one given wins over the config's value. Returns how the
