@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 #include <gtest/gtest.h>
@@ -103,6 +104,54 @@ TEST_F(DemandRunTest, TheSameSeedAndRatesGiveTheSameRun) {
   ASSERT_EQ(Run("b", 60.0).code, kExitOk);
   EXPECT_EQ(Text(dir_ / "a" / "merges.jsonl"), Text(dir_ / "b" / "merges.jsonl"));
   EXPECT_EQ(Summary("a")["vehicles"], Summary("b")["vehicles"]);
+}
+
+// Two batches of one config at two demand levels (distinct seeds) merge into one report whose
+// demand figure has a row per run at its level; the batch table carries the demand and the
+// served figures.
+TEST_F(DemandRunTest, BatchesAtTwoDemandLevelsMergeIntoTheDemandFigure) {
+  ::setenv("MERGEMU_BINARY", MERGEMU_BINARY, 1);
+  const std::string config = std::string(MERGEMU_SOURCE_DIR) + "/config/bronx_river_parkway.json";
+  const auto batch = [&](const std::string& out, const std::string& seeds,
+                         std::vector<std::string> extra) {
+    std::vector<std::string> args = {
+        "batch",      "--config",    config,       "--seeds", seeds,
+        "--policies", "fixed:0.5",   "--duration", "60",      "--jobs",
+        "2",          "--resamples", "100",        "--out",   (dir_ / out).string()};
+    args.insert(args.end(), extra.begin(), extra.end());
+    return RunWith(args);
+  };
+  ASSERT_EQ(batch("sparse", "1-2", {}).code, kExitOk);
+  ASSERT_EQ(batch("peak", "101-102", {"--main-flow", "0.4", "--ramp-flow", "0.1"}).code, kExitOk);
+  const json peak = json::parse(std::ifstream(dir_ / "peak" / "comparison.json"));
+  EXPECT_EQ(peak["meta"]["main_flow_vps"], kMainRate);
+  EXPECT_EQ(peak["meta"]["ramp_flow_vps"], 0.1);
+  EXPECT_NEAR(peak["metrics"]["ramp_due"]["per_policy"]["fixed:0.5"]["mean"].get<double>(),
+              0.1 * 60.0, kExact);
+  const std::string csv_header = Text(dir_ / "peak" / "runs.csv").substr(0, 4096);
+  for (const char* column : {"main_flow_vps", "ramp_due", "ramp_delay_median_s", "throughput_vph",
+                             "ramp_served_fraction"}) {
+    EXPECT_NE(csv_header.find(column), std::string::npos) << column;
+  }
+
+  const Outcome r = RunWith({"report", (dir_ / "sparse").string(), (dir_ / "peak").string(),
+                             "--out", (dir_ / "sweep").string(), "--resamples", "100"});
+  ASSERT_EQ(r.code, kExitOk) << r.err;
+  std::istringstream data(Text(dir_ / "sweep" / "plots" / "demand.dat"));
+  std::map<double, int> runs_at;  // main_flow_vps -> rows
+  for (std::string line; std::getline(data, line);) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream cells(line);
+    int policy = 0;
+    int seed = 0;
+    double flow = 0.0;
+    cells >> policy >> seed >> flow;
+    ++runs_at[flow];
+    EXPECT_EQ(flow, seed > 100 ? kMainRate : 0.2) << line;
+  }
+  EXPECT_EQ(runs_at, (std::map<double, int>{{0.2, 2}, {kMainRate, 2}}));
+  EXPECT_NE(Text(dir_ / "sweep" / "report.md").find("plots/demand.png"), std::string::npos);
+  EXPECT_GT(fs::file_size(dir_ / "sweep" / "plots" / "demand.png"), 0u);
 }
 
 }  // namespace
