@@ -128,9 +128,11 @@ TEST_F(DemandFiles, AboveTheInsertionLimitNamesTheSourceTheValueAndTheLimit) {
   EXPECT_EQ(ErrorPath([&] { (void)PrepareDemand(Cfg(), d); }), "demand.ramp_flow_vps");
 }
 
-TEST_F(DemandFiles, AMissingFlowNamesItsIdKey) {
+TEST_F(DemandFiles, AMissingFlowNamesItsIdKeyWhenARateIsSet) {
   DemandConfig d;
   d.ramp_flow_id = "onramp";
+  EXPECT_FALSE(PrepareDemand(Cfg(), d).has_value());  // Nothing asked: not described.
+  d.main_flow_vps = 0.3;
   EXPECT_EQ(ErrorPath([&] { (void)PrepareDemand(Cfg(), d); }), "demand.ramp_flow_id");
   Write("s.rou.xml", "<routes/>\n");
   EXPECT_FALSE(PrepareDemand(Cfg(), DemandConfig{}).has_value());  // Nothing asked, nothing there.
@@ -139,10 +141,13 @@ TEST_F(DemandFiles, AMissingFlowNamesItsIdKey) {
   EXPECT_EQ(ErrorPath([&] { (void)PrepareDemand(Cfg(), rate); }), "demand.main_flow_id");
 }
 
-TEST_F(DemandFiles, UnreadableFilesNameThemselves) {
+TEST_F(DemandFiles, UnreadableFilesNameThemselvesWhenARateIsSet) {
+  DemandConfig d;
+  d.main_flow_vps = 0.3;
   Write("s.rou.xml", "<routes><flow id=\"main\"");
-  EXPECT_EQ(ErrorPath([&] { (void)PrepareDemand(Cfg(), DemandConfig{}); }), "scenario route file");
-  EXPECT_EQ(ErrorPath([&] { (void)PrepareDemand((dir_ / "none.sumocfg").string(), {}); }),
+  EXPECT_EQ(ErrorPath([&] { (void)PrepareDemand(Cfg(), d); }), "scenario route file");
+  EXPECT_FALSE(PrepareDemand(Cfg(), DemandConfig{}).has_value());  // SUMO will say it.
+  EXPECT_EQ(ErrorPath([&] { (void)PrepareDemand((dir_ / "none.sumocfg").string(), d); }),
             "scenario.sumocfg");
 }
 

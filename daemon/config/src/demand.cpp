@@ -261,9 +261,10 @@ double FlowDemand::Due(double start_s, double duration_s) const {
   return rate_vps * overlap_s;
 }
 
-std::optional<RunDemand> PrepareDemand(const std::string& sumocfg, const DemandConfig& demand,
-                                       const DemandSources& sources) {
-  ThrowIfInvalid(demand.Validate(), "demand");
+namespace {
+
+RunDemand Prepare(const std::string& sumocfg, const DemandConfig& demand,
+                  const DemandSources& sources) {
   sumo::SumocfgFiles cfg;
   std::string message;
   if (!sumo::ReadSumocfg(sumocfg, &cfg, &message)) {
@@ -271,15 +272,6 @@ std::optional<RunDemand> PrepareDemand(const std::string& sumocfg, const DemandC
                       "a SUMO configuration (" + message + ")");
   }
   std::vector<RouteFile> files = ReadRouteFiles(cfg.route_files);
-  if (!demand.Configured()) {
-    // Only described: a scenario without the two flows runs as it is.
-    bool any = false;
-    for (RouteFile& f : files) {
-      any = any || (f.root && (FindChild(*f.root, "flow", demand.main_flow_id) ||
-                               FindChild(*f.root, "flow", demand.ramp_flow_id)));
-    }
-    if (!any) return std::nullopt;
-  }
   const auto main_at = Locate(files, demand.main_flow_id, "demand.main_flow_id");
   const auto ramp_at = Locate(files, demand.ramp_flow_id, "demand.ramp_flow_id");
   const std::size_t main_file = main_at.first;
@@ -309,6 +301,21 @@ std::optional<RunDemand> PrepareDemand(const std::string& sumocfg, const DemandC
     if (i != main_file) run.other_route_files.push_back(files[i].path);
   }
   return run;
+}
+
+}  // namespace
+
+std::optional<RunDemand> PrepareDemand(const std::string& sumocfg, const DemandConfig& demand,
+                                       const DemandSources& sources) {
+  ThrowIfInvalid(demand.Validate(), "demand");
+  if (demand.Configured()) return Prepare(sumocfg, demand, sources);
+  // Only described: a scenario whose files do not hold both flows (or that this reader cannot
+  // read; SUMO reads them itself) runs as it is, without a demand in its summary.
+  try {
+    return Prepare(sumocfg, demand, sources);
+  } catch (const ConfigError&) {
+    return std::nullopt;
+  }
 }
 
 json ToJson(const RunDemand& d, double start_s, double duration_s) {

@@ -30,12 +30,6 @@
 
 namespace mergemu::config {
 
-// Main-road rates of the documented demand levels (veh/s; docs/daemon.md).
-inline constexpr double kSparseMainFlowVps = 0.2;    // 720 veh/h, the Bronx scenario's own.
-inline constexpr double kModerateMainFlowVps = 0.3;  // 1,080 veh/h.
-inline constexpr double kPeakMainFlowVps = 0.4;      // 1,440 veh/h (peak is 0.4-0.5).
-inline constexpr double kDefaultRampFlowVps = 0.08;  // 288 veh/h, the Bronx scenario's own.
-
 struct DemandConfig {
   // Unset (null): the scenario's own rate. Set: a Poisson rate in veh/s; 0 removes the flow.
   std::optional<double> main_flow_vps;
@@ -96,9 +90,10 @@ struct DemandSources {
 };
 
 // Reads the route and network files the `sumocfg` names, describes the two flows and applies
-// the configured rates. Throws ConfigError naming the flag or key for a rate above its flow's
-// q_max or a flow id no route file holds; nullopt when no route file holds either flow and no
-// rate was configured (a scenario without these Poisson flows).
+// the configured rates. With a rate set, throws ConfigError naming the flag or key for a rate
+// above its flow's q_max, a flow id no route file holds, or files it cannot read. With none,
+// only describes: nullopt when the files do not hold both flows or cannot be read. Bad fields
+// (Validate) throw either way.
 [[nodiscard]] std::optional<RunDemand> PrepareDemand(const std::string& sumocfg,
                                                      const DemandConfig& demand,
                                                      const DemandSources& sources = {});
