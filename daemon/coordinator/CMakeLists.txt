@@ -8,6 +8,8 @@ add_library(mergemu_coordinator
   src/ramp_scheduler.cpp
   src/hold.cpp
   src/arrivals.cpp
+  src/cooperation.cpp
+  src/cooperative_planner.cpp
   src/forecast.cpp
   src/terminal_speed.cpp
   src/zone.cpp

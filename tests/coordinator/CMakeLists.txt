@@ -2,6 +2,7 @@ mergemu_test(coordinator_tests
   cubic_test.cpp
   planner_test.cpp
   arrivals_test.cpp
+  cooperation_test.cpp
   forecast_test.cpp
   policies_test.cpp
   ramp_scheduler_test.cpp

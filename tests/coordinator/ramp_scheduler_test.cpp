@@ -3,6 +3,7 @@
 #include "mergemu/coordinator/ramp_scheduler.hpp"
 
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -160,6 +161,94 @@ TEST(ScheduleRamp, WithoutTheGridTheDrawnSpeedAloneIsTried) {
   ASSERT_TRUE(r.infeasible);
   EXPECT_EQ(*r.infeasible, Infeasibility::kBounds);
   EXPECT_EQ(r.terminal_speed_fallbacks, 0);
+}
+
+// A platoon at 30 m/s with a 2.5 s headway (0.4 veh/s): a merge needs 4 s between crossings, so
+// the seed's coordinator alone finds no gap; with the road given the scheduler plans one vehicle
+// cooperatively, records its slot's leader, and the vehicle behind waits for the next call.
+TEST(ScheduleRamp, WithTheRoadPlansOneVehicleCooperativelyPerCall) {
+  CoordinatorParams p = FixedTerminalSpeed(28.0);
+  p.cooperation.enabled = true;
+  const model::ControllerParams controller;
+  model::PlatoonState road;
+  road.position_m.resize(16);
+  road.speed_mps.resize(16);
+  std::vector<std::uint64_t> keys;
+  for (Eigen::Index k = 0; k < 16; ++k) {
+    road.position_m(k) = -20.0 - 75.0 * static_cast<double>(k);
+    road.speed_mps(k) = 30.0;
+    keys.push_back(100 + static_cast<std::uint64_t>(k));
+  }
+  const Eigen::VectorXd mu = Eigen::VectorXd::Constant(16, 0.5);
+  const CooperativePrediction base =
+      PredictCooperativeArrivals(controller, p.cooperation, p.planner, p.prediction, road, mu, {},
+                                 kNow, std::numeric_limits<double>::infinity());
+  ASSERT_EQ(base.status, PredictionStatus::kPredicted) << base.message;
+  const std::vector<double> arrivals = base.KnownTimes();
+  // Alone, in the predicted gaps: nothing.
+  Ramp alone;
+  alone.Add(-250.0, 22.0);
+  const ScheduleResult none = ScheduleRamp(p, Rules(), alone.vehicles, arrivals, false, kNow);
+  ASSERT_TRUE(none.infeasible);
+  const CooperativeRoad with{&controller, &road, &mu, keys, &base, {}};
+  Ramp two;
+  two.Add(-200.0, 22.0);
+  two.Add(-250.0, 22.0);
+  const ScheduleResult r = ScheduleRamp(p, Rules(), two.vehicles, arrivals, false, kNow, &with);
+  EXPECT_FALSE(r.infeasible);
+  EXPECT_EQ(r.plans, 1);
+  EXPECT_EQ(r.cooperative_plans, 1);
+  EXPECT_GE(r.cooperation_predictions, 2);
+  ASSERT_TRUE(two.states[0].plan);
+  EXPECT_FALSE(two.states[1].plan);  // Its turn comes with the next prediction.
+  ASSERT_TRUE(two.states[0].slot_leader);
+  const std::vector<VirtualVehicle> virt =
+      VirtualVehicles(controller, two.vehicles, keys, road.position_m, kNow);
+  ASSERT_EQ(virt.size(), 1u);
+  const auto slot = static_cast<std::size_t>(virt[0].slot);
+  ASSERT_GE(slot, 1u);
+  EXPECT_EQ(keys[slot - 1], *two.states[0].slot_leader);
+  EXPECT_EQ(virt[0].start_time_s, kNow);
+  // The slot's leader crosses t_min before t_f in the base prediction's order: it is ahead.
+  EXPECT_LT(*base.arrival_time_s[slot - 1], two.states[0].plan->end_time_s());
+  // A slot whose leader left the main road is ahead of everyone still before the merge point.
+  const Eigen::VectorXd rest = road.position_m.tail(16 - static_cast<Eigen::Index>(slot));
+  EXPECT_EQ(
+      VirtualVehicles(controller, two.vehicles, std::span(keys).subspan(slot), rest, kNow)[0].slot,
+      0);
+  // Vehicles past the merge point are ahead of it whatever its leader.
+  Eigen::VectorXd past = rest;
+  past(0) = past(1) = 1.0;
+  EXPECT_EQ(
+      VirtualVehicles(controller, two.vehicles, std::span(keys).subspan(slot), past, kNow)[0].slot,
+      2);
+}
+
+// A vehicle held to a stop 2 m before the merge point (its plan dropped past the hold line)
+// cannot reach 23 m/s there: without the relief it would wait for ever; with it, it merges
+// slowly, below uniform_min_mps.
+TEST(ScheduleRamp, AVehicleStoppedPastTheHoldLineMayMergeBelowTheUsualTerminalSpeeds) {
+  const CoordinatorParams p;  // Uniform terminal speeds in [23, 35).
+  Ramp stuck;
+  stuck.Add(-2.0, 0.0);
+  const ScheduleResult held = ScheduleRamp(p, Rules(), stuck.vehicles, {}, false, kNow);
+  ASSERT_TRUE(held.infeasible);
+  EXPECT_EQ(*held.infeasible, Infeasibility::kBounds);
+  ScheduleRules rules = Rules();
+  rules.hold_distance_m = 150.0;
+  Ramp relieved;
+  relieved.Add(-2.0, 0.0);
+  const ScheduleResult r = ScheduleRamp(p, rules, relieved.vehicles, {}, false, kNow);
+  ASSERT_TRUE(relieved.states[0].plan) << (r.infeasible ? ToString(*r.infeasible) : "");
+  const double v_f = relieved.states[0].terminal_speed_mps;
+  EXPECT_LT(v_f, p.terminal_speed.uniform_min_mps);
+  // Within what u_max allows over 2 m from rest.
+  EXPECT_LE(v_f * v_f, 2.0 * p.planner.max_accel_mps2 * 2.0 + 1e-9);
+  // A vehicle still moving, or stopped before the hold line, keeps the usual speeds.
+  Ramp moving;
+  moving.Add(-2.0, 3.0);
+  (void)ScheduleRamp(p, rules, moving.vehicles, {}, false, kNow);
+  EXPECT_FALSE(moving.states[0].plan);
 }
 
 TEST(TerminalSpeedCandidates, DrawnFirstThenTheGridNearestFirst) {

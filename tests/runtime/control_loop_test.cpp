@@ -526,5 +526,56 @@ TEST(ControlLoop, AnActuationLagFiltersTheCommandFromTheRealisedAcceleration) {
   }
 }
 
+// A dense main road (3 s headway at v*, 0.33 veh/s) leaves no natural gap of t_min on both
+// sides (a merge needs 4 s between two crossings). With cooperation (coordinator.cooperation,
+// off by default) the main road opens one and the ramp vehicle merges on its plan, t_min from both
+// neighbours, without being held; without it, it is held.
+TEST(ControlLoop, DenseMainRoadMakesRoomForThePlannedRampVehicle) {
+  auto run = [](bool cooperate, Recorder& recorder) {
+    sumo::FakeSimulation sim(Bronx(), kStep);
+    // 90 m apart from 10 m before the merge point, and the stream continuing from the start
+    // of the road at the same headway.
+    for (int i = 0; i < 7; ++i) {
+      EXPECT_TRUE(sim.AddVehicle(Main("m" + std::to_string(i), 590.0 - 90.0 * i, 30.0)).Ok());
+    }
+    for (int k = 0; k < 12; ++k) {
+      EXPECT_TRUE(
+          sim.AddVehicle(Main("n" + std::to_string(k), 0.0, 30.0, 40.0 / 30.0 + 3.0 * k)).Ok());
+    }
+    EXPECT_TRUE(sim.AddVehicle(Ramp("r0", 0.0, 22.0, 0.5)).Ok());
+    const coordinator::FixedGainPolicy policy;
+    RuntimeParams params;
+    params.coordinator.cooperation.enabled = cooperate;
+    ControlLoop loop(params, sim, policy, &recorder);
+    EXPECT_TRUE(loop.Initialise().Ok());
+    EXPECT_TRUE(loop.Run(40.0).complete);
+    return loop.metrics();
+  };
+  Recorder with, without;
+  const RunMetrics m = run(true, with);
+  EXPECT_EQ(m.merges, 1);
+  EXPECT_EQ(m.unplanned_merges, 0);
+  EXPECT_EQ(m.held_vehicle_steps, 0);
+  EXPECT_GT(m.min_spacing_m, 5.0);
+  EXPECT_EQ(m.clamped_commands, 0);
+  ASSERT_EQ(with.merges.size(), 1u);
+  const MergeRecord& r = with.merges[0];
+  constexpr double kGapTolerance = 0.05;  // s: the 0.1 s step against the model's prediction.
+  ASSERT_TRUE(r.gap_to_leader_s && r.gap_to_follower_s);
+  EXPECT_GE(*r.gap_to_leader_s, 2.0 - kGapTolerance);
+  EXPECT_GE(*r.gap_to_follower_s, 2.0 - kGapTolerance);
+  // Main-road commands within the planner's acceleration bounds.
+  for (const TrajectoryRow& row : with.all_rows) {
+    if (row.road != Road::kMain || std::isnan(row.accel_cmd_mps2)) continue;
+    EXPECT_GE(row.accel_cmd_mps2, -4.0 - 1e-9);
+    EXPECT_LE(row.accel_cmd_mps2, 3.5 + 1e-9);
+  }
+  EXPECT_EQ(m.served.ramp_entered, 1);
+  EXPECT_EQ(m.served.ramp_merged, 1);
+  const RunMetrics alone = run(false, without);
+  EXPECT_GT(alone.held_vehicle_steps, m.held_vehicle_steps);
+  EXPECT_EQ(alone.cooperative_plans, 0);
+}
+
 }  // namespace
 }  // namespace mergemu::runtime

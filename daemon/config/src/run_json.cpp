@@ -140,6 +140,8 @@ json ToJson(const runtime::RunMetrics& m) {
           {"unplanned_merges", m.unplanned_merges},
           {"replans", m.replans},
           {"terminal_speed_fallbacks", m.terminal_speed_fallbacks},
+          {"cooperative_plans", m.cooperative_plans},
+          {"cooperation_predictions", m.cooperation_predictions},
           {"held_vehicle_steps", m.held_vehicle_steps},
           {"predictions", m.predictions},
           {"predictions_reused", m.predictions_reused},

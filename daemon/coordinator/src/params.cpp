@@ -81,7 +81,8 @@ std::optional<common::FieldError> CoordinatorParams::Validate() const {
        {common::Within("planner", planner.Validate()), common::Within("zone", zone.Validate()),
         common::Within("terminal_speed", terminal_speed.Validate()),
         common::Within("gain", gain.Validate()),
-        common::Within("prediction", prediction.Validate())}) {
+        common::Within("prediction", prediction.Validate()),
+        common::Within("cooperation", cooperation.Validate())}) {
     if (error) return error;
   }
   // A policy that can only produce infeasible terminal speeds is a config error, not a run-time

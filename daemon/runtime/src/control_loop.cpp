@@ -18,7 +18,7 @@ ControlLoop::ControlLoop(RuntimeParams params, sumo::Simulation& simulation,
                          const coordinator::GainPolicy& policy, RunObserver* observer)
     : params_(std::move(params)),
       rules_{params_.controller.desired_speed_mps, params_.loop.terminal_speed_step_mps,
-             params_.loop.replan_interval_s},
+             params_.loop.replan_interval_s, params_.loop.hold_distance_m},
       sim_(simulation),
       policy_(policy),
       observer_(observer),
@@ -273,23 +273,32 @@ void ControlLoop::ReassignGains(TrackedVehicle& merged) {
   }
 }
 
-// The main road's predicted crossings, from the model with every vehicle's own gain (speeds
-// capped at the controller's v_max, the model's state space): the kept prediction while the road
-// follows it (forecast.hpp), else a new one. False when the model refused the state.
-bool ControlLoop::PredictMainArrivals(std::vector<double>& arrivals) {
+const Eigen::VectorXd& ControlLoop::MainGains() {
   const auto n = static_cast<Eigen::Index>(view_.main.size());
-  if (n == 0) return true;
-  model::PlatoonState road = view_.main_road;
-  Eigen::VectorXd mu(n);
-  main_keys_.clear();
+  gains_.resize(n);
   for (Eigen::Index i = 0; i < n; ++i) {
-    const TrackedVehicle& t = *view_.main[static_cast<std::size_t>(i)].vehicle;
-    road.speed_mps(i) = std::min(road.speed_mps(i), params_.controller.max_speed_mps);
-    mu(i) = std::isnan(t.mu) ? params_.loop.initial_mu : t.mu;
-    main_keys_.push_back(t.ordinal);
+    const double mu = view_.main[static_cast<std::size_t>(i)].vehicle->mu;
+    gains_(i) = std::isnan(mu) ? params_.loop.initial_mu : mu;
   }
+  return gains_;
+}
+
+// The main road's state for the model: speeds capped at the controller's v_max (its state space).
+model::PlatoonState ControlLoop::ModelRoad() const {
+  model::PlatoonState road = view_.main_road;
+  road.speed_mps = road.speed_mps.cwiseMin(params_.controller.max_speed_mps);
+  return road;
+}
+
+// The main road's predicted crossings, from the model with every vehicle's own gain: the kept
+// prediction while the road follows it (forecast.hpp), else a new one. False when the model
+// refused the state.
+bool ControlLoop::PredictMainArrivals(std::vector<double>& arrivals) {
+  if (view_.main.empty()) return true;
+  const model::PlatoonState road = ModelRoad();
+  const Eigen::VectorXd& mu = MainGains();
   if (auto kept =
-          forecast_.Follow(road, main_keys_, mu, time_s_, coordinator::ForecastTolerance{})) {
+          forecast_.Follow(road, view_.main_keys, mu, time_s_, coordinator::ForecastTolerance{})) {
     ++metrics_.predictions_reused;
     arrivals.insert(arrivals.end(), kept->begin(), kept->end());
     return true;
@@ -301,7 +310,27 @@ bool ControlLoop::PredictMainArrivals(std::vector<double>& arrivals) {
   for (const auto& t : prediction.arrival_time_s) {
     if (t) arrivals.push_back(*t);
   }
-  forecast_.Keep(std::move(prediction), main_keys_, mu, time_s_);
+  forecast_.Keep(std::move(prediction), view_.main_keys, mu, time_s_);
+  return true;
+}
+
+bool ControlLoop::Cooperating() const {
+  return params_.coordinator.cooperation.enabled && !view_.main.empty();
+}
+
+// The same with the planned ramp vehicles as virtual vehicles on the main road
+// (coordinator/cooperation.hpp), kept in cooperative_ for the cooperative planner.
+bool ControlLoop::PredictCooperatively(std::vector<double>& arrivals) {
+  const std::vector<coordinator::VirtualVehicle> virtuals =
+      coordinator::VirtualVehicles(params_.controller, view_.ramp_vehicles, view_.main_keys,
+                                   view_.main_road.position_m, time_s_);
+  cooperative_ = coordinator::PredictCooperativeArrivals(
+      params_.controller, params_.coordinator.cooperation, params_.coordinator.planner,
+      params_.coordinator.prediction, ModelRoad(), MainGains(), virtuals, time_s_,
+      std::numeric_limits<double>::infinity());
+  ++metrics_.predictions;
+  if (cooperative_.status == coordinator::PredictionStatus::kInvalidInput) return false;
+  for (double t : cooperative_.KnownTimes()) arrivals.push_back(t);
   return true;
 }
 
@@ -314,17 +343,29 @@ void ControlLoop::PlanRamp() {
   main_changed_ = false;
   if (!demand.wants_plan && !recheck) return;
   arrivals_.clear();
-  if (!PredictMainArrivals(arrivals_)) {
+  const bool cooperating = Cooperating();
+  if (!(cooperating ? PredictCooperatively(arrivals_) : PredictMainArrivals(arrivals_))) {
     ++metrics_.infeasible_reasons["main_road_prediction"];
     return;
   }
   // The crossings of the last t_min seconds still constrain a merge that comes soon.
+  const std::size_t predicted = arrivals_.size();
   ledger_.RecentCrossings(time_s_, arrivals_);
-  const coordinator::ScheduleResult result = coordinator::ScheduleRamp(
-      params_.coordinator, rules_, view_.ramp_vehicles, arrivals_, recheck, time_s_);
+  std::optional<coordinator::CooperativeRoad> road;
+  if (cooperating) {
+    cooperative_road_ = ModelRoad();
+    road = coordinator::CooperativeRoad{
+        &params_.controller, &cooperative_road_, &gains_,
+        view_.main_keys,     &cooperative_,      std::span(arrivals_).subspan(predicted)};
+  }
+  const coordinator::ScheduleResult result =
+      coordinator::ScheduleRamp(params_.coordinator, rules_, view_.ramp_vehicles, arrivals_,
+                                recheck, time_s_, road ? &*road : nullptr);
   metrics_.plans += result.plans;
   metrics_.replans += result.replans;
   metrics_.terminal_speed_fallbacks += result.terminal_speed_fallbacks;
+  metrics_.cooperative_plans += result.cooperative_plans;
+  metrics_.cooperation_predictions += result.cooperation_predictions;
   if (result.infeasible) {
     ++metrics_.infeasible_plans;
     ++metrics_.infeasible_reasons[coordinator::ToString(*result.infeasible)];
@@ -332,8 +373,18 @@ void ControlLoop::PlanRamp() {
 }
 
 void ControlLoop::Control() {
-  const model::ControllerParams& p = params_.controller;
   commands_.clear();
+  if (Cooperating()) {
+    CooperativeControl();
+  } else {
+    SeedControl();
+  }
+  RampControl();
+}
+
+// F_i of seed eq. (2) for every controlled main-road vehicle.
+void ControlLoop::SeedControl() {
+  const model::ControllerParams& p = params_.controller;
   const std::size_t n = view_.main.size();
   for (std::size_t i = 0; i < n; ++i) {
     const RoadSlot& s = view_.main[i];
@@ -346,6 +397,38 @@ void ControlLoop::Control() {
     commands_.push_back({&s, model::CruiseAcceleration(p, std::min(s.speed_mps, p.max_speed_mps),
                                                        t.mu, ahead, behind)});
   }
+}
+
+// The same with the planned ramp vehicles as virtual vehicles in their neighbours' interaction
+// terms (coordinator/cooperation.hpp); without any it is SeedControl's law.
+void ControlLoop::CooperativeControl() {
+  const coordinator::CooperationParams& coop = params_.coordinator.cooperation;
+  virtual_states_.clear();
+  for (const coordinator::VirtualVehicle& w :
+       coordinator::VirtualVehicles(params_.controller, view_.ramp_vehicles, view_.main_keys,
+                                    view_.main_road.position_m, time_s_)) {
+    virtual_states_.push_back(coordinator::StateAt(coop, w, time_s_));
+  }
+  if (virtual_states_.empty()) {
+    SeedControl();
+    return;
+  }
+  const auto n = static_cast<Eigen::Index>(view_.main.size());
+  accel_.resize(n);
+  coordinator::CooperativeAccelerations(params_.controller, coop, params_.coordinator.planner,
+                                        view_.main_road.position_m, view_.main_road.speed_mps,
+                                        MainGains(), virtual_states_, accel_);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const RoadSlot& s = view_.main[static_cast<std::size_t>(i)];
+    TrackedVehicle& t = *s.vehicle;
+    if (!t.controlled) continue;
+    if (std::isnan(t.mu)) t.mu = params_.loop.initial_mu;
+    commands_.push_back({&s, accel_(i)});
+  }
+}
+
+// Every planned ramp vehicle its cubic's speed, every unplanned one in the zone the hold law.
+void ControlLoop::RampControl() {
   const coordinator::PlannerParams& planner = params_.coordinator.planner;
   const coordinator::HoldLine hold{params_.loop.hold_distance_m, params_.loop.hold_margin_m};
   double ahead_m = std::numeric_limits<double>::infinity();  // The ramp vehicle ahead's position.

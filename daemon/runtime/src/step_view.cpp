@@ -15,10 +15,12 @@ void CompleteView(StepView& view) {
   const auto n = static_cast<Eigen::Index>(view.main.size());
   view.main_road.position_m.resize(n);
   view.main_road.speed_mps.resize(n);
+  view.main_keys.clear();
   for (Eigen::Index i = 0; i < n; ++i) {
     const RoadSlot& s = view.main[static_cast<std::size_t>(i)];
     view.main_road.position_m(i) = s.position_m;
     view.main_road.speed_mps(i) = s.speed_mps;
+    view.main_keys.push_back(s.vehicle->ordinal);
   }
   view.ramp_vehicles.clear();
   for (const RoadSlot& s : view.ramp) {

@@ -11,6 +11,7 @@
 
 #include "mergemu/common/field_error.hpp"
 #include "mergemu/common/name_value.hpp"
+#include "mergemu/coordinator/cooperation_params.hpp"
 #include "mergemu/model/params.hpp"
 
 namespace mergemu::coordinator {
@@ -145,6 +146,8 @@ struct CoordinatorParams {
   GainPolicyParams gain;
   // Forward integration of the main road for its predicted arrivals at the merge point.
   model::HorizonOptions prediction{PredictionDefaults()};
+  // The main road making room for planned ramp vehicles (cooperation.hpp).
+  CooperationParams cooperation;
 
   // Each section's Validate, then the checks across them (the terminal speeds inside the
   // planner's speed bounds). Fields are named under their section ("planner.min_time_gap_s").
@@ -155,6 +158,7 @@ struct CoordinatorParams {
     a->Visit(MERGEMU_NVP(terminal_speed));
     a->Visit(MERGEMU_NVP(gain));
     a->Visit(MERGEMU_NVP(prediction));
+    a->Visit(MERGEMU_NVP(cooperation));
   }
   [[nodiscard]] std::optional<common::FieldError> Validate() const;
 };

@@ -4,10 +4,15 @@
 //     zone has a plan, so no plan ignores a vehicle ahead that is still unscheduled;
 //   - recheck: when the main road changed (a vehicle entered it) the plans are checked against
 //     the new predicted crossings; a plan within t_min of one (less kReplanSlack) is dropped
-//     with every plan behind it, and those vehicles are planned again at once;
+//     with every plan behind it, and those vehicles are planned again at once; a vehicle that
+//     can no longer stop before the merge point at u_min keeps its plan;
 //   - each plan is coordinator::PlanMerge with the drawn terminal speed first, then the grid of
 //     TerminalSpeedCandidates nearest to it; a vehicle that no candidate admits waits
-//     replan_interval_s, and those behind it wait for it.
+//     replan_interval_s, and those behind it wait for it;
+//   - cooperation (cooperation.hpp), when enabled and the caller gives the main road: the plan is
+//     PlanCooperativeMerge's (the earliest merge the main road can make room for, a natural gap
+//     first), PlanMerge in the predicted gaps when that finds none; one vehicle is planned per
+//     call, because its virtual vehicle changes the main road's prediction for the next.
 //
 // Pure: the caller predicts the main road's crossings and keeps each vehicle's RampPlanState.
 #pragma once
@@ -17,6 +22,7 @@
 #include <optional>
 #include <span>
 
+#include "mergemu/coordinator/cooperation.hpp"
 #include "mergemu/coordinator/cubic.hpp"
 #include "mergemu/coordinator/params.hpp"
 #include "mergemu/coordinator/planner.hpp"
@@ -39,6 +45,10 @@ struct RampPlanState {
   // The policy's draw (the plan's v_f differs when it was a fallback).
   double drawn_terminal_speed_mps{std::numeric_limits<double>::quiet_NaN()};
   double next_plan_time_s{0.0};  // Not planned before this after an infeasible plan.
+  // Cooperation: the key of the last main-road vehicle ahead of the planned slot (none: the slot
+  // is ahead of every vehicle), and when the main road began to make room.
+  std::optional<std::uint64_t> slot_leader;
+  double cooperation_start_s{std::numeric_limits<double>::quiet_NaN()};
 };
 
 // One ramp vehicle this step. `state` is read and written.
@@ -54,7 +64,13 @@ struct ScheduleRules {
   double desired_speed_mps{0.0};        // The main road's v* (TerminalSpeedMode::kMatchMainRoad).
   double terminal_speed_step_mps{0.0};  // Grid of the fallback terminal speeds (0: none).
   double replan_interval_s{1.0};        // Wait after an infeasible plan.
+  // A vehicle stopped (below kStoppedSpeedMps) nearer the merge point than this (a plan dropped
+  // past the hold line) may merge below uniform_min_mps: it could not reach that speed any more.
+  // 0: never.
+  double hold_distance_m{0.0};
 };
+
+inline constexpr double kStoppedSpeedMps = 1.0;
 
 // Whether the zone needs the scheduler this step: a vehicle in it wants a plan, or it holds
 // plans that a changed main road must be checked against.
@@ -73,8 +89,32 @@ struct RampDemand {
 [[nodiscard]] RampDemand AssessRamp(const PlannerParams& planner, std::span<const RampVehicle> ramp,
                                     double now_s);
 
+// The main road as the cooperative planner sees it: its state (leader first) with each vehicle's
+// gain and a stable key, its prediction with the scheduled virtual vehicles over the horizon
+// (PredictCooperativeArrivals), and the crossings of the last t_min seconds.
+struct CooperativeRoad {
+  const model::ControllerParams* controller{nullptr};  // The main road's cruise controller.
+  const model::PlatoonState* state{nullptr};
+  const Eigen::VectorXd* mu{nullptr};
+  std::span<const std::uint64_t> keys;
+  const CooperativePrediction* base{nullptr};
+  std::span<const double> recent_crossings_s;
+};
+
+// The planned vehicles of `ramp` (most downstream first) as virtual vehicles on the main road
+// whose keys are `keys` and positions `position_m` (leader first), ordered by slot, then first
+// in, first out. The slot is behind its leader and, before its t_f, behind every vehicle at or
+// past the merge point (those crossed before it); a leader no longer on the main road counts as
+// none.
+[[nodiscard]] std::vector<VirtualVehicle> VirtualVehicles(
+    const model::ControllerParams& controller, std::span<const RampVehicle> ramp,
+    std::span<const std::uint64_t> keys, const Eigen::Ref<const Eigen::VectorXd>& position_m,
+    double now_s);
+
 struct ScheduleResult {
   int plans{0};                     // PlanMerge searches run (one per vehicle tried).
+  int cooperative_plans{0};         // Plans whose gap the main road opens (not a natural one).
+  int cooperation_predictions{0};   // Closed-loop predictions those searches ran.
   int replans{0};                   // Plans dropped in the recheck.
   int terminal_speed_fallbacks{0};  // Plans made with another than the drawn v_f.
   // The vehicle that could not be planned (then those behind it waited), and why.
@@ -82,11 +122,12 @@ struct ScheduleResult {
 };
 
 // `ramp` most downstream first; `arrivals_s` every main-road crossing the plans must keep t_min
-// from (predicted, and the recent ones); `recheck` when the main road changed.
+// from (predicted, and the recent ones); `recheck` when the main road changed; `road` the main
+// road for cooperation (null: none).
 [[nodiscard]] ScheduleResult ScheduleRamp(const CoordinatorParams& params,
                                           const ScheduleRules& rules,
                                           std::span<const RampVehicle> ramp,
                                           std::span<const double> arrivals_s, bool recheck,
-                                          double now_s);
+                                          double now_s, const CooperativeRoad* road = nullptr);
 
 }  // namespace mergemu::coordinator

@@ -8,11 +8,13 @@
 //      window passed are written;
 //   4. plan: the ramp's control zone is scheduled (coordinator::ScheduleRamp: first in, first
 //      out, each merge a coordinator::PlanMerge against the main road's arrivals predicted by
-//      the model with each vehicle's own mu) when a vehicle wants a plan or the main road
-//      changed under existing plans;
+//      the model with each vehicle's own mu, or with cooperation the earliest merge the main
+//      road can make room for, coordinator/cooperation.hpp) when a vehicle wants a plan or the
+//      main road changed under existing plans;
 //   5. control: every main-road vehicle gets F_i of seed eq. (2) with its own mu, its leader and
-//      follower (V' = 0 beyond lambda), every planned ramp vehicle its cubic's speed, every
-//      unplanned one in the zone the hold law (coordinator/hold.hpp);
+//      follower (V' = 0 beyond lambda) and, with cooperation, the planned ramp vehicles as
+//      virtual vehicles in its interaction term; every planned ramp vehicle its cubic's speed,
+//      every unplanned one in the zone the hold law (coordinator/hold.hpp);
 //   6. actuate: each acceleration is sent as the speed v + a dt under speed mode 32 and the
 //      ballistic update, checked first (never NaN, never outside [0, v_max]);
 //   7. outputs: the step's trajectory rows to the observer.
@@ -101,6 +103,14 @@ class ControlLoop {
   void Track(const sumo::VehicleState& v, double dt);
   void ReassignGains(TrackedVehicle& merged);
   [[nodiscard]] bool PredictMainArrivals(std::vector<double>& arrivals);
+  [[nodiscard]] bool PredictCooperatively(std::vector<double>& arrivals);
+  [[nodiscard]] bool Cooperating() const;
+  // The main road's gains, leader first (the initial mu where none was assigned yet).
+  [[nodiscard]] const Eigen::VectorXd& MainGains();
+  [[nodiscard]] model::PlatoonState ModelRoad() const;
+  void SeedControl();
+  void CooperativeControl();
+  void RampControl();
   [[nodiscard]] double FreeFlowTime(const TrackedVehicle& t, double position_m, double speed_mps);
   void Forget(const std::string& id);
   void CopyTimes();
@@ -126,7 +136,11 @@ class ControlLoop {
   std::vector<double> arrivals_;         // The schedule's main-road crossings (reused buffer).
   ServedDemand served_;
   coordinator::MainRoadForecast forecast_;  // The last prediction, reused while the road follows.
-  std::vector<std::uint64_t> main_keys_;    // The main road's vehicles (ordinals), leader first.
+  coordinator::CooperativePrediction cooperative_;  // This step's, when cooperating.
+  model::PlatoonState cooperative_road_;            // The model's road the planner was given.
+  Eigen::VectorXd gains_;                           // MainGains' buffer.
+  std::vector<coordinator::VirtualState> virtual_states_;  // This step's (control).
+  Eigen::VectorXd accel_;                                  // CooperativeControl's buffer.
   std::vector<TrajectoryRow> rows_;
   StepClock clock_;
   std::uint64_t next_ordinal_{0};

@@ -94,9 +94,11 @@ struct RunMetrics {
   std::int64_t unplanned_merges{0};  // Crossed without a plan (should stay 0: they are held).
   std::int64_t replans{0};  // Plans dropped because a main-road vehicle entered in conflict.
   std::int64_t terminal_speed_fallbacks{0};  // Plans made with another than the drawn v_f.
-  std::int64_t held_vehicle_steps{0};        // Steps an unplanned ramp vehicle was held back.
-  std::int64_t predictions{0};               // Main-road arrival predictions integrated.
-  std::int64_t predictions_reused{0};        // Schedules that reused the kept prediction instead.
+  std::int64_t cooperative_plans{0};  // Plans whose gap the main road opens (not a natural one).
+  std::int64_t cooperation_predictions{0};  // Closed-loop predictions spent by those searches.
+  std::int64_t held_vehicle_steps{0};       // Steps an unplanned ramp vehicle was held back.
+  std::int64_t predictions{0};              // Main-road arrival predictions integrated.
+  std::int64_t predictions_reused{0};       // Schedules that reused the kept prediction instead.
   std::int64_t collision_reports{0};  // Vehicles SUMO reported in a collision (real overlaps).
   std::int64_t teleports{0};
   std::int64_t vanished{0};

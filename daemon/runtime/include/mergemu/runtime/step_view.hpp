@@ -47,9 +47,10 @@ struct RoadSlot {
 struct StepView {
   double time_s{0.0};
   double step_s{0.0};
-  std::vector<RoadSlot> main;     // Leader first.
-  std::vector<RoadSlot> ramp;     // Most downstream first.
-  model::PlatoonState main_road;  // `main`'s positions and speeds, leader first.
+  std::vector<RoadSlot> main;            // Leader first.
+  std::vector<RoadSlot> ramp;            // Most downstream first.
+  model::PlatoonState main_road;         // `main`'s positions and speeds, leader first.
+  std::vector<std::uint64_t> main_keys;  // `main`'s ordinals, leader first.
   std::vector<coordinator::RampVehicle> ramp_vehicles;  // `ramp` for the scheduler.
 };
 

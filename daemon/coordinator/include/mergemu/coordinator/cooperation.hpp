@@ -1,0 +1,158 @@
+// Cooperative merging: the main road makes room for a planned ramp vehicle before it arrives
+// (docs/coordinator.md, "Cooperation"). A planned ramp vehicle takes a slot in the main road (the
+// real vehicles ahead of the slot cross before its t_f) and its two real neighbours take it into
+// their interaction terms of the seed's controller:
+//
+//   x_i = V'(s_i) - V'(s_{i+1})                     (seed eq. (2), real neighbours, range lambda)
+//         + beta W'(g_lead)                         (i is the first real vehicle behind a slot)
+//         - beta W'(g_follow)                       (i is the last real vehicle ahead of one)
+//   k_i = mu_i + g(x_i),   F_i = -k_i (v_i - v*) + x_i (seed eqs. (2), (4)),
+//
+// where the gap to the virtual vehicle is its time gap to the merge in metres at v_i (tau =
+// t_f - t): g_lead = -x_i - tau v_i for the follower, g_follow = x_i + tau v_i for the leader,
+//
+//   W'(g) = -a_c S((D_i - g) / w),   S(z) = 3 z^2 - 2 z^3 on [0, 1], 0 below, 1 above,
+//   D_i = (t_min + margin) v_i + w   (full push once the time gap is below t_min + margin),
+//
+// and beta = S((t - t_plan) / ramp_in) so that the term grows smoothly from the plan on. W' is
+// C^1, non-positive and bounded by a_c. The real-real terms are kept unchanged, so spacing
+// between real vehicles stays above L as in the seed; x_i enters through g, so speeds stay in
+// [0, v_max]; where the seed's own F_i is within the planner's acceleration bounds the
+// cooperative F_i is cut to them. After its t_f a virtual vehicle is on the main road: it settles
+// from v_f towards v* as the free-road response of seed eq. (2) and its neighbours see it through
+// V' like a real vehicle. Pure: plain structs and Eigen.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "mergemu/coordinator/arrivals.hpp"
+#include "mergemu/coordinator/cooperation_params.hpp"
+#include "mergemu/coordinator/cubic.hpp"
+#include "mergemu/coordinator/planner.hpp"
+#include "mergemu/model/closed_loop.hpp"
+#include "mergemu/model/params.hpp"
+
+namespace mergemu::coordinator {
+
+// S above.
+[[nodiscard]] double SmoothStep(double z);
+// W'(s; D) above, in [-a_c, 0].
+[[nodiscard]] double CooperativeSlope(const CooperationParams& p, double gap_m, double range_m);
+
+// A planned ramp vehicle and its slot: `slot` real vehicles (of the platoon, leader first) are
+// ahead of it. Virtual vehicles of one slot are ordered by t_f (first in, first out).
+struct VirtualVehicle {
+  CubicTrajectory plan;
+  int slot{0};
+  double start_time_s{0.0};  // When the cooperation began (beta's clock).
+  // After t_f the real vehicle it becomes is driven by seed eq. (2); on a free road that is
+  // v = v* + (v_f - v*) exp(-k (t - t_f)) with k = mu + g(0) (SettleRate).
+  double desired_speed_mps{30.0};
+  double settle_rate_per_s{0.5};
+};
+
+// k above for a vehicle of gain mu (1/s).
+[[nodiscard]] double SettleRate(const model::ControllerParams& controller, double mu);
+
+// A virtual vehicle of `plan` in `slot`, cooperating from start_s, settling as a vehicle of
+// gain model::kBaselineMu after its t_f.
+[[nodiscard]] VirtualVehicle MakeVirtualVehicle(const model::ControllerParams& controller,
+                                                const CubicTrajectory& plan, int slot,
+                                                double start_s);
+
+// A virtual vehicle at one instant.
+struct VirtualState {
+  double position_m{0.0};  // On its plan (from the merge point along the ramp).
+  double speed_mps{0.0};
+  double time_to_merge_s{0.0};  // t_f - t before its t_f.
+  int slot{0};
+  double weight{1.0};  // beta.
+  bool merged{false};  // Past its t_f: a neighbour through V', not W'.
+};
+
+// Where the virtual vehicle is at time t: its cubic up to t_f, then the free-road response from
+// x = 0 at v_f.
+[[nodiscard]] VirtualState StateAt(const CooperationParams& p, const VirtualVehicle& v, double t_s);
+
+// F_i of every real vehicle with the virtual ones in the interaction terms (above). `virtuals`
+// sorted by slot, then by position decreasing (the order of t_f). `planner` gives t_min and the
+// acceleration bounds: where the seed's own F_i is within them, the cooperative F_i is kept
+// within them too (the cooperative part is cut, never the seed's).
+void CooperativeAccelerations(const model::ControllerParams& controller, const CooperationParams& p,
+                              const PlannerParams& planner,
+                              const Eigen::Ref<const Eigen::VectorXd>& position_m,
+                              const Eigen::Ref<const Eigen::VectorXd>& speed_mps,
+                              const Eigen::Ref<const Eigen::VectorXd>& mu,
+                              const std::vector<VirtualState>& virtuals,
+                              Eigen::Ref<Eigen::VectorXd> accel_mps2);
+
+// The closed loop of the real vehicles with the virtual ones moving on their plans, integrated
+// by RK4 (horizon.time_step_s, steps split in halves up to horizon.max_step_halvings when a
+// result is not finite or leaves Omega) from now_s until now_s + horizon.horizon_s or stop_s,
+// whichever is first.
+struct CooperativePrediction {
+  PredictionStatus status{PredictionStatus::kInvalidInput};
+  std::string message;
+  std::vector<std::optional<double>> arrival_time_s;  // Per real vehicle, as PredictArrivals.
+  double min_spacing_m{0.0};                          // Between real vehicles.
+  double min_accel_mps2{0.0};
+  double max_accel_mps2{0.0};
+  double min_speed_mps{0.0};
+  double max_speed_mps{0.0};
+  [[nodiscard]] std::vector<double> KnownTimes() const;
+};
+
+[[nodiscard]] CooperativePrediction PredictCooperativeArrivals(
+    const model::ControllerParams& controller, const CooperationParams& p,
+    const PlannerParams& planner, const model::HorizonOptions& horizon,
+    const model::PlatoonState& road, const Eigen::VectorXd& mu,
+    const std::vector<VirtualVehicle>& virtuals, double now_s, double stop_s);
+
+// The slot a merge at tf_s takes: the real vehicles at or past the merge point, and those
+// predicted to cross before tf_s, are ahead (arrivals in the platoon's order).
+[[nodiscard]] int SlotFor(const model::PlatoonState& road,
+                          const std::vector<std::optional<double>>& arrival_time_s, double tf_s);
+
+// One ramp vehicle's cooperative planning request: the merge request (its main_arrival_times_s
+// are the crossings that already happened; the main road is given as a state), the main road and
+// its gains, and the virtual vehicles already scheduled.
+struct CooperativeRequest {
+  MergeRequest merge;
+  model::PlatoonState road;
+  Eigen::VectorXd mu;
+  std::vector<VirtualVehicle> scheduled;
+  // Terminal speeds to try after merge.terminal_speed_mps, in order (e.g. a grid nearest to it
+  // first): a cubic to a fixed v_f meets the bounds only for a narrow band of t_f.
+  std::vector<double> terminal_speeds_mps;
+  // The main road's prediction with the scheduled virtual vehicles, when the caller has it
+  // (PredictCooperativeArrivals over the whole horizon); computed here otherwise.
+  std::optional<CooperativePrediction> base;
+};
+
+struct CooperativePlan {
+  MergePlan plan;                  // Planned, or the reason nothing was found.
+  VirtualVehicle vehicle;          // Planned only: the new virtual vehicle.
+  bool natural{false};             // Planned in a gap the main road already had.
+  double terminal_speed_mps{0.0};  // Planned only: the v_f of the plan.
+  int closed_loop_runs{0};
+  CooperativePrediction prediction;  // Planned only: with the new virtual vehicle.
+};
+
+// The earliest merge time among the candidates {t_nat} U {t_free + m step} (t_nat the plan in
+// the main road's predicted gaps, t_free the earliest merge ignoring the main road, over the
+// terminal speeds; each t_free + m step with the first terminal speed whose cubic meets the
+// planner's bounds there; at most max_candidates predictions) whose
+// predicted response, with the new virtual vehicle in place, meets for every real vehicle
+// |t_j - t_f| >= t_min + check_margin on the slot's side, keeps every scheduled ramp plan
+// >= t_min from the real crossings, and stays within the planner's acceleration bounds.
+[[nodiscard]] CooperativePlan PlanCooperativeMerge(const PlannerParams& planner,
+                                                   const CooperationParams& p,
+                                                   const model::ControllerParams& controller,
+                                                   const model::HorizonOptions& horizon,
+                                                   const CooperativeRequest& request);
+
+}  // namespace mergemu::coordinator

@@ -1,0 +1,48 @@
+// Parameters of cooperative merging (cooperation.hpp, docs/coordinator.md "Cooperation"):
+// config section coordinator.cooperation, keys equal to the field names, SI units in the names.
+#pragma once
+
+#include <optional>
+
+#include "mergemu/common/field_error.hpp"
+#include "mergemu/common/name_value.hpp"
+
+namespace mergemu::coordinator {
+
+struct CooperationParams {
+  // Off by default: measured in docs/results.md ("Demand"), it serves more of the ramp at peak
+  // demand but does not yet keep every merge t_min from its neighbours.
+  bool enabled{false};
+  double max_push_mps2{2.5};  // a_c: the largest cooperative term.
+  double width_m{25.0};       // w: the term rises from 0 to a_c over this much gap.
+  double time_margin_s{0.3};  // D = (t_min + margin) v; covers model and SUMO mismatch.
+  double ramp_in_s{2.0};      // beta rises from 0 to 1 over this long after the plan.
+  // A candidate is accepted when its predicted gaps are at least t_min + this.
+  double check_margin_s{0.1};
+  // Candidate merge times lie in [t_free, t_free + window_s]: one per slot of the main road's
+  // predicted crossings, then the grid t_free + m candidate_step_s; at most max_candidates are
+  // predicted (one closed-loop run each) besides the natural plan.
+  double window_s{15.0};
+  double candidate_step_s{0.5};
+  int max_candidates{12};
+  // RK4 step of a candidate's prediction (s): the forces are smooth away from L, and the step
+  // is split where they are not, so 0.05 s keeps crossing times to about 1e-5 s.
+  double time_step_s{0.05};
+
+  template <class Archive>
+  void Serialize(Archive* a) {
+    a->Visit(MERGEMU_NVP(enabled));
+    a->Visit(MERGEMU_NVP(max_push_mps2));
+    a->Visit(MERGEMU_NVP(width_m));
+    a->Visit(MERGEMU_NVP(time_margin_s));
+    a->Visit(MERGEMU_NVP(ramp_in_s));
+    a->Visit(MERGEMU_NVP(check_margin_s));
+    a->Visit(MERGEMU_NVP(window_s));
+    a->Visit(MERGEMU_NVP(candidate_step_s));
+    a->Visit(MERGEMU_NVP(max_candidates));
+    a->Visit(MERGEMU_NVP(time_step_s));
+  }
+  [[nodiscard]] std::optional<common::FieldError> Validate() const;
+};
+
+}  // namespace mergemu::coordinator

@@ -1,0 +1,329 @@
+#include "mergemu/coordinator/cooperation.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "mergemu/model/controller.hpp"
+
+namespace mergemu::coordinator {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+bool Finite(double v) { return std::isfinite(v); }
+
+// F_i from the interaction term, as the seed's controller (model/controller.cpp).
+double FromInteraction(const model::ControllerParams& c, double v, double mu, double x) {
+  return -(mu + model::GainShape(c, x)) * (v - c.desired_speed_mps) + x;
+}
+
+// The real vehicles' state of one RK4 stage and the virtual vehicles at its time.
+struct Stage {
+  Eigen::VectorXd x;
+  Eigen::VectorXd v;
+};
+
+bool InOmega(const model::ControllerParams& c, const Stage& s) {
+  for (Eigen::Index i = 0; i < s.x.size(); ++i) {
+    if (!Finite(s.x(i)) || !Finite(s.v(i)) || s.v(i) < 0.0 || s.v(i) > c.max_speed_mps) {
+      return false;
+    }
+    if (i > 0 && s.x(i - 1) - s.x(i) <= c.min_spacing_m) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+std::optional<common::FieldError> CooperationParams::Validate() const {
+  if (!Finite(max_push_mps2) || max_push_mps2 < 0.0) {
+    return common::Invalid("max_push_mps2", max_push_mps2, "a finite value >= 0");
+  }
+  if (!Finite(width_m) || width_m <= 0.0) {
+    return common::Invalid("width_m", width_m, "a finite value > 0");
+  }
+  if (!Finite(time_margin_s) || time_margin_s < 0.0) {
+    return common::Invalid("time_margin_s", time_margin_s, "a finite value >= 0");
+  }
+  if (!Finite(ramp_in_s) || ramp_in_s < 0.0) {
+    return common::Invalid("ramp_in_s", ramp_in_s, "a finite value >= 0");
+  }
+  if (!Finite(check_margin_s) || check_margin_s < 0.0) {
+    return common::Invalid("check_margin_s", check_margin_s, "a finite value >= 0");
+  }
+  if (!Finite(time_step_s) || time_step_s <= 0.0 || time_step_s > 1.0) {
+    return common::Invalid("time_step_s", time_step_s, "a value in (0, 1] s");
+  }
+  if (!Finite(window_s) || window_s < 0.0 || window_s > 600.0) {
+    return common::Invalid("window_s", window_s, "a value in [0, 600] s");
+  }
+  if (!Finite(candidate_step_s) || candidate_step_s <= 0.0) {
+    return common::Invalid("candidate_step_s", candidate_step_s, "a finite value > 0");
+  }
+  if (max_candidates < 1 || max_candidates > 1000) {
+    return common::Invalid("max_candidates", max_candidates, "an integer in [1, 1000]");
+  }
+  return std::nullopt;
+}
+
+double SettleRate(const model::ControllerParams& controller, double mu) {
+  return mu + model::GainShape(controller, 0.0);
+}
+
+VirtualVehicle MakeVirtualVehicle(const model::ControllerParams& controller,
+                                  const CubicTrajectory& plan, int slot, double start_s) {
+  return {plan, slot, start_s, controller.desired_speed_mps,
+          SettleRate(controller, model::kBaselineMu)};
+}
+
+double SmoothStep(double z) {
+  if (!(z > 0.0)) return 0.0;
+  if (z >= 1.0) return 1.0;
+  return z * z * (3.0 - 2.0 * z);
+}
+
+double CooperativeSlope(const CooperationParams& p, double gap_m, double range_m) {
+  if (!(gap_m < range_m)) return 0.0;  // Beyond the cooperative range (and +inf gaps).
+  return -p.max_push_mps2 * SmoothStep((range_m - gap_m) / p.width_m);
+}
+
+VirtualState StateAt(const CooperationParams& p, const VirtualVehicle& v, double t_s) {
+  VirtualState s;
+  s.slot = v.slot;
+  s.weight = p.ramp_in_s > 0.0 ? SmoothStep((t_s - v.start_time_s) / p.ramp_in_s) : 1.0;
+  const double tf = v.plan.end_time_s();
+  if (t_s < tf) {
+    s.position_m = v.plan.Position(t_s);
+    s.time_to_merge_s = tf - t_s;
+    s.speed_mps = v.plan.Speed(t_s);
+  } else {
+    const double v_f = v.plan.Speed(tf);
+    const double v_star = v.desired_speed_mps;
+    const double k = v.settle_rate_per_s;
+    const double decay = std::exp(-k * (t_s - tf));
+    s.speed_mps = v_star + (v_f - v_star) * decay;
+    s.position_m = v_star * (t_s - tf) + (v_f - v_star) * (1.0 - decay) / k;
+    s.merged = true;
+  }
+  return s;
+}
+
+void CooperativeAccelerations(const model::ControllerParams& controller, const CooperationParams& p,
+                              const PlannerParams& planner,
+                              const Eigen::Ref<const Eigen::VectorXd>& position_m,
+                              const Eigen::Ref<const Eigen::VectorXd>& speed_mps,
+                              const Eigen::Ref<const Eigen::VectorXd>& mu,
+                              const std::vector<VirtualState>& virtuals,
+                              Eigen::Ref<Eigen::VectorXd> accel_mps2) {
+  const Eigen::Index n = position_m.size();
+  const double horizon = planner.min_time_gap_s + p.time_margin_s;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double xi = position_m(i);
+    double ahead = i > 0 ? position_m(i - 1) - xi : kInf;
+    double behind = i + 1 < n ? xi - position_m(i + 1) : kInf;
+    // The nearest unmerged virtual vehicle on each side: the last of slot i (just ahead of i)
+    // and the first of slot i + 1 (just behind i). Merged ones are neighbours through V'.
+    const VirtualState* lead = nullptr;
+    const VirtualState* follow = nullptr;
+    for (const VirtualState& s : virtuals) {
+      if (s.slot == i) {
+        if (s.merged)
+          ahead = std::min(ahead, s.position_m - xi);
+        else
+          lead = &s;
+      } else if (s.slot == i + 1) {
+        if (s.merged)
+          behind = std::min(behind, xi - s.position_m);
+        else if (follow == nullptr)
+          follow = &s;
+      }
+    }
+    const double seed_x =
+        model::PotentialSlope(controller, ahead) - model::PotentialSlope(controller, behind);
+    double x = seed_x;
+    if (p.enabled) {
+      // Full push at the gap (t_min + margin) v, none from w beyond it.
+      const double range = horizon * speed_mps(i) + p.width_m;
+      // The virtual vehicle where vehicle i would be when it merges at i's own speed: the gap to
+      // it is i's predicted time gap to the merge, in metres at v_i.
+      const double v = std::max(speed_mps(i), 0.0);
+      if (lead) {
+        x += lead->weight * CooperativeSlope(p, -lead->time_to_merge_s * v - xi, range);
+      }
+      if (follow) {
+        x -= follow->weight * CooperativeSlope(p, xi + follow->time_to_merge_s * v, range);
+      }
+    }
+    const double v_capped = std::min(speed_mps(i), controller.max_speed_mps);
+    const double with = FromInteraction(controller, v_capped, mu(i), x);
+    if (x == seed_x) {
+      accel_mps2(i) = with;
+      continue;
+    }
+    // The cooperative part may not take F_i outside the bounds the seed's F_i keeps: between
+    // the two forces, both of which keep v in [0, v_max] (F < 0 at v_max, F > 0 at 0).
+    const double seed = FromInteraction(controller, v_capped, mu(i), seed_x);
+    accel_mps2(i) = std::clamp(with, std::min(seed, planner.min_accel_mps2),
+                               std::max(seed, planner.max_accel_mps2));
+  }
+}
+
+std::vector<double> CooperativePrediction::KnownTimes() const {
+  std::vector<double> times;
+  for (const auto& t : arrival_time_s) {
+    if (t) times.push_back(*t);
+  }
+  return times;
+}
+
+namespace {
+
+class CooperativeLoop {
+ public:
+  CooperativeLoop(const model::ControllerParams& c, const CooperationParams& p,
+                  const PlannerParams& planner, const Eigen::VectorXd& mu,
+                  const std::vector<VirtualVehicle>& virtuals, Eigen::Index n)
+      : c_(c), p_(p), planner_(planner), mu_(mu), virtuals_(virtuals), states_(virtuals.size()) {
+    for (Eigen::VectorXd* v : {&k1v_, &k2v_, &k3v_, &k4v_}) v->resize(n);
+    for (Stage* s : {&m_, &next_}) {
+      s->x.resize(n);
+      s->v.resize(n);
+    }
+  }
+
+  void Accelerations(double t, const Stage& s, Eigen::VectorXd& out) {
+    for (std::size_t k = 0; k < virtuals_.size(); ++k) states_[k] = StateAt(p_, virtuals_[k], t);
+    CooperativeAccelerations(c_, p_, planner_, s.x, s.v, mu_, states_, out);
+  }
+
+  // One RK4 step of length h from (t, s) whose first stage's accelerations are k1 (the
+  // caller's, at (t, s)), split in halves while the result is not in Omega. Preallocated
+  // buffers: no allocation per step (a split step allocates its own).
+  bool Step(double t, double h, int halvings, Stage& s, const Eigen::VectorXd& k1) {
+    m_.x = s.x + 0.5 * h * s.v;
+    m_.v = s.v + 0.5 * h * k1;
+    Accelerations(t + 0.5 * h, m_, k2v_);
+    next_.x = s.x + h / 6.0 * s.v + h / 3.0 * m_.v;  // Position increments: the stage speeds.
+    next_.v = s.v + h / 6.0 * k1 + h / 3.0 * k2v_;
+    m_.x = s.x + 0.5 * h * m_.v;
+    m_.v = s.v + 0.5 * h * k2v_;
+    Accelerations(t + 0.5 * h, m_, k3v_);
+    next_.x += h / 3.0 * m_.v;
+    next_.v += h / 3.0 * k3v_;
+    m_.x = s.x + h * m_.v;
+    m_.v = s.v + h * k3v_;
+    Accelerations(t + h, m_, k4v_);
+    next_.x += h / 6.0 * m_.v;
+    next_.v += h / 6.0 * k4v_;
+    if (InOmega(c_, next_)) {
+      s.x = next_.x;
+      s.v = next_.v;
+      return true;
+    }
+    if (halvings <= 0) return false;
+    CooperativeLoop half(c_, p_, planner_, mu_, virtuals_, s.x.size());
+    if (!half.Step(t, 0.5 * h, halvings - 1, s, k1)) return false;
+    Eigen::VectorXd k1_mid(s.x.size());
+    half.Accelerations(t + 0.5 * h, s, k1_mid);
+    return half.Step(t + 0.5 * h, 0.5 * h, halvings - 1, s, k1_mid);
+  }
+
+ private:
+  const model::ControllerParams& c_;
+  const CooperationParams& p_;
+  const PlannerParams& planner_;
+  const Eigen::VectorXd& mu_;
+  const std::vector<VirtualVehicle>& virtuals_;
+  std::vector<VirtualState> states_;
+  Eigen::VectorXd k1v_, k2v_, k3v_, k4v_;
+  Stage m_, next_;
+};
+
+void Record(const model::ControllerParams& c, const Stage& s, const Eigen::VectorXd& a,
+            CooperativePrediction& out) {
+  for (Eigen::Index i = 0; i < s.x.size(); ++i) {
+    out.min_accel_mps2 = std::min(out.min_accel_mps2, a(i));
+    out.max_accel_mps2 = std::max(out.max_accel_mps2, a(i));
+    out.min_speed_mps = std::min(out.min_speed_mps, s.v(i));
+    out.max_speed_mps = std::max(out.max_speed_mps, s.v(i));
+    if (i > 0) out.min_spacing_m = std::min(out.min_spacing_m, s.x(i - 1) - s.x(i));
+  }
+  (void)c;
+}
+
+}  // namespace
+
+CooperativePrediction PredictCooperativeArrivals(
+    const model::ControllerParams& controller, const CooperationParams& p,
+    const PlannerParams& planner, const model::HorizonOptions& horizon,
+    const model::PlatoonState& road, const Eigen::VectorXd& mu,
+    const std::vector<VirtualVehicle>& virtuals, double now_s, double stop_s) {
+  CooperativePrediction out;
+  const Eigen::Index n = road.position_m.size();
+  // An empty main road is a valid scene here (nothing to predict), unlike in the model.
+  const model::StateProblem problem = n == 0 && road.speed_mps.size() == 0
+                                          ? model::StateProblem{}
+                                          : model::CheckState(controller, road);
+  if (!problem.Ok()) {
+    out.message = problem.field + "[" + std::to_string(problem.index) +
+                  "] = " + std::to_string(problem.value) + ": expected " + problem.expected;
+    return out;
+  }
+  if (mu.size() != n || !(mu.array() > 0.0).all() || !mu.allFinite()) {
+    out.message = "mu: expected one finite gain > 0 per vehicle";
+    return out;
+  }
+  out.arrival_time_s.resize(static_cast<std::size_t>(n));
+  out.min_spacing_m = out.min_accel_mps2 = out.min_speed_mps = kInf;
+  out.max_accel_mps2 = out.max_speed_mps = -kInf;
+  CooperativeLoop loop(controller, p, planner, mu, virtuals, n);
+  Stage s{road.position_m, road.speed_mps};
+  Eigen::VectorXd a(n), before(n);
+  double end_s = std::min(now_s + horizon.horizon_s, stop_s);
+  double latest_merge_s = now_s;
+  for (const VirtualVehicle& v : virtuals) {
+    latest_merge_s = std::max(latest_merge_s, v.plan.end_time_s());
+  }
+  const double dt = horizon.time_step_s;
+  out.status = PredictionStatus::kPredicted;
+  for (double t = now_s; t < end_s - 1e-12;) {
+    loop.Accelerations(t, s, a);
+    Record(controller, s, a, out);
+    const double h = std::min(dt, end_s - t);
+    before = s.x;
+    if (!loop.Step(t, h, horizon.max_step_halvings, s, a)) {
+      out.status = PredictionStatus::kPartial;
+      out.message = "the prediction left the state space at t = " + std::to_string(t) + " s";
+      return out;
+    }
+    bool all_crossed = true;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      auto& arrival = out.arrival_time_s[static_cast<std::size_t>(i)];
+      if (s.x(i) < 0.0) all_crossed = false;
+      if (arrival || before(i) >= 0.0 || s.x(i) < 0.0) continue;
+      arrival = t + h * (-before(i)) / (s.x(i) - before(i));
+    }
+    t += h;
+    // Every crossing is known and every virtual vehicle has merged: nothing left to predict.
+    if (all_crossed && t > latest_merge_s) break;
+  }
+  return out;
+}
+
+int SlotFor(const model::PlatoonState& road,
+            const std::vector<std::optional<double>>& arrival_time_s, double tf_s) {
+  const auto n = static_cast<int>(road.position_m.size());
+  int slot = 0;
+  while (slot < n) {
+    const auto i = static_cast<std::size_t>(slot);
+    const bool past = road.position_m(slot) >= 0.0;
+    const bool before = i < arrival_time_s.size() && arrival_time_s[i] && *arrival_time_s[i] < tf_s;
+    if (!past && !before) break;
+    ++slot;
+  }
+  return slot;
+}
+
+}  // namespace mergemu::coordinator

@@ -1,0 +1,262 @@
+// PlanCooperativeMerge (cooperation.hpp): candidates, one closed-loop prediction each.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <optional>
+
+#include "mergemu/coordinator/cooperation.hpp"
+#include "mergemu/model/controller.hpp"
+
+namespace mergemu::coordinator {
+
+namespace {
+
+// How much an already scheduled plan may miss t_min against a new prediction (s): the same
+// vehicles' prediction moves by round-off from one step to the next.
+constexpr double kScheduledSlack = 1e-3;
+// Where the main road's own prediction already leaves the acceleration bounds (a vehicle
+// returning to v* from far below it, two close vehicles under V'), a candidate may go this much
+// further (m/s^2): the excess is the seed controller's, not the merge's.
+constexpr double kAccelSlackMps2 = 0.5;
+
+// Every real vehicle on its side of the slot, t_min + margin from t_f; accelerations within the
+// planner's bounds (or, where the main road's own prediction already leaves them, no further
+// out: a close pair of real vehicles is not the merge's doing); every scheduled plan still t_min
+// from the real crossings.
+bool Accept(const PlannerParams& planner, const CooperationParams& p,
+            const model::PlatoonState& road, const CooperativePrediction& base,
+            const CooperativePrediction& pred, const std::vector<VirtualVehicle>& vehicles) {
+  if (pred.status != PredictionStatus::kPredicted) return false;
+  const double lowest = std::min(planner.min_accel_mps2, base.min_accel_mps2 - kAccelSlackMps2);
+  const double highest = std::max(planner.max_accel_mps2, base.max_accel_mps2 + kAccelSlackMps2);
+  if (pred.min_accel_mps2 < lowest - kRoundOff || pred.max_accel_mps2 > highest + kRoundOff) {
+    return false;
+  }
+  const auto n = static_cast<int>(road.position_m.size());
+  for (std::size_t k = 0; k < vehicles.size(); ++k) {
+    const VirtualVehicle& v = vehicles[k];
+    const double tf = v.plan.end_time_s();
+    const bool newest = k + 1 == vehicles.size();
+    const double gap = newest ? planner.min_time_gap_s + p.check_margin_s
+                              : planner.min_time_gap_s - kScheduledSlack;
+    for (int j = 0; j < n; ++j) {
+      if (road.position_m(j) >= 0.0) continue;  // Crossed already: in the request's times.
+      const auto& a = pred.arrival_time_s[static_cast<std::size_t>(j)];
+      if (j < v.slot ? !(a && *a <= tf - gap) : (a && *a < tf + gap)) return false;
+    }
+  }
+  return true;
+}
+
+struct Candidate {
+  double tf_s;
+  double terminal_speed_mps;
+  int slot;
+};
+
+// The request's terminal speed, then the alternatives (the caller's order).
+std::vector<double> TerminalSpeeds(const CooperativeRequest& r) {
+  std::vector<double> speeds{r.merge.terminal_speed_mps};
+  speeds.insert(speeds.end(), r.terminal_speeds_mps.begin(), r.terminal_speeds_mps.end());
+  return speeds;
+}
+
+// The first terminal speed whose cubic to tf meets the bounds, the order, the rear-end gap and
+// the lateral gap to the other ramp plans there.
+std::optional<double> SpeedFor(const PlannerParams& planner, const CooperativeRequest& r,
+                               double tf_s) {
+  MergeRequest request = r.merge;
+  for (double v_f : TerminalSpeeds(r)) {
+    request.terminal_speed_mps = v_f;
+    if (CheckMergeTime(planner, request, tf_s).Feasible()) return v_f;
+  }
+  return std::nullopt;
+}
+
+// The share of a gap's deficit the leader gives, from the speed change the cooperative term can
+// cause on each side: the controller settles where -k (v - v*) + x = 0 with k = mu + g(x), so a
+// push of a_c moves the leader a_c / (mu + g(a_c)) above v* and holds the follower
+// a_c / (mu + g(-a_c)) below it (g raises k for x > 0, which keeps v below v_max).
+double LeaderShare(const model::ControllerParams& c, const CooperationParams& p, double mu) {
+  if (!(p.max_push_mps2 > 0.0)) return 0.5;
+  const double up = p.max_push_mps2 / (mu + model::GainShape(c, p.max_push_mps2));
+  const double down = p.max_push_mps2 / (mu + model::GainShape(c, -p.max_push_mps2));
+  return up / (up + down);
+}
+
+// One merge time per slot whose gap in the base prediction lies (partly) in [t0, t0 + window]:
+// in a gap of at least 2 (t_min + margin) the earliest time in it; in a narrower one the time that
+// splits the missing room between leader and follower by what each can give (LeaderShare).
+// The slot's leader is the last real vehicle predicted to cross before the gap.
+std::vector<Candidate> SlotCandidates(const PlannerParams& planner, const CooperationParams& p,
+                                      const model::ControllerParams& controller,
+                                      const CooperativeRequest& r,
+                                      const CooperativePrediction& base, double t0_s) {
+  std::vector<Candidate> out;
+  const double gap = planner.min_time_gap_s + p.check_margin_s;
+  const double latest = t0_s + p.window_s;
+  const auto n = static_cast<int>(r.road.position_m.size());
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  double ahead_s = -kInf;  // The slot's leader's predicted crossing.
+  for (int k = 0; k <= n; ++k) {
+    const auto i = static_cast<std::size_t>(k);
+    if (k < n && r.road.position_m(k) >= 0.0) continue;  // Past the merge point: ahead.
+    const double behind_s = k < n && base.arrival_time_s[i] ? *base.arrival_time_s[i] : kInf;
+    const double lo = ahead_s + gap;   // The earliest t_f the leader allows untouched.
+    const double hi = behind_s - gap;  // The latest one the follower allows untouched.
+    double tf = lo;
+    if (lo > hi) {
+      const double mu = k < n ? r.mu(k) : r.mu(std::max(k - 1, 0));
+      tf = lo - LeaderShare(controller, p, mu) * (lo - hi);
+    }
+    tf = std::clamp(tf, t0_s, latest);
+    if (tf < behind_s && ahead_s < latest) {
+      if (const auto v_f = SpeedFor(planner, r, tf)) out.push_back({tf, *v_f, k});
+    }
+    if (behind_s == kInf || behind_s > latest + gap) break;
+    ahead_s = behind_s;
+  }
+  return out;
+}
+
+// The grid t0 + m step, each with its slot in the base prediction.
+std::vector<Candidate> GridCandidates(const PlannerParams& planner, const CooperationParams& p,
+                                      const CooperativeRequest& r,
+                                      const CooperativePrediction& base, double t0_s) {
+  std::vector<Candidate> out;
+  for (int m = 0; m < p.max_candidates && m * p.candidate_step_s <= p.window_s; ++m) {
+    const double tf = t0_s + m * p.candidate_step_s;
+    if (const auto v_f = SpeedFor(planner, r, tf)) {
+      out.push_back({tf, *v_f, SlotFor(r.road, base.arrival_time_s, tf)});
+    }
+  }
+  return out;
+}
+
+// The natural plan, then the slots' times, then the grid (each earliest first).
+std::vector<Candidate> Candidates(const PlannerParams& planner, const CooperationParams& p,
+                                  const model::ControllerParams& controller,
+                                  const CooperativeRequest& r, const CooperativePrediction& base,
+                                  double t0_s, const MergePlan& natural, double natural_speed_mps) {
+  std::vector<Candidate> out;
+  if (natural.Planned()) {
+    const double tf = natural.merge_time_s();
+    out.push_back({tf, natural_speed_mps, SlotFor(r.road, base.arrival_time_s, tf)});
+  }
+  std::vector<Candidate> slots = SlotCandidates(planner, p, controller, r, base, t0_s);
+  std::stable_sort(slots.begin(), slots.end(),
+                   [](const Candidate& a, const Candidate& b) { return a.tf_s < b.tf_s; });
+  out.insert(out.end(), slots.begin(), slots.end());
+  const std::vector<Candidate> grid = GridCandidates(planner, p, r, base, t0_s);
+  out.insert(out.end(), grid.begin(), grid.end());
+  return out;
+}
+
+double LatestScheduled(const std::vector<VirtualVehicle>& scheduled) {
+  double latest = -std::numeric_limits<double>::infinity();
+  for (const VirtualVehicle& v : scheduled) latest = std::max(latest, v.plan.end_time_s());
+  return latest;
+}
+
+}  // namespace
+
+CooperativePlan PlanCooperativeMerge(const PlannerParams& planner, const CooperationParams& p,
+                                     const model::ControllerParams& controller,
+                                     const model::HorizonOptions& horizon,
+                                     const CooperativeRequest& request) {
+  CooperativePlan out;
+  const MergeRequest& merge = request.merge;
+  const double t_min = planner.min_time_gap_s;
+  const double now = merge.time_s;
+  const CooperativePrediction base =
+      request.base
+          ? *request.base
+          : PredictCooperativeArrivals(controller, p, planner, horizon, request.road, request.mu,
+                                       request.scheduled, now, now + horizon.horizon_s);
+  if (!request.base) ++out.closed_loop_runs;
+  if (base.status == PredictionStatus::kInvalidInput) {
+    out.plan.status = PlanStatus::kInvalidInput;
+    out.plan.message = "main road: " + base.message;
+    return out;
+  }
+  // The merge in the gaps the main road has (the plan without cooperation, first terminal speed
+  // that has one), and the earliest one the ramp vehicle could make if the main road made room
+  // at once, over every terminal speed.
+  MergeRequest with_road = merge;
+  for (double t : base.KnownTimes()) with_road.main_arrival_times_s.push_back(t);
+  MergePlan natural, free;
+  double natural_speed = merge.terminal_speed_mps;
+  double t0 = std::numeric_limits<double>::infinity();
+  bool drawn_planned = false;
+  MergeRequest empty = merge;
+  const std::vector<double> speeds = TerminalSpeeds(request);
+  for (std::size_t k = 0; k < speeds.size(); ++k) {
+    with_road.terminal_speed_mps = empty.terminal_speed_mps = speeds[k];
+    if (!natural.Planned()) {
+      natural = PlanMerge(planner, with_road);
+      natural_speed = speeds[k];
+    }
+    const MergePlan f = PlanMerge(planner, empty);
+    // The grid starts at the first terminal speed's free merge (a faster v_f merges earlier,
+    // which leaves the main road less time), else at the earliest of the others.
+    if (f.Planned() && k == 0) {
+      t0 = f.merge_time_s();
+      drawn_planned = true;
+    } else if (f.Planned() && !drawn_planned) {
+      t0 = std::min(t0, f.merge_time_s());
+    }
+    if (!free.Planned() || f.Planned()) free = f;
+  }
+  if (!std::isfinite(t0)) {
+    out.plan = free;  // No terminal speed admits a merge at all: its verdict.
+    return out;
+  }
+  const double latest = LatestScheduled(request.scheduled);
+  model::HorizonOptions candidate_horizon = horizon;
+  candidate_horizon.time_step_s = p.time_step_s;
+  // The natural plan (first) is always tried: it needs the least of the main road.
+  int budget = p.max_candidates + (natural.Planned() ? 1 : 0);
+  std::vector<Candidate> tried;
+  for (const Candidate& c :
+       Candidates(planner, p, controller, request, base, t0, natural, natural_speed)) {
+    const bool repeated = std::any_of(tried.begin(), tried.end(), [&](const Candidate& t) {
+      return t.slot == c.slot && std::abs(t.tf_s - c.tf_s) < 1e-6;
+    });
+    if (repeated) continue;
+    if (budget-- <= 0) break;
+    tried.push_back(c);
+    const double tf = c.tf_s;
+    const VirtualVehicle vehicle =
+        MakeVirtualVehicle(controller,
+                           CubicTrajectory::Through(now, merge.position_m, merge.speed_mps, tf, 0.0,
+                                                    c.terminal_speed_mps),
+                           c.slot, now);
+    std::vector<VirtualVehicle> vehicles = request.scheduled;
+    vehicles.push_back(vehicle);
+    const double stop = std::max(tf, latest) + t_min + p.check_margin_s + 1.0;
+    CooperativePrediction pred = PredictCooperativeArrivals(
+        controller, p, planner, candidate_horizon, request.road, request.mu, vehicles, now, stop);
+    ++out.closed_loop_runs;
+    if (!Accept(planner, p, request.road, base, pred, vehicles)) continue;
+    MergeRequest checked = merge;
+    checked.terminal_speed_mps = c.terminal_speed_mps;
+    for (double t : pred.KnownTimes()) checked.main_arrival_times_s.push_back(t);
+    const MergeTimeCheck check = CheckMergeTime(planner, checked, tf);
+    if (!check.Feasible()) continue;
+    out.plan.status = PlanStatus::kPlanned;
+    out.plan.trajectory = vehicle.plan;
+    out.plan.check = check;
+    out.vehicle = vehicle;
+    out.terminal_speed_mps = c.terminal_speed_mps;
+    out.natural = natural.Planned() && std::abs(natural.merge_time_s() - tf) < 1e-6;
+    out.prediction = std::move(pred);
+    return out;
+  }
+  out.plan.status = PlanStatus::kInfeasible;
+  out.plan.reason = Infeasibility::kLateralGap;
+  out.plan.message = "no candidate merge time opened a gap of t_min on both sides (" +
+                     std::to_string(out.closed_loop_runs) + " closed-loop predictions)";
+  return out;
+}
+
+}  // namespace mergemu::coordinator

@@ -1,0 +1,267 @@
+#include "mergemu/coordinator/cooperation.hpp"
+
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "mergemu/model/controller.hpp"
+#include "support.hpp"
+
+namespace mergemu::coordinator {
+namespace {
+
+constexpr double kExact = 1e-12;         // Same arithmetic, different path.
+constexpr double kTimeTolerance = 1e-6;  // s.
+
+using testing::Road;
+
+// Cooperation is off by default; these tests are about it.
+CooperationParams On() {
+  CooperationParams p;
+  p.enabled = true;
+  return p;
+}
+
+model::HorizonOptions Horizon(double seconds, double dt = 0.02) {
+  model::HorizonOptions h;
+  h.horizon_s = seconds;
+  h.time_step_s = dt;
+  return h;
+}
+
+// A ramp vehicle 250 m before the merge point at 22 m/s, merging at 28 m/s.
+CooperativeRequest RampAt(double now, model::PlatoonState road) {
+  CooperativeRequest r;
+  r.merge.time_s = now;
+  r.merge.position_m = -250.0;
+  r.merge.speed_mps = 22.0;
+  r.merge.terminal_speed_mps = 28.0;
+  r.mu = Eigen::VectorXd::Constant(road.position_m.size(), 0.5);
+  r.road = std::move(road);
+  return r;
+}
+
+// The loop's terminal-speed grid: 1 m/s steps over [23, 35] m/s, nearest to 28 first.
+std::vector<double> Grid() { return {27, 29, 26, 30, 25, 31, 24, 32, 23, 33, 34, 35}; }
+
+// A platoon at 30 m/s with a uniform time headway: positions -30 - k h v.
+model::PlatoonState Platoon(int n, double headway_s, double first_m = -30.0) {
+  std::vector<double> x, v;
+  for (int k = 0; k < n; ++k) {
+    x.push_back(first_m - k * headway_s * 30.0);
+    v.push_back(30.0);
+  }
+  return Road(x, v);
+}
+
+TEST(CooperationParams, NamesTheBadField) {
+  CooperationParams p;
+  EXPECT_FALSE(p.Validate().has_value());
+  p.width_m = 0.0;
+  ASSERT_TRUE(p.Validate().has_value());
+  EXPECT_EQ(p.Validate()->Message(), "width_m = 0: expected a finite value > 0");
+  p = {};
+  p.max_candidates = 0;
+  ASSERT_TRUE(p.Validate().has_value());
+  EXPECT_EQ(p.Validate()->field, "max_candidates");
+  p = {};
+  p.max_push_mps2 = std::nan("");
+  ASSERT_TRUE(p.Validate().has_value());
+  EXPECT_EQ(p.Validate()->field, "max_push_mps2");
+  CoordinatorParams c;
+  c.cooperation.time_step_s = 2.0;
+  ASSERT_TRUE(c.Validate().has_value());
+  EXPECT_EQ(c.Validate()->field, "cooperation.time_step_s");
+}
+
+TEST(PredictCooperativeArrivals, RejectsAStateOutsideTheStateSpaceAndBadGains) {
+  const model::ControllerParams c;
+  const CooperationParams p = On();
+  const auto close = Road({-10.0, -12.0}, {30.0, 30.0});  // Spacing 2 m < L.
+  auto pred = PredictCooperativeArrivals(c, p, PlannerParams{}, Horizon(10), close,
+                                         Eigen::Vector2d(0.5, 0.5), {}, 0.0, 10.0);
+  EXPECT_EQ(pred.status, PredictionStatus::kInvalidInput);
+  EXPECT_FALSE(pred.message.empty());
+  const auto ok = Road({-10.0, -40.0}, {30.0, 30.0});
+  pred = PredictCooperativeArrivals(c, p, PlannerParams{}, Horizon(10), ok,
+                                    Eigen::Vector2d(0.5, -1.0), {}, 0.0, 10.0);
+  EXPECT_EQ(pred.status, PredictionStatus::kInvalidInput);
+  EXPECT_NE(pred.message.find("mu"), std::string::npos);
+}
+
+TEST(CooperativeSlope, ZeroBeyondTheRangeSaturatedBelowItAndMonotone) {
+  CooperationParams p = On();
+  p.max_push_mps2 = 1.5;
+  p.width_m = 25.0;
+  const double range = 69.0;
+  EXPECT_EQ(CooperativeSlope(p, range, range), 0.0);
+  EXPECT_EQ(CooperativeSlope(p, std::numeric_limits<double>::infinity(), range), 0.0);
+  EXPECT_EQ(CooperativeSlope(p, range - 25.0, range), -1.5);
+  EXPECT_EQ(CooperativeSlope(p, -40.0, range), -1.5);  // A vehicle alongside or beyond.
+  EXPECT_NEAR(CooperativeSlope(p, range - 12.5, range), -0.75, kExact);  // S(1/2) = 1/2.
+  double previous = -2.0;
+  for (double s = 30.0; s <= 80.0; s += 0.01) {
+    const double w = CooperativeSlope(p, s, range);
+    EXPECT_GE(w, previous - kExact) << s;  // Non-decreasing in s: repulsive as V'.
+    EXPECT_LE(w, 0.0);
+    EXPECT_GE(w, -1.5);
+    previous = w;
+  }
+  // C^1: one-sided slopes at both ends of the ramp vanish (S'(0) = S'(1) = 0).
+  const double h = 1e-6;
+  EXPECT_NEAR((CooperativeSlope(p, range - h, range) - 0.0) / h, 0.0, 1e-4);
+  EXPECT_NEAR(
+      (CooperativeSlope(p, range - 25.0, range) - CooperativeSlope(p, range - 25.0 + h, range)) / h,
+      0.0, 1e-4);
+}
+
+TEST(CooperativeAccelerations, WithoutVirtualVehiclesIsTheSeedController) {
+  const model::ControllerParams c;
+  const CooperationParams p = On();
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> gap(5.5, 60.0), speed(0.0, 35.0), mu(0.05, 2.0);
+  for (int trial = 0; trial < 200; ++trial) {
+    const int n = 1 + trial % 9;
+    Eigen::VectorXd x(n), v(n), m(n), ours(n), seed(n);
+    x(0) = 0.0;
+    for (int i = 0; i < n; ++i) {
+      if (i > 0) x(i) = x(i - 1) - gap(rng);
+      v(i) = speed(rng);
+      m(i) = mu(rng);
+    }
+    CooperativeAccelerations(c, p, PlannerParams{}, x, v, m, {}, ours);
+    model::PlatoonAccelerations(c, x, v, m, seed);
+    for (int i = 0; i < n; ++i) EXPECT_NEAR(ours(i), seed(i), 1e-9 * (1.0 + std::abs(seed(i))));
+  }
+}
+
+TEST(CooperativeAccelerations, FollowerBrakesLeaderIsPushedDisabledChangesNothing) {
+  const model::ControllerParams c;
+  CooperationParams p = On();
+  // Two vehicles 80 m apart at v*, a virtual vehicle midway (slot 1): both within D = 69 m.
+  const Eigen::Vector2d x(-20.0, -100.0), v(30.0, 30.0), mu(0.5, 0.5);
+  const std::vector<VirtualState> virt{{-60.0, 28.0, 2.0, 1, 1.0, false}};
+  Eigen::VectorXd a(2);
+  CooperativeAccelerations(c, p, PlannerParams{}, x, v, mu, virt, a);
+  EXPECT_GT(a(0), 0.0);  // Ahead of the slot: pushed forward.
+  EXPECT_LT(a(1), 0.0);  // Behind it: held back.
+  EXPECT_LE(std::abs(a(0)), p.max_push_mps2 + kExact);
+  EXPECT_LE(std::abs(a(1)), p.max_push_mps2 + kExact);
+  // Half weight: the ramp-in scales the term.
+  std::vector<VirtualState> half = virt;
+  half[0].weight = 0.5;
+  Eigen::VectorXd b(2);
+  CooperativeAccelerations(c, p, PlannerParams{}, x, v, mu, half, b);
+  EXPECT_LT(std::abs(b(1)), std::abs(a(1)));
+  p.enabled = false;
+  CooperativeAccelerations(c, p, PlannerParams{}, x, v, mu, virt, a);
+  EXPECT_NEAR(a(0), 0.0, kExact);
+  EXPECT_NEAR(a(1), 0.0, kExact);
+}
+
+TEST(SlotFor, VehiclesPastTheMergeOrArrivingEarlierAreAhead) {
+  const auto road = Road({10.0, -30.0, -90.0}, {30.0, 30.0, 30.0});
+  const std::vector<std::optional<double>> arrivals{std::nullopt, 1.0, 3.0};
+  EXPECT_EQ(SlotFor(road, arrivals, 0.5), 1);
+  EXPECT_EQ(SlotFor(road, arrivals, 2.0), 2);
+  EXPECT_EQ(SlotFor(road, arrivals, 5.0), 3);
+}
+
+TEST(PlanCooperativeMerge, EmptyMainRoadGivesTheFreePlan) {
+  const PlannerParams planner;
+  const CooperationParams p = On();
+  const model::ControllerParams c;
+  CooperativeRequest r = RampAt(100.0, Road({}, {}));
+  const CooperativePlan none = PlanCooperativeMerge(planner, p, c, Horizon(60), r);
+  ASSERT_TRUE(none.plan.Planned()) << none.plan.message;
+  EXPECT_NEAR(none.plan.merge_time_s(), PlanMerge(planner, r.merge).merge_time_s(), kTimeTolerance);
+  r = RampAt(100.0, Road({400.0}, {30.0}));  // One vehicle far past the merge point.
+  const CooperativePlan one = PlanCooperativeMerge(planner, p, c, Horizon(60), r);
+  ASSERT_TRUE(one.plan.Planned()) << one.plan.message;
+  const MergePlan free = PlanMerge(planner, r.merge);
+  ASSERT_TRUE(free.Planned());
+  EXPECT_NEAR(one.plan.merge_time_s(), free.merge_time_s(), kTimeTolerance);
+  EXPECT_TRUE(one.natural);
+}
+
+TEST(PlanCooperativeMerge, TakesANaturalGapWhenThereIsOne) {
+  const PlannerParams planner;
+  const CooperationParams p = On();
+  const model::ControllerParams c;
+  // Headway 8 s: room for a merge between any two vehicles.
+  const CooperativeRequest r = RampAt(0.0, Platoon(4, 8.0));
+  const CooperativePlan plan = PlanCooperativeMerge(planner, p, c, Horizon(60), r);
+  ASSERT_TRUE(plan.plan.Planned()) << plan.plan.message;
+  EXPECT_GE(plan.plan.check.min_time_gap_s, planner.min_time_gap_s - kTimeTolerance);
+}
+
+// An independent run of the cooperative closed loop on a finer grid: every real vehicle's
+// crossing is t_min from the planned t_f, spacing stays above L, speeds in [0, v_max],
+// accelerations within the planner's bounds.
+void ExpectGapOpened(const PlannerParams& planner, const CooperationParams& p,
+                     const model::ControllerParams& c, const CooperativeRequest& r,
+                     const CooperativePlan& plan) {
+  const double tf = plan.plan.merge_time_s();
+  std::vector<VirtualVehicle> all = r.scheduled;
+  all.push_back(plan.vehicle);
+  const CooperativePrediction fine = PredictCooperativeArrivals(
+      c, p, planner, Horizon(60, 0.005), r.road, r.mu, all, r.merge.time_s, tf + 20.0);
+  ASSERT_EQ(fine.status, PredictionStatus::kPredicted) << fine.message;
+  for (std::size_t j = 0; j < fine.arrival_time_s.size(); ++j) {
+    if (!fine.arrival_time_s[j]) continue;
+    EXPECT_GE(std::abs(*fine.arrival_time_s[j] - tf), planner.min_time_gap_s) << "vehicle " << j;
+  }
+  EXPECT_GT(fine.min_spacing_m, c.min_spacing_m);
+  EXPECT_GE(fine.min_speed_mps, 0.0);
+  EXPECT_LE(fine.max_speed_mps, c.max_speed_mps);
+  EXPECT_GE(fine.min_accel_mps2, planner.min_accel_mps2);
+  EXPECT_LE(fine.max_accel_mps2, planner.max_accel_mps2);
+}
+
+TEST(PlanCooperativeMerge, OpensAGapInADensePlatoon) {
+  const PlannerParams planner;  // t_min = 2 s: a merge needs 4 s between two crossings.
+  const CooperationParams p = On();
+  const model::ControllerParams c;
+  // Headway 2.5 s (0.4 veh/s): no natural gap.
+  CooperativeRequest r = RampAt(0.0, Platoon(16, 2.5, -20.0));  // 1.1 km: no gap behind.
+  r.terminal_speeds_mps = Grid();
+  MergeRequest natural = r.merge;
+  const ArrivalPrediction arrivals = PredictArrivals(c, Horizon(60), r.road, r.mu, r.merge.time_s);
+  natural.main_arrival_times_s = arrivals.KnownTimes();
+  for (double v_f : Grid()) {
+    natural.terminal_speed_mps = v_f;
+    EXPECT_FALSE(PlanMerge(planner, natural).Planned()) << "no natural gap at v_f = " << v_f;
+  }
+  const CooperativePlan plan = PlanCooperativeMerge(planner, p, c, Horizon(60), r);
+  ASSERT_TRUE(plan.plan.Planned()) << plan.plan.message;
+  EXPECT_FALSE(plan.natural);
+  ExpectGapOpened(planner, p, c, r, plan);
+}
+
+TEST(PlanCooperativeMerge, RandomScenesKeepTheInvariants) {
+  const PlannerParams planner;
+  const CooperationParams p = On();
+  const model::ControllerParams c;
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> headway(1.8, 5.0), speed(27.0, 33.0), ramp(18.0, 25.0);
+  int planned = 0;
+  for (int scene = 0; scene < 40; ++scene) {
+    std::vector<double> x{-10.0 - 100.0 * (scene % 3)}, v{speed(rng)};
+    for (int k = 1; k < 8; ++k) {
+      x.push_back(x.back() - headway(rng) * 30.0);
+      v.push_back(speed(rng));
+    }
+    CooperativeRequest r = RampAt(0.0, Road(x, v));
+    r.merge.speed_mps = ramp(rng);
+    r.terminal_speeds_mps = Grid();
+    const CooperativePlan plan = PlanCooperativeMerge(planner, p, c, Horizon(60), r);
+    if (!plan.plan.Planned()) continue;
+    ++planned;
+    ExpectGapOpened(planner, p, c, r, plan);
+  }
+  EXPECT_GE(planned, 30);  // Cooperation finds a slot in most dense scenes.
+}
+
+}  // namespace
+}  // namespace mergemu::coordinator
