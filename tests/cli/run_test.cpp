@@ -122,6 +122,11 @@ TEST_F(RunTest, BronxRunMergesSafelyAndRealisesTheCommands) {
   EXPECT_EQ(m["ramp_merged"], m["merges"]);
   EXPECT_EQ(m["ramp_entered"].get<int>(),
             m["ramp_merged"].get<int>() + m["ramp_unserved"].get<int>());
+  // Every vehicle inserted on the ramp is counted once; those in the zone are among them.
+  int ramp_vehicles = 0;
+  for (const nlohmann::json& v : s["vehicles"]) ramp_vehicles += v["first_road"] == "ramp";
+  EXPECT_EQ(m["ramp_departed"].get<int>(), ramp_vehicles);
+  EXPECT_LE(m["ramp_entered"].get<int>(), m["ramp_departed"].get<int>());
   EXPECT_GE(m["merge_crossings"].get<int>(), m["merges"].get<int>());
   EXPECT_NEAR(m["throughput_vph"].get<double>(),
               3600.0 * m["merge_crossings"].get<double>() / m["simulated_s"].get<double>(), 1e-9);

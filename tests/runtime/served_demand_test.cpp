@@ -16,6 +16,7 @@ TEST(ServedDemand, NothingSeenLeavesTheDelaysUndefined) {
   const ServedDemand d(30.0, 300.0);
   const ServedDemandFigures f = d.Figures(600.0);
   EXPECT_EQ(f.ramp_entered, 0);
+  EXPECT_EQ(f.ramp_departed, 0);
   EXPECT_TRUE(std::isnan(f.ramp_delay_median_s));
   EXPECT_TRUE(std::isnan(f.main_delay_mean_s));
   EXPECT_EQ(f.throughput_vph, 0.0);
@@ -36,7 +37,9 @@ TEST(ServedDemand, RampDelayIsTimeInZoneMinusFreeFlow) {
   d.OnRampEntered("stuck", 500.0, 8.0);
   d.OnRampEntered("gone", 500.0, 8.0);
   d.OnLeft("gone");  // Left without merging (a teleport, a vanished vehicle).
+  for (int k = 0; k < 24; ++k) d.OnRampDeparted();  // One more still upstream of the zone.
   const ServedDemandFigures f = d.Figures(600.0);
+  EXPECT_EQ(f.ramp_departed, 24);
   EXPECT_EQ(f.ramp_entered, 23);
   EXPECT_EQ(f.ramp_merged, 21);
   EXPECT_EQ(f.ramp_unserved, 2);
@@ -63,7 +66,7 @@ TEST(ServedDemand, MainDelayIsLostTimeAgainstTheDesiredSpeed) {
   // 10 s at 15 m/s loses 5 s; readings past 300 m do not count.
   for (int k = 0; k < 100; ++k) d.OnMainStep("m", -100.0 + 1.5 * k, 15.0, 0.1);
   d.OnMainStep("m", 301.0, 0.0, 100.0);
-  d.OnLeft("m");  // Final; counted once.
+  d.OnLeft("m");                          // Final; counted once.
   d.OnMainStep("fast", 0.0, 30.0, 10.0);  // At v*: no delay, still present at the end.
   const ServedDemandFigures f = d.Figures(600.0);
   EXPECT_EQ(f.main_vehicles, 2);

@@ -146,6 +146,7 @@ json ToJson(const runtime::RunMetrics& m) {
           {"predictions", m.predictions},
           {"predictions_reused", m.predictions_reused},
           // Served demand (docs/daemon.md, "Served demand"); the delays are null without one.
+          {"ramp_departed", m.served.ramp_departed},
           {"ramp_entered", m.served.ramp_entered},
           {"ramp_merged", m.served.ramp_merged},
           {"ramp_unserved", m.served.ramp_unserved},

@@ -196,6 +196,7 @@ void ControlLoop::Track(const sumo::VehicleState& v, double dt) {
   if (inserted) {
     t.metrics.first_road = place.road;
     if (place.road == Road::kMain) main_changed_ = true;
+    if (place.road == Road::kRamp) served_.OnRampDeparted();
   }
   if (place.road == Road::kOther) {
     t.road = Road::kOther;

@@ -45,6 +45,7 @@ void ServedDemand::OnQueue(std::int64_t held_vehicles) {
 
 ServedDemandFigures ServedDemand::Figures(double simulated_s) const {
   ServedDemandFigures f;
+  f.ramp_departed = ramp_departed_;
   f.ramp_entered = ramp_entered_;
   f.ramp_merged = static_cast<std::int64_t>(ramp_delays_s_.size());
   f.ramp_unserved = ramp_left_unserved_ + static_cast<std::int64_t>(waiting_.size());

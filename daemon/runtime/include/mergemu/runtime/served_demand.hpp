@@ -21,6 +21,9 @@
 namespace mergemu::runtime {
 
 struct ServedDemandFigures {
+  // Ramp vehicles SUMO inserted (first seen on the ramp); those due but still waiting for
+  // insertion at the end are the difference to the demand's expected count.
+  std::int64_t ramp_departed{0};
   std::int64_t ramp_entered{0};   // Ramp vehicles seen in the control zone.
   std::int64_t ramp_merged{0};    // Of those, merged (crossed the merge point from the ramp).
   std::int64_t ramp_unserved{0};  // Entered and not merged by the end (their delay is censored).
@@ -42,6 +45,8 @@ class ServedDemand {
   ServedDemand(double desired_speed_mps, double downstream_m)
       : v_star_mps_(desired_speed_mps), downstream_m_(downstream_m) {}
 
+  // A vehicle first seen on the ramp (inserted there by SUMO).
+  void OnRampDeparted() { ++ramp_departed_; }
   // A ramp vehicle seen in the control zone for the first time, with its free-flow time (s).
   void OnRampEntered(const std::string& id, double time_s, double free_flow_s);
   void OnCrossing(const std::string& id, double time_s, bool from_ramp);
@@ -65,6 +70,7 @@ class ServedDemand {
   std::unordered_map<std::string, double> main_;   // Present main-road vehicles' lost time.
   std::vector<double> ramp_delays_s_;              // Merged vehicles.
   std::vector<double> main_delays_s_;              // Main-road vehicles that left.
+  std::int64_t ramp_departed_{0};
   std::int64_t ramp_entered_{0};
   std::int64_t ramp_left_unserved_{0};
   std::int64_t crossings_{0};
