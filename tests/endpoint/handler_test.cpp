@@ -206,6 +206,8 @@ TEST(Handler, FixedGainOutsideTheStatesRangeIs422) {
     EXPECT_EQ(r.response.status, 422) << body;
     EXPECT_FALSE(r.action.has_value());
     EXPECT_EQ(ErrorOf(r).rfind("mu = ", 0), 0u) << ErrorOf(r);
+    // The bounds as written, not in 17 digits.
+    EXPECT_NE(ErrorOf(r).find("expected a gain in [0.05, 2]"), std::string::npos) << ErrorOf(r);
   }
   const HandlerResult edge =
       HandleRequest(Make("POST", "/policy", R"({"policy": "fixed", "mu": 2.0})"), s, {});

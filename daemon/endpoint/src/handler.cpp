@@ -8,6 +8,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "mergemu/common/number.hpp"
+
 namespace mergemu::endpoint {
 namespace {
 
@@ -176,8 +178,10 @@ HandlerResult SetPolicy(const std::string& body, const DaemonState& state) {
     if (!mu->is_number() || !std::isfinite(mu->get<double>()) || mu->get<double>() <= 0.0)
       return Error(422, "mu = " + Shown(*mu) + ": expected a finite number > 0");
     if (mu->get<double>() < state.fixed_mu_min || mu->get<double>() > state.fixed_mu_max) {
+      // The bounds in their shortest exact form (0.05, not 0.050000000000000003).
       return Error(422, "mu = " + Shown(*mu) + ": expected a gain in [" +
-                            Sample(state.fixed_mu_min) + ", " + Sample(state.fixed_mu_max) + "]");
+                            common::FormatNumber(state.fixed_mu_min) + ", " +
+                            common::FormatNumber(state.fixed_mu_max) + "]");
     }
     action.policy = PolicyKind::kFixed;
     action.fixed_mu = mu->get<double>();
