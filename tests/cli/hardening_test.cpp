@@ -163,7 +163,9 @@ TEST_F(HardeningTest, NumberTooLargeToQuoteIsCut) {
   EXPECT_LT(o.err.size(), kMaxErrorBytes);
   const Outcome flag = RunWith({"simulate", "--mu", "1e309"});
   EXPECT_EQ(flag.code, kExitBadInput);
-  EXPECT_NE(flag.err.find("--mu = 1e309: expected a number in"), std::string::npos) << flag.err;
+  // Told the gain's range, not a double's.
+  EXPECT_NE(flag.err.find("--mu = 1e309: expected a number in [0.05, 2]"), std::string::npos)
+      << flag.err;
   EXPECT_NE(flag.err.find("out of range of a double"), std::string::npos) << flag.err;
 }
 

@@ -40,7 +40,8 @@ int RunSimulate(const std::vector<std::string>& argv, Io io) {
   const config::Config cfg = ConfigFromArgs(args);
   std::optional<double> flag_mu;
   if (args.Has("mu")) {
-    flag_mu = args.GetDouble("mu", -1e300, 1e300);
+    // The gain's own range, so that a number that does not parse is told what a gain must be.
+    flag_mu = args.GetDouble("mu", cfg.optimizer.mu_min, cfg.optimizer.mu_max);
     config::CheckMu(*flag_mu, "--mu", cfg.optimizer);
   }
   InputSource input(args, io.in);
