@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "mergemu/model/controller.hpp"
+#include "mergemu/model/interaction.hpp"
 
 namespace mergemu::coordinator {
 
@@ -13,11 +14,6 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 bool Finite(double v) { return std::isfinite(v); }
-
-// F_i from the interaction term, as the seed's controller (model/controller.cpp).
-double FromInteraction(const model::ControllerParams& c, double v, double mu, double x) {
-  return -(mu + model::GainShape(c, x)) * (v - c.desired_speed_mps) + x;
-}
 
 // The real vehicles' state of one RK4 stage and the virtual vehicles at its time.
 struct Stage {
@@ -157,14 +153,14 @@ void CooperativeAccelerations(const model::ControllerParams& controller, const C
       }
     }
     const double v_capped = std::min(speed_mps(i), controller.max_speed_mps);
-    const double with = FromInteraction(controller, v_capped, mu(i), x);
+    const double with = model::ForceFromInteraction(controller, v_capped, mu(i), x);
     if (x == seed_x) {
       accel_mps2(i) = with;
       continue;
     }
     // The cooperative part may not take F_i outside the bounds the seed's F_i keeps: between
     // the two forces, both of which keep v in [0, v_max] (F < 0 at v_max, F > 0 at 0).
-    const double seed = FromInteraction(controller, v_capped, mu(i), seed_x);
+    const double seed = model::ForceFromInteraction(controller, v_capped, mu(i), seed_x);
     accel_mps2(i) = std::clamp(with, std::min(seed, planner.min_accel_mps2),
                                std::max(seed, planner.max_accel_mps2));
   }

@@ -66,9 +66,14 @@ std::vector<double> TerminalSpeeds(const CooperativeRequest& r) {
 std::optional<double> SpeedFor(const PlannerParams& planner, const CooperativeRequest& r,
                                double tf_s) {
   MergeRequest request = r.merge;
-  for (double v_f : TerminalSpeeds(r)) {
+  const auto feasible = [&](double v_f) {
     request.terminal_speed_mps = v_f;
-    if (CheckMergeTime(planner, request, tf_s).Feasible()) return v_f;
+    return CheckMergeTime(planner, request, tf_s).Feasible();
+  };
+  // In TerminalSpeeds' order, without building that list for every candidate time.
+  if (feasible(r.merge.terminal_speed_mps)) return r.merge.terminal_speed_mps;
+  for (double v_f : r.terminal_speeds_mps) {
+    if (feasible(v_f)) return v_f;
   }
   return std::nullopt;
 }

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "mergemu/model/interaction.hpp"
+
 namespace mergemu::model {
 
 double Potential(const ControllerParams& p, double spacing_m) {
@@ -37,21 +39,10 @@ double GainShape(const ControllerParams& p, double x_mps2) {
   return v_max * Smoothing(p, x_mps2) / (v_star * (v_max - v_star)) - x_mps2 / v_star;
 }
 
-namespace {
-
-// F_i from the interaction term x_i; shared by the scalar and the platoon forms.
-inline double FromInteraction(const ControllerParams& p, double speed_mps, double mu,
-                              double x_mps2) {
-  const double k = mu + GainShape(p, x_mps2);
-  return -k * (speed_mps - p.desired_speed_mps) + x_mps2;
-}
-
-}  // namespace
-
 double CruiseAcceleration(const ControllerParams& p, double speed_mps, double mu,
                           double gap_ahead_m, double gap_behind_m) {
   const double x = PotentialSlope(p, gap_ahead_m) - PotentialSlope(p, gap_behind_m);
-  return FromInteraction(p, speed_mps, mu, x);
+  return ForceFromInteraction(p, speed_mps, mu, x);
 }
 
 void PlatoonAccelerations(const ControllerParams& p,
@@ -65,7 +56,7 @@ void PlatoonAccelerations(const ControllerParams& p,
   for (Eigen::Index i = 0; i < n; ++i) {
     const double slope_behind =
         (i + 1 < n) ? PotentialSlope(p, position_m(i) - position_m(i + 1)) : 0.0;
-    accel_mps2(i) = FromInteraction(p, speed_mps(i), mu(i), slope_ahead - slope_behind);
+    accel_mps2(i) = ForceFromInteraction(p, speed_mps(i), mu(i), slope_ahead - slope_behind);
     slope_ahead = slope_behind;
   }
 }
