@@ -604,6 +604,14 @@ TEST_F(ServiceTest, DaemonKilledOutrightTakesItsSumoWithIt) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   EXPECT_TRUE(DeadOrZombie(sumo.front())) << "sumo " << sumo.front() << " outlived the daemon";
+  // sumo's captured log has no name from its start (unlinked once made): a daemon killed
+  // outright, which can remove nothing, leaves nothing of it in TMPDIR (the test's folder).
+  std::vector<std::string> left;
+  for (const auto& entry : fs::directory_iterator(dir_)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind("mergemu-sumo-", 0) == 0) left.push_back(name);
+  }
+  EXPECT_TRUE(left.empty()) << left.front();
 }
 
 TEST_F(ServiceTest, TerminalInterruptReachesTheDaemonOnlyAndStopsInOrder) {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <functional>
 #include <map>
@@ -11,6 +12,7 @@
 #include <sstream>
 #include <thread>
 
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -108,6 +110,34 @@ TEST_P(SumoTest, AMissingScenarioFailsToLaunchWithItsName) {
   EXPECT_NE(opened.status.message.find("no_such_scenario"), std::string::npos)
       << opened.status.message;
   EXPECT_EQ(opened.simulation, nullptr);
+  if (GetParam() != Backend::kLibsumo) {
+    // sumo's own last lines, read back from its log, which has no name in TMPDIR
+    // (process.hpp, UnnamedFile): quoted although nothing of it is left behind.
+    EXPECT_NE(opened.status.message.find("Error: Could not access configuration"),
+              std::string::npos)
+        << opened.status.message;
+  }
+}
+
+TEST(UnnamedFile, LeavesNoNameInTheTemporaryDirectoryAndIsReadThroughItsPath) {
+  const std::string dir = testing::TempDir() + "/mergemu_unnamed_" + std::to_string(::getpid());
+  ASSERT_EQ(::mkdir(dir.c_str(), 0700), 0);
+  const char* saved = std::getenv("TMPDIR");
+  const std::string before = saved != nullptr ? saved : "";
+  ::setenv("TMPDIR", dir.c_str(), 1);
+  {
+    detail::UnnamedFile file;
+    std::string message;
+    ASSERT_TRUE(file.Create(&message)) << message;
+    std::ofstream(file.path(), std::ios::app) << "line one\nline two\n";
+    EXPECT_EQ(detail::Tail(file.path(), 1), "line two");
+    EXPECT_EQ(::rmdir(dir.c_str()), 0) << "a name was left in " << dir;  // Only when empty.
+  }
+  if (saved != nullptr) {
+    ::setenv("TMPDIR", before.c_str(), 1);
+  } else {
+    ::unsetenv("TMPDIR");
+  }
 }
 
 TEST_P(SumoTest, StepsAtTheStepLength) {

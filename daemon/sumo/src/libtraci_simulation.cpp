@@ -94,10 +94,7 @@ void IgnoreSigpipe() {
 
 class LibtraciSimulation final : public BackendBase<TraciApi> {
  public:
-  ~LibtraciSimulation() override {
-    Close();
-    if (!temporary_output_.empty()) std::remove(temporary_output_.c_str());
-  }
+  ~LibtraciSimulation() override { Close(); }
 
   [[nodiscard]] Backend backend() const override { return Backend::kLibtraci; }
 
@@ -107,8 +104,7 @@ class LibtraciSimulation final : public BackendBase<TraciApi> {
     child_ = std::make_unique<ChildProcess>();
     int port = 0;
     std::string output;
-    if (Status s = StartSumoChild(options, child_.get(), &port, &output, &temporary_output_);
-        !s.Ok()) {
+    if (Status s = StartSumoChild(options, child_.get(), &port, &output, &log_); !s.Ok()) {
       return s;
     }
     Status status = Connect("localhost", port, options.client_order, 0, 0.0);
@@ -303,7 +299,7 @@ class LibtraciSimulation final : public BackendBase<TraciApi> {
   std::string label_;
   std::string binary_{"sumo"};  // The program launched, as found on PATH (for messages).
   std::unique_ptr<ChildProcess> child_;
-  std::string temporary_output_;
+  UnnamedFile log_;  // sumo's output when the launch names no log file.
 };
 
 }  // namespace

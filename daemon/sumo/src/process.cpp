@@ -198,21 +198,42 @@ std::string LaunchedBinary(const LaunchOptions& options) {
   return found.empty() ? options.binary : found;
 }
 
+UnnamedFile::~UnnamedFile() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+bool UnnamedFile::Create(std::string* message) {
+  std::error_code error;
+  const std::filesystem::path dir = std::filesystem::temp_directory_path(error);
+  std::string name =
+      ((error ? std::filesystem::path("/tmp") : dir) / "mergemu-sumo-XXXXXX").string();
+  const int fd = ::mkstemp(name.data());
+  if (fd < 0) {
+    *message = "cannot make a temporary file in " + name + ": " + std::strerror(errno);
+    return false;
+  }
+  // The name goes at once: the descriptor keeps the file, and a daemon killed outright (which
+  // cannot remove anything) leaves no stale log of sumo's behind.
+  ::unlink(name.c_str());
+  ::fcntl(fd, F_SETFD, FD_CLOEXEC);
+  if (fd_ >= 0) ::close(fd_);
+  fd_ = fd;
+  return true;
+}
+
+std::string UnnamedFile::path() const {
+  return fd_ >= 0 ? "/proc/self/fd/" + std::to_string(fd_) : std::string();
+}
+
 Status StartSumoChild(const LaunchOptions& options, ChildProcess* child, int* port,
-                      std::string* output, std::string* temporary_output) {
+                      std::string* output, UnnamedFile* log) {
   std::string message;
   *port = FindFreePort(&message);
   if (*port < 0) return {StatusCode::kLaunchFailed, message};
   *output = options.output_file;
-  if (output->empty()) {
-    // In the system's temporary directory (TMPDIR), not a fixed path.
-    std::string name = (std::filesystem::temp_directory_path() / "mergemu-sumo-XXXXXX").string();
-    const int fd = ::mkstemp(name.data());
-    if (fd >= 0) {
-      ::close(fd);
-      *temporary_output = *output = name;
-    }
-  }
+  // Without a log of its own, sumo's output goes to a file without a name (UnnamedFile); a
+  // launch that cannot make one goes on with the output discarded.
+  if (output->empty() && log->Create(&message)) *output = log->path();
   if (!child->Start(SumoArguments(options, *port), *output, &message)) {
     return {StatusCode::kLaunchFailed, message};
   }

@@ -53,16 +53,34 @@ class ChildProcess {
   int signal_{0};
 };
 
+// A temporary file without a name: made in the system's temporary directory (TMPDIR) and
+// unlinked at once, so that nothing is left behind however the daemon ends (SIGKILL included).
+// It is opened again, and read, through path() = /proc/self/fd/N while this object lives.
+class UnnamedFile {
+ public:
+  UnnamedFile() = default;
+  ~UnnamedFile();
+  UnnamedFile(const UnnamedFile&) = delete;
+  UnnamedFile& operator=(const UnnamedFile&) = delete;
+  // False (with the system's reason in *message) when no file could be made.
+  [[nodiscard]] bool Create(std::string* message);
+  [[nodiscard]] bool open() const { return fd_ >= 0; }
+  [[nodiscard]] std::string path() const;
+
+ private:
+  int fd_{-1};
+};
+
 // The last `lines` non-empty lines of a file joined by " | ", for a launch that failed.
 [[nodiscard]] std::string Tail(const std::string& file, std::size_t lines);
 
 // Starts `sumo` as a child listening on a free local port (SumoArguments with --remote-port) and
 // waits until the port listens, at most options.connect_timeout_s. Its output goes to
-// options.output_file, or to a new temporary file named in *temporary_output (the caller
-// removes it) so that a failed launch can quote sumo's last lines. *output names the file used.
+// options.output_file, or to *log (an UnnamedFile the caller keeps while sumo runs) so that a
+// failed launch can quote sumo's last lines. *output names the file used.
 // Waiting for the listening socket instead of letting a client retry saves libtraci's fixed 1 s
 // sleep; a probe connection would be taken by sumo for its client.
 [[nodiscard]] Status StartSumoChild(const LaunchOptions& options, ChildProcess* child, int* port,
-                                    std::string* output, std::string* temporary_output);
+                                    std::string* output, UnnamedFile* log);
 
 }  // namespace mergemu::sumo::detail

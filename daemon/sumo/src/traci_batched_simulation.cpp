@@ -145,10 +145,7 @@ double DoubleOr(const Values& v, int variable, double otherwise) {
 
 class TraciBatchedSimulation final : public Simulation {
  public:
-  ~TraciBatchedSimulation() override {
-    Close();
-    if (!temporary_output_.empty()) std::remove(temporary_output_.c_str());
-  }
+  ~TraciBatchedSimulation() override { Close(); }
 
   [[nodiscard]] Backend backend() const override { return Backend::kTraciBatched; }
   [[nodiscard]] std::string Version() const override { return version_; }
@@ -161,8 +158,7 @@ class TraciBatchedSimulation final : public Simulation {
     child_ = std::make_unique<ChildProcess>();
     int port = 0;
     std::string output;
-    if (Status s = StartSumoChild(options, child_.get(), &port, &output, &temporary_output_);
-        !s.Ok()) {
+    if (Status s = StartSumoChild(options, child_.get(), &port, &output, &log_); !s.Ok()) {
       return s;
     }
     num_clients_ = options.num_clients;
@@ -557,7 +553,7 @@ class TraciBatchedSimulation final : public Simulation {
   TraciSocket socket_;
   std::unique_ptr<ChildProcess> child_;
   std::string binary_{"sumo"};  // The program launched, as found on PATH (for messages).
-  std::string temporary_output_;
+  UnnamedFile log_;             // sumo's output when the launch names no log file.
   int num_clients_{1};
   bool running_{false};
   double end_time_s_{-1.0};
