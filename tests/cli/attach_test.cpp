@@ -214,13 +214,29 @@ TEST_F(AttachTest, FourZeroBytesAreNotSumoExit3) {
   ExpectOneLine(o.err, "with a message length of 0 (TraCI expects more than 4");
 }
 
+// The line names the signal and the peer once: "stopped by SIGTERM while attaching to sumo at
+// 127.0.0.1:PORT; nothing written" (not "stopped by SIGTERM, stopped while attaching ...").
 TEST_F(AttachTest, SigtermEndsTheRetriesWithinASecond) {
-  Start(Config(ClosedPort(), 10000, 1.0, 5.0));
+  const int port = ClosedPort();
+  Start(Config(port, 10000, 1.0, 5.0));
   int code = 0;
   const double took_s = SignalAndTimeExit(SIGTERM, &code);
   EXPECT_LE(took_s, kSignalBoundS);
   EXPECT_EQ(code, kExitFailure) << Err();
-  ExpectOneLine(Err(), "stopped by SIGTERM, stopped while attaching to sumo at 127.0.0.1:");
+  EXPECT_EQ(Err(), "mergemu run: stopped by SIGTERM while attaching to sumo at 127.0.0.1:" +
+                       std::to_string(port) + "; nothing written\n");
+  EXPECT_FALSE(fs::exists(Out()));
+}
+
+TEST_F(AttachTest, SighupEndsTheRetriesLikeSigterm) {
+  const int port = ClosedPort();
+  Start(Config(port, 10000, 1.0, 5.0));
+  int code = 0;
+  const double took_s = SignalAndTimeExit(SIGHUP, &code);
+  EXPECT_LE(took_s, kSignalBoundS);
+  EXPECT_EQ(code, kExitFailure) << Err();
+  EXPECT_EQ(Err(), "mergemu run: stopped by SIGHUP while attaching to sumo at 127.0.0.1:" +
+                       std::to_string(port) + "; nothing written\n");
 }
 
 TEST_F(AttachTest, SigintEndsTheWaitForASilentPeerWithinASecond) {
@@ -230,7 +246,8 @@ TEST_F(AttachTest, SigintEndsTheWaitForASilentPeerWithinASecond) {
   const double took_s = SignalAndTimeExit(SIGINT, &code);
   EXPECT_LE(took_s, kSignalBoundS);
   EXPECT_EQ(code, kExitFailure) << Err();
-  ExpectOneLine(Err(), "stopped by SIGINT, stopped while attaching to sumo at 127.0.0.1:");
+  EXPECT_EQ(Err(), "mergemu run: stopped by SIGINT while attaching to sumo at 127.0.0.1:" +
+                       std::to_string(silent.port) + "; nothing written\n");
 }
 
 }  // namespace

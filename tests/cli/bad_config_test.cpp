@@ -189,11 +189,13 @@ const std::vector<BadConfig> kBadConfigs = {
     {.name = "MalformedJson",
      .text = R"({"run": {"duration_s": 5,}})",
      .path = "config file",
-     .value = "config.json: expected valid JSON"},
+     // Where and what was expected, without the library's "[json.exception...]" prefix.
+     .value = "config.json: expected valid JSON (parse error at line 1, column 26: syntax error "
+              "while parsing object key - unexpected '}'; expected string literal)"},
     {.name = "NumberBeyondDouble",
      .text = R"({"run": {"duration_s": 1e999}})",
      .path = "config file",
-     .value = "config.json: expected valid JSON"},
+     .value = "config.json: expected valid JSON (number overflow parsing '1e999')"},
     {.name = "TopLevelArray", .text = "[1, 2]", .path = "(top level)", .value = "[1,2]"},
     {.name = "SectionNotAnObject",
      .set = {{"/controller", 5}},
@@ -263,7 +265,8 @@ const std::vector<BadConfig> kBadConfigs = {
     {.name = "WeightsFileTruncated",
      .weights = Weights::kTruncated,
      .path = "weights file",
-     .value = "truncated.json: expected valid JSON"},
+     // The line and column depend on the shipped file; the library's prefix must be gone.
+     .value = "truncated.json: expected valid JSON (parse error at line "},
     {.name = "WeightsFileEditedHashKept",
      .weights = Weights::kEdited,
      .path = "edited.json: content_hash",

@@ -152,15 +152,27 @@ TEST_F(HardeningTest, InputLineOverTheLimitIsRefusedQuotingOnlyItsStart) {
   EXPECT_LT(o.err.size(), kMaxErrorBytes);
 }
 
+TEST_F(HardeningTest, StandardInputOfZerosIsQuotedAsHex) {
+  // `mergemu simulate < /dev/zero`: the line limit stops it; its start is quoted with NUL as
+  // \x00, never as raw bytes on the terminal.
+  std::string hex;
+  for (int k = 0; k < 40; ++k) hex += "\\x00";
+  const Outcome o = RunWith({"simulate"}, std::string(2 << 20, '\0'));
+  EXPECT_EQ(o.code, kExitBadInput);
+  EXPECT_EQ(o.err, "mergemu simulate: line 1: " + hex +
+                       "...: expected a line of at most 1 MiB (1048576 bytes)\n");
+}
+
 TEST_F(HardeningTest, NumberTooLargeToQuoteIsCut) {
   // Under the line limit, a 500 kB number overflows double: the JSON library's message quotes
   // the whole token; the error line must not.
   const std::string line = R"({"positions": [1)" + std::string(500'000, '0') + "]}";
   const Outcome o = RunWith({"simulate"}, line + "\n");
   EXPECT_EQ(o.code, kExitBadInput);
-  EXPECT_NE(o.err.find("line 1: malformed JSON"), std::string::npos)
+  // The library's prefix dropped, the token cut to its start, what the problem is kept.
+  EXPECT_EQ(o.err, "mergemu simulate: line 1: malformed JSON (number overflow parsing '1" +
+                       std::string(31, '0') + "... (500001 bytes)')\n")
       << o.err.substr(0, kMaxErrorBytes);
-  EXPECT_LT(o.err.size(), kMaxErrorBytes);
   const Outcome flag = RunWith({"simulate", "--mu", "1e309"});
   EXPECT_EQ(flag.code, kExitBadInput);
   // Told the gain's range, not a double's.
@@ -222,7 +234,7 @@ TEST_F(HardeningTest, TrainRefusesASplitWithoutValidationOrTestSamples) {
   const std::string weights = (dir_ / "w.json").string();
   const Outcome o = RunWith({"train", "--data", data, "--out", weights, "--epochs", "2"});
   EXPECT_EQ(o.code, kExitBadInput);
-  EXPECT_NE(o.err.find("--data = 1 samples, split 1 / 0 / 0 (train / validation / test): expected "
+  EXPECT_NE(o.err.find("--data = 1 sample, split 1 / 0 / 0 (train / validation / test): expected "
                        "at least 2 samples in validation and in test (at least "),
             std::string::npos)
       << o.err;
@@ -238,6 +250,14 @@ TEST_F(HardeningTest, PlanMergeRefusesAPrecedingPlanNoVehicleCanDrive) {
   EXPECT_EQ(o.code, kExitBadInput);
   EXPECT_NE(o.err.find("line 1: ramp_plans[0] = "), std::string::npos) << o.err;
   EXPECT_NE(o.err.find("expected a plan a vehicle can drive (its"), std::string::npos) << o.err;
+  // Finite coefficients, a t_f so far that the position there overflows: said of t_f.
+  o = RunWith({"plan-merge"}, request + R"({"t_f": 1e308, "coefficients": [0, 0, 20, -50]}]})"
+                                        "\n");
+  EXPECT_EQ(o.code, kExitBadInput);
+  EXPECT_EQ(o.err,
+            "mergemu plan-merge: line 1: ramp_plans[0] = {\"coefficients\":[0,0,20,-50],\"t_f\":"
+            "1e+308}: expected a plan a vehicle can drive (its position is not finite at t_f = "
+            "1e+308 s)\n");
   // Finite but far too fast: 0 to 1000 m/s within the window.
   o = RunWith({"plan-merge"}, request + R"({"t_f": 4, "coefficients": [0, 0, 1000, -4000]}]})"
                                         "\n");

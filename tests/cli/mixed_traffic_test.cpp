@@ -70,8 +70,10 @@ class MixedTrafficTest : public ::testing::Test {
 TEST_F(MixedTrafficTest, BadValuesStopBeforeSumoStartsNamingTheFlagOrPath) {
   const Outcome flag = Run("bad_flag", {"--penetration", "1.5"});
   EXPECT_EQ(flag.code, kExitBadInput) << flag.err;
-  EXPECT_NE(flag.err.find("--penetration = 1.5: expected a number in [0, 1]"), std::string::npos)
-      << flag.err;
+  // The flag and its key (loop.penetration, "a share in [0, 1]") say the same.
+  EXPECT_EQ(
+      flag.err,
+      "mergemu run: --penetration = 1.5: expected a share in [0, 1] (see mergemu run --help)\n");
   const Outcome lag = RunWith({"run", "--config", WriteConfig("lag", {{"actuation_lag_s", -0.5}}),
                                "--policy", "fixed", "--out", Out("bad_lag")});
   EXPECT_EQ(lag.code, kExitBadInput) << lag.err;

@@ -120,6 +120,53 @@ TEST_F(BoundedFileTest, ExcerptCutsLongTextOnACharacterBoundary) {
   EXPECT_EQ(Excerpt("abc\xC3\xA9zz", 4), "abc... (7 bytes)");
 }
 
+TEST_F(BoundedFileTest, ExcerptWritesControlBytesAsHex) {
+  // A NUL or a line feed read from /dev/zero or a binary file must not reach the terminal raw.
+  EXPECT_EQ(Excerpt(std::string("a\0b\nc\x7f", 6), 10), "a\\x00b\\x0ac\\x7f");
+  EXPECT_EQ(Excerpt(std::string(50, '\0'), 2), "\\x00\\x00... (50 bytes)");
+  EXPECT_EQ(Excerpt("caf\xC3\xA9", 10), "caf\xC3\xA9");  // UTF-8 stays as it is.
+}
+
+// Error paths of the JSON library's own messages: what a user reads of them.
+TEST_F(BoundedFileTest, LibraryMessageDropsTheLibrarysPrefixAndKeepsWhatWasExpected) {
+  const std::string parse =
+      "[json.exception.parse_error.101] parse error at line 2848, column 11: syntax error while "
+      "parsing array - unexpected end of input; expected '[', '{', or a literal";
+  EXPECT_EQ(LibraryMessage(parse),
+            "parse error at line 2848, column 11: syntax error while parsing array - unexpected "
+            "end of input; expected '[', '{', or a literal");
+}
+
+TEST_F(BoundedFileTest, LibraryMessageCutsAQuotedTokenToItsStart) {
+  const std::string overflow = "[json.exception.out_of_range.406] number overflow parsing '1" +
+                               std::string(500'000, '0') + "'";
+  EXPECT_EQ(LibraryMessage(overflow),
+            "number overflow parsing '1" + std::string(31, '0') + "... (500001 bytes)'");
+}
+
+TEST_F(BoundedFileTest, LibraryMessageOverTheLimitKeepsItsStartAndItsEnd) {
+  // Where (line, column) is at the start, what was found and expected at the end: both stay.
+  const std::string long_context =
+      "[json.exception.parse_error.101] parse error at line 7, "
+      "column 3: syntax error while parsing " +
+      std::string(300, 'x') +
+      " - unexpected '}'; expected string "
+      "literal";
+  const std::string cut = LibraryMessage(long_context, 80);
+  EXPECT_LE(cut.size(), 80U) << cut;
+  EXPECT_EQ(cut.rfind("parse error at line 7, column 3: ", 0), 0U) << cut;
+  EXPECT_NE(cut.find(" ... "), std::string::npos) << cut;
+  EXPECT_NE(cut.find("unexpected '}'; expected string literal"), std::string::npos) << cut;
+}
+
+TEST_F(BoundedFileTest, LibraryMessageOfARealParseErrorNamesThePositionAndTheExpected) {
+  const std::string file = Write("torn.json", "{\"run\": {\"duration_s\": 5,}}");
+  EXPECT_EQ(ErrorOf([&] { (void)LoadConfig(file); }),
+            "config file = " + file +
+                ": expected valid JSON (parse error at line 1, column 26: syntax error while "
+                "parsing object key - unexpected '}'; expected string literal)");
+}
+
 TEST_F(BoundedFileTest, DescribeLimitGivesUnitAndBytes) {
   EXPECT_EQ(DescribeLimit(std::size_t{1} << 20), "1 MiB (1048576 bytes)");
   EXPECT_EQ(DescribeLimit(std::size_t{1} << 30), "1 GiB (1073741824 bytes)");
@@ -152,8 +199,8 @@ TEST_F(BoundedFileTest, HugeNumberInAConfigIsQuotedShort) {
   const std::string message = ErrorOf([&] { (void)LoadConfig(file); });
   EXPECT_NE(message.find("config file = " + file + ": expected valid JSON ("), std::string::npos)
       << message;
-  EXPECT_LT(message.size(), 400U) << message.substr(0, 400);
-  EXPECT_NE(message.find("bytes)"), std::string::npos) << message;
+  EXPECT_EQ(message, "config file = " + file + ": expected valid JSON (number overflow parsing '1" +
+                         std::string(31, '0') + "... (200001 bytes)')");
 }
 
 }  // namespace

@@ -51,7 +51,8 @@ std::optional<std::string> Args::Get(const std::string& name) const {
   return it->second;
 }
 
-std::optional<double> Args::GetDouble(const std::string& name, double lo, double hi) const {
+std::optional<double> Args::GetDouble(const std::string& name, double lo, double hi,
+                                      const char* what) const {
   const auto text = Get(name);
   if (!text) return std::nullopt;
   double v = 0.0;
@@ -60,7 +61,7 @@ std::optional<double> Args::GetDouble(const std::string& name, double lo, double
   if (ec != std::errc() || ptr != end || !std::isfinite(v) || v < lo || v > hi) {
     std::ostringstream out;
     out << "--" << name << " = " << config::Excerpt(*text, config::kQuotedLimitBytes / 2)
-        << ": expected a number in [" << lo << ", " << hi << "]";
+        << ": expected " << what << " in [" << lo << ", " << hi << "]";
     if (ec == std::errc::result_out_of_range) out << " (it is out of range of a double)";
     throw UsageError(out.str());
   }

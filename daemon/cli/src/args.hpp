@@ -30,9 +30,10 @@ class Args {
   [[nodiscard]] bool Has(const std::string& name) const { return values_.count(name) > 0; }
   [[nodiscard]] std::optional<std::string> Get(const std::string& name) const;
   // Parsed numbers; UsageError naming the flag and value when it does not parse or is out of
-  // [lo, hi].
-  [[nodiscard]] std::optional<double> GetDouble(const std::string& name, double lo,
-                                                double hi) const;
+  // [lo, hi]: "--NAME = TEXT: expected <what> in [lo, hi]". `what` is the word the flag's config
+  // key uses for it ("a share" for loop.penetration), so both say the same.
+  [[nodiscard]] std::optional<double> GetDouble(const std::string& name, double lo, double hi,
+                                                const char* what = "a number") const;
   [[nodiscard]] std::optional<long> GetLong(const std::string& name, long lo, long hi) const;
   [[nodiscard]] const std::vector<std::string>& positional() const { return positional_; }
   [[nodiscard]] bool help() const { return help_; }

@@ -45,7 +45,7 @@ int ForEachJsonLine(std::istream& in, std::ostream& err, const std::string& comm
       j = nlohmann::json::parse(line);
     } catch (const nlohmann::json::exception& e) {
       // parse_error, and out_of_range for numbers beyond double (1e999): neither is usable.
-      err << where << "malformed JSON (" << config::Excerpt(e.what()) << ")\n";
+      err << where << "malformed JSON (" << config::LibraryMessage(e.what()) << ")\n";
       return kExitBadInput;
     }
     try {

@@ -61,10 +61,13 @@ std::string Unphysical(const coordinator::CubicTrajectory& c, double now_s,
                        const coordinator::PlannerParams& p) {
   // A plan whose t_f has passed is checked at t_f only: the planner extends it at that speed.
   const double tf = c.end_time_s(), from = std::min(now_s, tf);
+  if (!std::isfinite(tf)) return "its t_f is not finite";
   if (!std::isfinite(c.start_position_m()) || !std::isfinite(c.start_speed_mps()) ||
-      !std::isfinite(c.start_accel_mps2()) || !std::isfinite(c.jerk_mps3()) ||
-      !std::isfinite(c.Position(tf))) {
+      !std::isfinite(c.start_accel_mps2()) || !std::isfinite(c.jerk_mps3())) {
     return "its position, speed or acceleration is not finite at t = " + Number(now_s) + " s";
+  }
+  if (!std::isfinite(c.Position(tf))) {
+    return "its position is not finite at t_f = " + Number(tf) + " s";
   }
   std::vector<double> times{from, tf};
   if (c.jerk_mps3() != 0.0) {

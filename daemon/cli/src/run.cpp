@@ -169,7 +169,7 @@ config::DemandSources ApplyRunFlags(const Args& args, config::Config& cfg) {
     cfg.run.seed = static_cast<std::uint64_t>(*seed);
   }
   if (const auto d = args.GetDouble("duration", 1e-3, 1e7)) cfg.run.duration_s = *d;
-  if (const auto p = args.GetDouble("penetration", 0.0, 1.0)) cfg.loop.penetration = *p;
+  if (const auto p = args.GetDouble("penetration", 0.0, 1.0, "a share")) cfg.loop.penetration = *p;
   if (const auto out = args.Get("out")) cfg.run.out_dir = *out;
   if (const auto w = args.Get("weights")) gain.weights = *w;
   if (args.Has("no-trajectories")) cfg.run.write_trajectories = false;
@@ -398,6 +398,19 @@ void PrintRunSummary(std::ostream& o, const config::RunSummary& s, const std::st
     << "  outputs in " << out_dir.string() << "/\n";
 }
 
+// Why a run did not start. A signal during the attach is said once, with the peer: "stopped by
+// SIGTERM while attaching to sumo at HOST:PORT; nothing written".
+std::string NotStartedMessage(const sumo::Status& status, const RunService& service,
+                              const config::Config& cfg) {
+  if (!service.stopped()) return status.message;
+  if (status.code == sumo::StatusCode::kClosed && cfg.sumo.attach) {
+    const sumo::AttachOptions peer = cfg.sumo.ResolvedAttachOptions();
+    return service.stop_reason() + " while attaching to sumo at " + peer.host + ":" +
+           std::to_string(peer.port) + "; nothing written";
+  }
+  return service.stop_reason() + ": " + status.message;
+}
+
 // A peer that is not SUMO (kConnectionLost at the start) is exit 3, like a SUMO lost mid-run.
 int ExitCodeOf(const sumo::Status& status) {
   if (status.code == sumo::StatusCode::kConnectionLost) return kExitSimulationLost;
@@ -467,8 +480,7 @@ int RunRun(const std::vector<std::string>& argv, Io io) {
   const runtime::RunResult result = runtime::RunSession(
       params, SessionOptionsOf(cfg, args.Has("gui"), route_files), policy, &*service, hooks);
   if (!result.started) {
-    io.err << "mergemu run: " << (service->stopped() ? service->stop_reason() + ", " : "")
-           << result.status.message << "\n";
+    io.err << "mergemu run: " << NotStartedMessage(result.status, *service, cfg) << "\n";
     return ExitCodeOf(result.status);
   }
 

@@ -87,10 +87,11 @@ void CheckSplit(std::size_t count, const net::TrainingOptions& options) {
     ++needed;
   }
   throw UsageError(
-      "--data = " + std::to_string(count) + " samples, split " + std::to_string(s.train.size()) +
-      " / " + std::to_string(s.validation.size()) + " / " + std::to_string(s.test.size()) +
-      " (train / validation / test): expected at least " + std::to_string(kMinHeldOutSamples) +
-      " samples in validation and in test (at least " + std::to_string(needed) + " samples)");
+      "--data = " + std::to_string(count) + (count == 1 ? " sample" : " samples") + ", split " +
+      std::to_string(s.train.size()) + " / " + std::to_string(s.validation.size()) + " / " +
+      std::to_string(s.test.size()) + " (train / validation / test): expected at least " +
+      std::to_string(kMinHeldOutSamples) + " samples in validation and in test (at least " +
+      std::to_string(needed) + " samples)");
 }
 
 // Draws the curve with gnuplot; returns a message saying what happened.

@@ -79,6 +79,49 @@ std::size_t ReadSome(int fd, char* data, std::size_t size, const std::string& wh
   }
 }
 
+// The start of the UTF-8 character holding byte `at` (backs up over continuation bytes,
+// 10xxxxxx), so that a cut there splits no character.
+std::size_t CharacterStart(std::string_view text, std::size_t at) {
+  while (at > 0 && at < text.size() && (static_cast<unsigned char>(text[at]) & 0xC0) == 0x80) --at;
+  return at;
+}
+
+// Control bytes as \xNN; everything else (UTF-8 included) as it is.
+std::string Printable(std::string_view text) {
+  std::string out;
+  out.reserve(text.size());
+  for (const char ch : text) {
+    const auto c = static_cast<unsigned char>(ch);
+    if (c >= 0x20 && c != 0x7f) {
+      out.push_back(ch);
+      continue;
+    }
+    static constexpr char kHex[] = "0123456789abcdef";
+    out += {'\\', 'x', kHex[c >> 4], kHex[c & 0xF]};
+  }
+  return out;
+}
+
+// At most max_bytes: the start and the end around " ... ", each cut at a space when one is near
+// (within a quarter of its part), else on a character boundary.
+std::string KeepEnds(const std::string& text, std::size_t max_bytes) {
+  static constexpr std::string_view kGap = " ... ";
+  if (text.size() <= max_bytes || max_bytes <= kGap.size() + 2) return text;
+  const std::size_t room = max_bytes - kGap.size(), half = room / 2;
+  std::size_t head = CharacterStart(text, half);
+  if (const std::size_t space = text.rfind(' ', head);
+      space != std::string::npos && space > half - half / 4) {
+    head = space;
+  }
+  std::size_t tail = text.size() - (room - head);
+  while (tail < text.size() && (static_cast<unsigned char>(text[tail]) & 0xC0) == 0x80) ++tail;
+  if (const std::size_t space = text.find(' ', tail);
+      space != std::string::npos && space + 1 - tail < (room - head) / 4) {
+    tail = space + 1;
+  }
+  return text.substr(0, head) + std::string(kGap) + text.substr(tail);
+}
+
 }  // namespace
 
 std::string DescribeLimit(std::size_t bytes) {
@@ -91,11 +134,38 @@ std::string DescribeLimit(std::size_t bytes) {
 }
 
 std::string Excerpt(std::string_view text, std::size_t max_bytes) {
-  if (text.size() <= max_bytes) return std::string(text);
-  std::size_t cut = max_bytes;
-  // Back up over UTF-8 continuation bytes (10xxxxxx) so no character is split.
-  while (cut > 0 && (static_cast<unsigned char>(text[cut]) & 0xC0) == 0x80) --cut;
-  return std::string(text.substr(0, cut)) + "... (" + std::to_string(text.size()) + " bytes)";
+  if (text.size() <= max_bytes) return Printable(text);
+  const std::size_t cut = CharacterStart(text, max_bytes);
+  return Printable(text.substr(0, cut)) + "... (" + std::to_string(text.size()) + " bytes)";
+}
+
+std::string LibraryMessage(std::string_view what, std::size_t max_bytes) {
+  // "[json.exception.parse_error.101] parse error at ...": the bracket says nothing to a user.
+  if (!what.empty() && what.front() == '[') {
+    const std::size_t close = what.find("] ");
+    if (close != std::string_view::npos && close < 64) what.remove_prefix(close + 2);
+  }
+  std::string text;
+  for (std::size_t at = 0; at < what.size();) {
+    const std::size_t open = what.find('\'', at);
+    if (open == std::string_view::npos) {
+      text.append(what.substr(at));
+      break;
+    }
+    std::size_t close = what.find('\'', open + 1);
+    if (close == std::string_view::npos) close = what.size();
+    const std::string_view token = what.substr(open + 1, close - open - 1);
+    text.append(what.substr(at, open + 1 - at));
+    if (token.size() > kQuotedTokenBytes) {
+      const std::size_t cut = CharacterStart(token, kQuotedTokenBytes);
+      text.append(token.substr(0, cut)).append("... (" + std::to_string(token.size()) + " bytes)");
+    } else {
+      text.append(token);
+    }
+    if (close < what.size()) text.push_back('\'');
+    at = close + 1;
+  }
+  return Printable(KeepEnds(text, max_bytes));
 }
 
 std::string ReadBoundedFile(const std::string& what, const std::string& file,

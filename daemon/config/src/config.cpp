@@ -17,7 +17,7 @@ Config ParseConfig(const std::string& text, const std::string& file) {
     j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::exception& e) {
     // parse_error, and out_of_range for numbers beyond double (1e999).
-    throw ConfigError("config file", file, "valid JSON (" + Excerpt(e.what()) + ")");
+    throw ConfigError("config file", file, "valid JSON (" + LibraryMessage(e.what()) + ")");
   }
   Config config;
   ApplyJson(j, config);

@@ -153,7 +153,7 @@ DataSet ReadDataSet(const std::string& file) {
       try {
         j = json::parse(line);
       } catch (const json::exception& e) {
-        throw ConfigError(where(), "(line)", "valid JSON (" + Excerpt(e.what()) + ")");
+        throw ConfigError(where(), "(line)", "valid JSON (" + LibraryMessage(e.what()) + ")");
       }
       if (number == 1 && j.is_object() && j.contains("recipe")) {
         data.recipe = j["recipe"];
@@ -173,7 +173,8 @@ DataSet ReadDataSet(const std::string& file) {
       try {
         data.recipe = json::parse(line.substr(2));
       } catch (const json::exception& e) {
-        throw ConfigError(where(), "(recipe comment)", "valid JSON (" + Excerpt(e.what()) + ")");
+        throw ConfigError(where(), "(recipe comment)",
+                          "valid JSON (" + LibraryMessage(e.what()) + ")");
       }
       continue;
     }

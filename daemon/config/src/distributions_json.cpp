@@ -48,7 +48,7 @@ std::map<std::string, net::ZoneDistribution> LoadDistributions(const std::string
   try {
     j = json::parse(text);
   } catch (const json::exception& e) {
-    throw ConfigError("distributions file", file, "valid JSON (" + Excerpt(e.what()) + ")");
+    throw ConfigError("distributions file", file, "valid JSON (" + LibraryMessage(e.what()) + ")");
   }
   ObjectReader r(j, "");
   const json& version = Required(r, "version", "1");

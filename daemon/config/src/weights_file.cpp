@@ -245,7 +245,7 @@ NetFile ParseNetFile(const std::string& text, const std::string& file) {
     j = json::parse(text);
   } catch (const json::exception& e) {
     // parse_error, and out_of_range for numbers beyond double (1e999).
-    throw ConfigError("weights file", file, "valid JSON (" + Excerpt(e.what()) + ")");
+    throw ConfigError("weights file", file, "valid JSON (" + LibraryMessage(e.what()) + ")");
   }
   try {
     return NetFileFromJson(j);

@@ -21,15 +21,28 @@ inline constexpr std::size_t kWeightsFileLimitBytes = std::size_t{16} << 20;    
 inline constexpr std::size_t kDistributionsFileLimitBytes = std::size_t{1} << 20;  // 1 MiB
 inline constexpr std::size_t kDataFileLimitBytes = std::size_t{1} << 30;           // 1 GiB
 inline constexpr std::size_t kInputLineLimitBytes = std::size_t{1} << 20;          // 1 MiB
-// Offending values and library messages are quoted up to this many bytes.
+// Offending values are quoted up to this many bytes.
 inline constexpr std::size_t kQuotedLimitBytes = 120;
+// A JSON library's message is kept up to this many bytes (its start and its end), a token it
+// quotes up to kQuotedTokenBytes.
+inline constexpr std::size_t kLibraryMessageLimitBytes = 160;
+inline constexpr std::size_t kQuotedTokenBytes = 32;
 
 // "1 MiB (1048576 bytes)".
 [[nodiscard]] std::string DescribeLimit(std::size_t bytes);
 
 // `text` whole when at most `max_bytes`, else its first max_bytes (cut on a UTF-8 character
-// boundary) followed by "... (N bytes)".
+// boundary) followed by "... (N bytes)". Control bytes (below 0x20, and 0x7f) are written as
+// \xNN, so a quoted NUL or line feed cannot break the one-line message or the terminal.
 [[nodiscard]] std::string Excerpt(std::string_view text, std::size_t max_bytes = kQuotedLimitBytes);
+
+// A JSON library's exception message as a user reads it: without the library's own prefix
+// ("[json.exception.parse_error.101] "), every quoted token ('...') longer than
+// kQuotedTokenBytes cut to its start (a 500 kB number), and, when still longer than max_bytes,
+// its start (where: line and column) and its end (what was found and what was expected) kept
+// around " ... ". Control bytes as in Excerpt.
+[[nodiscard]] std::string LibraryMessage(std::string_view what,
+                                         std::size_t max_bytes = kLibraryMessageLimitBytes);
 
 // The contents of `file`. Throws ConfigError("<what> = <file>: expected ...") when it cannot be
 // opened (with the system's reason), is not a regular file (a directory, FIFO, device or socket,
