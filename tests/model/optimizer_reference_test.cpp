@@ -1,6 +1,6 @@
-// OptimizeMu with the default integrator against the reference search (the same search on the
-// fixed-step RK4 reference, which is the optimiser as it was), on 1,000 fresh zones of each
-// data-set distribution; and the warm start. Slow (two thousand reference searches): label
+// OptimizeMu with its defaults against the reference search (the same search on the fixed-step
+// RK4 reference with Brent to 24 bits, which is the optimiser as it was), on 1,000 fresh zones of
+// each data-set distribution; and the warm start. Slow (two thousand reference searches): label
 // `reference`.
 #include <cmath>
 #include <vector>
@@ -30,13 +30,16 @@ void ExpectSameAnswers(const char* name, std::uint64_t seed, bool post_merge) {
   const ControllerParams p;
   const AccelBounds b;
   const OptimizerOptions o;
+  // The reference is the search as it was: the RK4 reference integrator and Brent to 24 bits.
+  OptimizerOptions as_it_was;
+  as_it_was.brent_bits = 24;
   constexpr std::size_t kZones = 1000;
   constexpr double kCostRelative = 1e-3;
   constexpr double kViolation_mps2 = 1e-3;
   std::vector<Pair> pairs(kZones);
   common::ParallelFor(kZones, 0, [&](std::size_t i) {
     const PlatoonState s = post_merge ? net::SampleMerge({}, seed, i) : SampleBox({}, seed, i);
-    pairs[i].reference = OptimizeMu(p, Reference(), b, o, s);
+    pairs[i].reference = OptimizeMu(p, Reference(), b, as_it_was, s);
     pairs[i].fast = OptimizeMu(p, {}, b, o, s);
     pairs[i].fast_on_reference = EvaluateCost(p, Reference(), b, s, pairs[i].fast.best.mu);
   });

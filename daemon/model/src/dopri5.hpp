@@ -19,9 +19,10 @@ struct Dopri5Tolerance {
   double speed_mps{kDopri5SpeedTolerance_mps};
 };
 
-// The optimiser's grid screen (optimizer.cpp), at about half the steps; its errors against the
-// reference are measured in docs/model.md.
-inline constexpr Dopri5Tolerance kScreenTolerance{1e-5, 1e-5};
+// The optimiser's grid screen (optimizer.cpp), at about a third of the steps; its errors against
+// the reference (about 1.6e-3 relative in J, 1.3e-2 m/s^2 in the peaks) are measured in
+// docs/model.md.
+inline constexpr Dopri5Tolerance kScreenTolerance{1e-4, 1e-4};
 
 // `initial` and `mu` already checked (SimulateClosedLoop's checks).
 void SimulateDopri5(const ControllerParams& p, const HorizonOptions& horizon,

@@ -107,9 +107,9 @@ bool CheckInputs(const Search& s) {
   return true;
 }
 
-// Margins of the screen's decisions: twice its measured errors (dopri5.hpp).
-constexpr double kScreenPeakMargin_mps2 = 2e-3;
-constexpr double kScreenCostMargin = 1e-3;
+// Margins of the screen's decisions: more than twice its measured worst errors (dopri5.hpp).
+constexpr double kScreenPeakMargin_mps2 = 3e-2;
+constexpr double kScreenCostMargin = 4e-3;
 
 // With dopri5 the grid is screened at a coarser tolerance, and every point whose standing could
 // depend on the screen's error is evaluated again at the full one: points whose peaks lie within
@@ -229,13 +229,22 @@ MuSearchResult OptimizeMuNear(const ControllerParams& p, const HorizonOptions& h
   const double guess = std::clamp(mu_guess, options.mu_min, options.mu_max);
   const double lo = std::max(options.mu_min, guess - half_width);
   const double hi = std::min(options.mu_max, guess + half_width);
-  const CostEvaluation start = s.Evaluate(guess);
-  result.feasible_grid_points = start.feasible ? 1 : 0;
+  const CostEvaluation at_guess = s.Evaluate(guess);
+  CostEvaluation start = at_guess;
+  // Brent converges to a minimum at a range limit only to within its tolerance (about 6e-5 at
+  // 14 bits), never onto it; where the bracket is clipped to a limit, the limit is evaluated.
+  for (const double edge : {lo, hi}) {
+    if (edge != guess && (edge == options.mu_min || edge == options.mu_max)) {
+      const CostEvaluation e = s.Evaluate(edge);
+      if (Better(e, start)) start = e;
+    }
+  }
+  result.feasible_grid_points = at_guess.feasible ? 1 : 0;
   CostEvaluation best = start;
   if (options.brent_max_iterations > 0 && hi > lo) {
     // No grid bounds the feasible J here; the guess's own J (doubled) stands in for it, and an
     // infeasible probe still ranks below every feasible one in `Better`.
-    best = RefineWithBrent(s, lo, hi, start, 2.0 * start.cost + 1.0);
+    best = RefineWithBrent(s, lo, hi, start, 2.0 * std::max(at_guess.cost, start.cost) + 1.0);
   }
   Conclude(result, best);
   return result;

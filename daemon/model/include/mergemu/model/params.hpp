@@ -116,7 +116,9 @@ struct OptimizerOptions {
   double mu_max{2.0};
   int grid_points{40};
   int brent_max_iterations{40};
-  int brent_bits{24};  // Brent stops at a relative width of about 2^(1 - bits).
+  // Brent stops at a relative width of about 2^(1 - bits): 14 puts mu within about 1e-4 of the
+  // minimiser, where J is flat to far below the 1e-3 its callers resolve (docs/model.md).
+  int brent_bits{14};
 
   template <class Archive>
   void Serialize(Archive* a) {
