@@ -197,6 +197,86 @@ TEST(AttachHandshake, AnHttpServerIsRecognisedByItsAnswer) {
   server.WaitOrKill(0.0);
 }
 
+// Answers the version request as SUMO 1.15 does (three status + version answers).
+void AnswerLikeSumo(int fd) {
+  ReadRequest(fd);
+  std::string commands;
+  for (int k = 0; k < 3; ++k) {
+    detail::traci::Writer status;
+    status.Ubyte(0x00);
+    status.String("");
+    detail::traci::AppendCommand(&commands, 0x00, status.bytes());
+    detail::traci::Writer version;
+    version.Int(20);
+    version.String("SUMO 1.15.0");
+    detail::traci::AppendCommand(&commands, 0x00, version.bytes());
+  }
+  Send(fd, detail::traci::Frame(commands));
+}
+
+// Reads one whole TraCI message (length, then the rest); false when the peer closed.
+bool ReadMessage(int fd) {
+  unsigned char head[4];
+  if (::recv(fd, head, 4, MSG_WAITALL) != 4) return false;
+  std::string rest(detail::traci::ReadLength(head) - 4, '\0');
+  return rest.empty() ||
+         ::recv(fd, rest.data(), rest.size(), MSG_WAITALL) == static_cast<ssize_t>(rest.size());
+}
+
+// A peer that passes the version check, then answers the backend's first message with `tail`
+// (sent in pieces of `piece` bytes, to split the length field across reads).
+OpenResult AttachToImpostor(Backend backend, const std::string& tail, std::size_t piece) {
+  FakePeer peer([&](int fd, const std::atomic<bool>& done) {
+    AnswerLikeSumo(fd);
+    if (!ReadMessage(fd)) return;
+    for (std::size_t at = 0; at < tail.size(); at += piece) {
+      Send(fd, tail.substr(at, piece));
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    HoldUntilDone(done);
+  });
+  AttachOptions options = To(peer.port());
+  options.backend = backend;
+  return Attach(options);
+}
+
+class AttachAfterTheCheck : public testing::TestWithParam<Backend> {};
+
+// libtraci's socket code asserts on a length <= 4 (exit 134); the framing check on its reads
+// (traci_handshake.hpp) turns it into a lost peer with the bytes quoted.
+TEST_P(AttachAfterTheCheck, FourZeroBytesAfterTheVersionAreALostPeerNotAnAbort) {
+  const OpenResult opened = AttachToImpostor(GetParam(), std::string(4, '\0'), 4);
+  ExpectRefused(opened, GetParam() == Backend::kLibtraci
+                            ? " sent a message length of 0 (TraCI expects more than 4 and at most "
+                              "67108864)"
+                            : " answered getVersion with a message length of 0 (TraCI expects "
+                              "more than 4 and at most 67108864)");
+  EXPECT_NE(opened.status.message.find("127.0.0.1:"), std::string::npos) << opened.status.message;
+  EXPECT_NE(opened.status.message.find("\\x00\\x00\\x00\\x00"), std::string::npos)
+      << opened.status.message;
+}
+
+TEST_P(AttachAfterTheCheck, AHugeLengthInPiecesIsALostPeer) {
+  // 2 GiB announced, its four bytes in two reads: refused before anything is allocated.
+  const OpenResult opened = AttachToImpostor(GetParam(), "\x7f\xff\xff\xffjunk", 2);
+  ExpectRefused(opened, "a message length of 2147483647 (TraCI expects more than 4");
+}
+
+TEST_P(AttachAfterTheCheck, AWellFramedAnswerOfNothingIsALostPeer) {
+  // A length of 5 and one byte: a whole message, but no answer to what was asked.
+  const OpenResult opened = AttachToImpostor(GetParam(), std::string("\0\0\0\x05\x02", 5), 5);
+  ExpectRefused(opened, GetParam() == Backend::kLibtraci
+                            ? "answered the version request like SUMO, then libtraci's first "
+                              "requests malformed ("
+                            : "malformed TraCI answer to getVersion from 127.0.0.1:");
+}
+
+INSTANTIATE_TEST_SUITE_P(Backends, AttachAfterTheCheck,
+                         testing::Values(Backend::kLibtraci, Backend::kTraciBatched),
+                         [](const testing::TestParamInfo<Backend>& info) {
+                           return info.param == Backend::kLibtraci ? "libtraci" : "traci_batched";
+                         });
+
 TEST(AttachHandshake, AStopRequestEndsTheWaitForAnAnswer) {
   FakePeer peer([](int, const std::atomic<bool>& done) { HoldUntilDone(done); });
   AttachOptions options = To(peer.port());

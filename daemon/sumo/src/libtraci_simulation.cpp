@@ -126,7 +126,7 @@ class LibtraciSimulation final : public BackendBase<TraciApi> {
         error.clear();
         break;
       } catch (const std::exception& e) {
-        error = e.what();
+        error = connect_error_ = e.what();
       }
       if (attempt < retries) {
         std::this_thread::sleep_for(std::chrono::duration<double>(interval_s));
@@ -145,6 +145,7 @@ class LibtraciSimulation final : public BackendBase<TraciApi> {
       ResetLists(libtraci::Simulation::getTime());
     } catch (const std::exception& e) {
       CloseConnection();
+      connect_error_ = e.what();
       return {StatusCode::kLaunchFailed, std::string("TraCI handshake: ") + e.what()};
     }
     running_ = true;
@@ -177,6 +178,9 @@ class LibtraciSimulation final : public BackendBase<TraciApi> {
     ++counters_.steps;
     return {};
   }
+
+  // libtraci's own message of the last failed Connect.
+  [[nodiscard]] const std::string& connect_error() const { return connect_error_; }
 
   Status Close() override {
     if (connected_) {
@@ -221,6 +225,7 @@ class LibtraciSimulation final : public BackendBase<TraciApi> {
     } catch (const std::exception&) {
       // The socket is already gone; the child is reaped below.
     }
+    EndFramingCheck();  // Its descriptor is closed and may be reused.
     connected_ = false;
   }
 
@@ -237,7 +242,9 @@ class LibtraciSimulation final : public BackendBase<TraciApi> {
 
   Status Fail(const std::string& what) {
     running_ = false;
-    last_error_ = Lost(what);
+    // A framing fault of an attached peer says more than libtraci's "recv: Protocol error".
+    const std::string fault = FramingFault();
+    last_error_ = Lost(fault.empty() ? what : fault);
     return last_error_;
   }
 
@@ -300,6 +307,7 @@ class LibtraciSimulation final : public BackendBase<TraciApi> {
   std::string binary_{"sumo"};  // The program launched, as found on PATH (for messages).
   std::unique_ptr<ChildProcess> child_;
   UnnamedFile log_;  // sumo's output when the launch names no log file.
+  std::string connect_error_;
 };
 
 }  // namespace
@@ -326,8 +334,19 @@ OpenResult AttachLibtraci(const AttachOptions& options, const StopRequested& sto
   if (status.code == StatusCode::kClosed) return {stopped, nullptr};
   if (!status.Ok()) return {std::move(status), nullptr};
   auto simulation = std::make_unique<LibtraciSimulation>();
-  SocketHandover handover(socket.Release(), options.port);
+  SocketHandover handover(socket.Release(), options.port, peer);
   status = simulation->Connect(options.host, options.port, options.client_order, 0, 0.0);
+  if (!status.Ok() && handover.taken()) {
+    // The peer passed the version check, then answered libtraci with what TraCI does not allow
+    // (FramingFault) or with answers libtraci could not use: not SUMO either.
+    const std::string fault = FramingFault();
+    status = {StatusCode::kConnectionLost,
+              !fault.empty()
+                  ? fault
+                  : peer + " answered the version request like SUMO, then libtraci's " +
+                        "first requests malformed (" + simulation->connect_error() + "): not SUMO"};
+  }
+  if (!status.Ok()) EndFramingCheck();  // Nothing talks on that descriptor any more.
   if (status.Ok() && !handover.taken()) {
     (void)simulation->Close();
     status = {StatusCode::kLaunchFailed, "libtraci did not take the checked connection to " + peer};

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
+#include <cstdint>
 #include <thread>
 
 namespace mergemu::sumo::detail {
@@ -23,6 +24,48 @@ constexpr std::size_t kMaxHandshakeBytes = 4096;
 thread_local int t_handover_fd = -1;
 thread_local int t_handover_port = -1;
 thread_local bool t_handover_taken = false;
+thread_local std::string t_handover_peer;
+
+// The framing check of the connection handed over (traci_handshake.hpp): where in the stream of
+// [length][message] the next byte falls, and the first fault.
+struct FramingCheck {
+  int fd{-1};
+  std::string peer;
+  unsigned char head[4]{};
+  std::size_t head_bytes{0};   // Of the length field read so far.
+  std::uint64_t body_left{0};  // Bytes of the current message still to come.
+  std::string fault;
+
+  // Follows `n` bytes just read; false (and `fault` set) at a length TraCI does not allow.
+  bool Follow(const unsigned char* bytes, std::size_t n) {
+    for (std::size_t at = 0; at < n;) {
+      if (body_left > 0) {
+        const std::size_t take =
+            static_cast<std::size_t>(std::min<std::uint64_t>(body_left, n - at));
+        body_left -= take;
+        at += take;
+        continue;
+      }
+      head[head_bytes++] = bytes[at++];
+      if (head_bytes < 4) continue;
+      head_bytes = 0;
+      const std::uint32_t length = traci::ReadLength(head);
+      if (length <= 4 || length > traci::kMaxMessageBytes) {
+        // The length (which may have come in pieces) and what followed it in this read.
+        std::string seen(reinterpret_cast<const char*>(head), 4);
+        seen.append(reinterpret_cast<const char*>(bytes) + at, std::min<std::size_t>(n - at, 28));
+        fault = peer + " sent a message length of " + std::to_string(length) +
+                " (TraCI expects more than 4 and at most " +
+                std::to_string(traci::kMaxMessageBytes) + "): not a TraCI answer; it began \"" +
+                QuoteBytes(seen) + "\"";
+        return false;
+      }
+      body_left = length - 4;
+    }
+    return true;
+  }
+};
+thread_local FramingCheck t_framing;
 
 int PortOf(const sockaddr* address) {
   if (address == nullptr) return -1;
@@ -92,10 +135,11 @@ Status ConnectWithRetries(TraciSocket& socket, const AttachOptions& options,
   return status;
 }
 
-SocketHandover::SocketHandover(int fd, int port) {
+SocketHandover::SocketHandover(int fd, int port, std::string peer) {
   t_handover_fd = fd;
   t_handover_port = port;
   t_handover_taken = false;
+  t_handover_peer = std::move(peer);
 }
 
 SocketHandover::~SocketHandover() {
@@ -105,6 +149,10 @@ SocketHandover::~SocketHandover() {
 }
 
 bool SocketHandover::taken() const { return t_handover_taken; }
+
+void EndFramingCheck() { t_framing = FramingCheck{}; }
+
+std::string FramingFault() { return t_framing.fault; }
 
 }  // namespace mergemu::sumo::detail
 
@@ -119,6 +167,9 @@ extern "C" int connect(int fd, const struct sockaddr* address, socklen_t length)
     ::close(given);
     t_handover_fd = -1;
     t_handover_taken = true;
+    t_framing = FramingCheck{};
+    t_framing.fd = fd;
+    t_framing.peer = t_handover_peer;
     return 0;
   }
   using ConnectFn = int (*)(int, const struct sockaddr*, socklen_t);
@@ -128,4 +179,28 @@ extern "C" int connect(int fd, const struct sockaddr* address, socklen_t length)
     return -1;
   }
   return real(fd, address, length);
+}
+
+// Interposes the C library's recv() the same way, for libtracicpp's tcpip::Socket (its only
+// reading call): on the descriptor handed over, every byte read passes the framing check first.
+extern "C" ssize_t recv(int fd, void* buffer, size_t length, int flags) {
+  using namespace mergemu::sumo::detail;
+  using RecvFn = ssize_t (*)(int, void*, size_t, int);
+  static const auto real = reinterpret_cast<RecvFn>(::dlsym(RTLD_NEXT, "recv"));
+  if (real == nullptr) {
+    errno = ENOSYS;
+    return -1;
+  }
+  if (fd < 0 || fd != t_framing.fd) return real(fd, buffer, length, flags);
+  if (!t_framing.fault.empty()) {
+    errno = EPROTO;
+    return -1;
+  }
+  const ssize_t n = real(fd, buffer, length, flags);
+  if (n > 0 && (flags & MSG_PEEK) == 0 &&
+      !t_framing.Follow(static_cast<const unsigned char*>(buffer), static_cast<std::size_t>(n))) {
+    errno = EPROTO;
+    return -1;
+  }
+  return n;
 }

@@ -29,11 +29,25 @@ namespace mergemu::sumo::detail {
 // connection of its own would take a client's place. Closes `fd` if nobody took it.
 class SocketHandover {
  public:
-  SocketHandover(int fd, int port);
+  // `peer` ("HOST:PORT") names the peer in FramingFault().
+  SocketHandover(int fd, int port, std::string peer);
   ~SocketHandover();
   SocketHandover(const SocketHandover&) = delete;
   SocketHandover& operator=(const SocketHandover&) = delete;
   [[nodiscard]] bool taken() const;
 };
+
+// What libtraci reads from a connection taken over by SocketHandover is checked as it arrives:
+// recv() on that descriptor (interposed for this program, as connect() is) follows the TraCI
+// framing, a 4-byte big-endian length counting itself and then its message, and fails with
+// EPROTO from the first length that is not in (4, traci::kMaxMessageBytes]. libtraci's socket
+// code asserts on such a length (a peer that passed the version check and then sends four zero
+// bytes would abort the process); failing the read instead makes it throw, which the backend
+// reports as a lost peer with FramingFault()'s sentence. The check lives from the hand-over until
+// EndFramingCheck() (called when the connection is closed, before the descriptor is reused).
+void EndFramingCheck();
+// "HOST:PORT sent a message length of 0 (TraCI expects ...): not a TraCI answer; it began
+// \"...\"" once the check failed; empty before.
+[[nodiscard]] std::string FramingFault();
 
 }  // namespace mergemu::sumo::detail

@@ -169,8 +169,10 @@ Status TraciSocket::Receive(std::string* body, std::size_t max_bytes, double tim
     if (impl_->Wait(POLLIN, Deadline(0.05), {}, &timed_out, &stopped)) {
       seen.append(more, impl_->socket.read_some(boost::asio::buffer(more), error));
     }
+    const std::string_view prefix = "the answer to ";
+    const std::string asked = what.rfind(prefix, 0) == 0 ? what.substr(prefix.size()) : what;
     return {StatusCode::kConnectionLost,
-            peer_ + " answered " + what + " with a message length of " + std::to_string(length) +
+            peer_ + " answered " + asked + " with a message length of " + std::to_string(length) +
                 " (TraCI expects more than 4 and at most " + std::to_string(max_bytes) +
                 "): not a TraCI answer; it began \"" + QuoteBytes(seen) + "\""};
   }

@@ -29,7 +29,9 @@ class TraciSocket {
   [[nodiscard]] Status Send(std::string_view message, double timeout_s);
   // Reads one message: its body (without the 4-byte length) into *body. The length must be in
   // (4, max_bytes]; anything else is a malformed answer (kConnectionLost) and nothing is
-  // allocated for it. `what` names the request in messages ("the step's answer").
+  // allocated for it. `what` names what is read in messages ("the answer to getVersion"); a
+  // malformed length is said of the request: "HOST:PORT answered getVersion with a message
+  // length of 0 ...".
   [[nodiscard]] Status Receive(std::string* body, std::size_t max_bytes, double timeout_s,
                                const StopRequested& stop, const std::string& what);
   // Gives up the connection: the descriptor, in blocking mode, now owned by the caller.
