@@ -167,6 +167,29 @@ TEST_F(BoundedFileTest, LibraryMessageOfARealParseErrorNamesThePositionAndTheExp
                 "parsing object key - unexpected '}'; expected string literal)");
 }
 
+TEST_F(BoundedFileTest, FileTailReadsOnlyTheEndAndRefusesAFifo) {
+  const std::string fifo = (dir_ / "fifo").string();
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0644), 0);
+  EXPECT_EQ(ErrorOf([&] { (void)ReadFileTail("stderr log", fifo, 16); }),
+            "stderr log = " + fifo + ": expected a regular file (it is a FIFO)");
+  const std::string log = Write("log", std::string(100'000, 'x') + "last line\n");
+  EXPECT_EQ(ReadFileTail("stderr log", log, 12), "xxlast line\n");  // "last line\n" is 10.
+  EXPECT_EQ(ReadFileTail("stderr log", Write("short", "ab"), 12), "ab");
+}
+
+TEST_F(BoundedFileTest, LineReaderNamesTheFileAndLineOfALineOverTheLimit) {
+  const std::string file = Write("lines.csv", "a\nb\r\n" + std::string((1 << 20) + 1, 'c') + "\n");
+  LineReader lines("data file", file, 1 << 30);
+  std::string line;
+  ASSERT_TRUE(lines.Next(&line));
+  EXPECT_EQ(line, "a");
+  ASSERT_TRUE(lines.Next(&line));
+  EXPECT_EQ(line, "b\r");
+  EXPECT_EQ(ErrorOf([&] { (void)lines.Next(&line); }),
+            file + ":3 = " + std::string(40, 'c') +
+                "...: expected a line of at most 1 MiB (1048576 bytes)");
+}
+
 TEST_F(BoundedFileTest, DescribeLimitGivesUnitAndBytes) {
   EXPECT_EQ(DescribeLimit(std::size_t{1} << 20), "1 MiB (1048576 bytes)");
   EXPECT_EQ(DescribeLimit(std::size_t{1} << 30), "1 GiB (1073741824 bytes)");

@@ -20,6 +20,7 @@
 
 #include "args.hpp"
 #include "commands.hpp"
+#include "mergemu/config/bounded_file.hpp"
 
 namespace mergemu::cli {
 namespace {
@@ -56,9 +57,9 @@ struct Row {
 
 // trajectories.csv's rows, columns found by name (the header names them).
 std::vector<Row> ReadRows(const fs::path& file) {
-  std::ifstream in(file);
+  config::LineReader in("trajectories file", file.string(), config::kDataFileLimitBytes);
   std::string line;
-  if (!std::getline(in, line)) throw UsageError(file.string() + ": empty, expected a header");
+  if (!in.Next(&line)) throw UsageError(file.string() + ": empty, expected a header");
   std::map<std::string, std::size_t> col;
   {
     std::istringstream cells(line);
@@ -72,7 +73,7 @@ std::vector<Row> ReadRows(const fs::path& file) {
   }
   std::vector<Row> rows;
   std::vector<std::string> cells;
-  while (std::getline(in, line)) {
+  while (in.Next(&line)) {
     cells.clear();
     std::istringstream fields(line);
     for (std::string c; std::getline(fields, c, ',');) cells.push_back(c);
@@ -87,12 +88,16 @@ std::vector<Row> ReadRows(const fs::path& file) {
 // (vehicle, actual t_f) of every merge in merges.jsonl (none when the file is absent).
 std::vector<std::pair<std::string, double>> ReadMerges(const fs::path& file) {
   std::vector<std::pair<std::string, double>> merges;
-  std::ifstream in(file);
-  for (std::string line; std::getline(in, line);) {
-    const nlohmann::json r = nlohmann::json::parse(line, nullptr, false);
-    if (r.is_discarded() || !r.contains("actual_t_f") || !r["actual_t_f"].is_number()) continue;
-    merges.emplace_back(r.value("vehicle", ""), r["actual_t_f"].get<double>());
-  }
+  std::error_code error;
+  if (!fs::exists(file, error)) return merges;
+  config::ForEachLine(
+      "merges file", file.string(), config::kDataFileLimitBytes, [&](const std::string& line) {
+        const nlohmann::json r = nlohmann::json::parse(line, nullptr, false);
+        if (r.is_discarded() || !r.contains("actual_t_f") || !r["actual_t_f"].is_number()) {
+          return;
+        }
+        merges.emplace_back(r.value("vehicle", ""), r["actual_t_f"].get<double>());
+      });
   return merges;
 }
 
@@ -169,16 +174,17 @@ int RunPlot(const std::vector<std::string>& argv, Io io) {
   }
   if (args.positional().size() != 1) throw UsageError("expected one RUN_DIR");
   const fs::path run = args.positional()[0];
-  if (!fs::is_regular_file(run / "trajectories.csv")) {
+  std::error_code error;
+  // Something that is not a regular file is refused by name by ReadRows, before --out is made.
+  if (!fs::exists(run / "trajectories.csv", error)) {
     throw UsageError("RUN_DIR = " + run.string() +
                      ": expected the outputs of mergemu run (no trajectories.csv there)");
   }
-  const fs::path out = args.Get("out") ? fs::path(*args.Get("out")) : run / "plots";
-  std::error_code error;
-  fs::create_directories(out, error);
-  if (!fs::is_directory(out)) throw UsageError("--out = " + out.string() + ": expected a folder");
   const std::vector<Row> rows = ReadRows(run / "trajectories.csv");
   const auto merges = ReadMerges(run / "merges.jsonl");
+  const fs::path out = args.Get("out") ? fs::path(*args.Get("out")) : run / "plots";
+  fs::create_directories(out, error);
+  if (!fs::is_directory(out)) throw UsageError("--out = " + out.string() + ": expected a folder");
   std::vector<std::string> ids;
   if (const auto chosen = args.Get("vehicles")) {
     std::istringstream items(*chosen);

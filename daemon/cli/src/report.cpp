@@ -12,6 +12,7 @@
 #include "commands.hpp"
 #include "mergemu/batch/plan.hpp"
 #include "mergemu/batch/report.hpp"
+#include "mergemu/config/bounded_file.hpp"
 #include "mergemu/git_revision.hpp"
 #include "report_outputs.hpp"
 
@@ -46,16 +47,20 @@ constexpr std::size_t kMaxDirs = 100000;
 
 json ReadComparison(const fs::path& dir) {
   const fs::path file = dir / "comparison.json";
-  std::ifstream in(file);
-  if (!in) throw UsageError(file.string() + ": cannot read: not a mergemu batch directory");
+  std::error_code error;
+  if (!fs::exists(file, error)) {
+    throw UsageError(file.string() + ": cannot read: not a mergemu batch directory");
+  }
+  const std::string text =
+      config::ReadBoundedFile("comparison file", file.string(), config::kRunDocumentLimitBytes);
   try {
-    json j = json::parse(in);
+    json j = json::parse(text);
     if (!j.is_object() || !j.contains("meta") || !j["meta"].is_object() ||
         !j["meta"].contains("policies") || !j["meta"].contains("seeds"))
       throw UsageError(file.string() + ": expected an object with meta.policies and meta.seeds");
     return j;
   } catch (const json::exception& e) {
-    throw UsageError(file.string() + ": not JSON: " + e.what());
+    throw UsageError(file.string() + ": not JSON: " + config::LibraryMessage(e.what()));
   }
 }
 

@@ -9,6 +9,8 @@
 
 #include "mergemu/config/atomic_file.hpp"
 #include "mergemu/config/batch_json.hpp"
+#include "mergemu/config/bounded_file.hpp"
+#include "mergemu/config/json_reader.hpp"
 #include "report_document.hpp"
 #include "report_plots.hpp"
 
@@ -39,14 +41,17 @@ std::map<std::string, json> NumericMetrics(const json& summary) {
 }  // namespace
 
 std::optional<json> ReadSummary(const fs::path& file) {
-  std::ifstream in(file);
-  if (!in) return std::nullopt;
+  std::error_code error;
+  if (!fs::exists(file, error)) return std::nullopt;  // Not run yet.
+  // A FIFO, a device or an oversized file is refused by name (ConfigError), never waited on.
+  const std::string text =
+      config::ReadBoundedFile("summary file", file.string(), config::kRunDocumentLimitBytes);
   try {
-    json j = json::parse(in);
+    json j = json::parse(text);
     if (!j.is_object()) return std::nullopt;
     return j;
   } catch (const json::exception&) {
-    return std::nullopt;
+    return std::nullopt;  // Torn by a run killed while writing it: that run is incomplete.
   }
 }
 
@@ -56,7 +61,14 @@ bool IsComplete(const std::optional<json>& summary) {
 }
 
 std::string Tail(const fs::path& file) {
-  std::ifstream in(file);
+  std::string end;
+  try {
+    end = config::ReadFileTail("stderr log", file.string(), config::kLogTailBytes);
+  } catch (const config::ConfigError& e) {
+    std::error_code error;
+    return fs::exists(file, error) ? e.what() : "";
+  }
+  std::istringstream in(end);
   std::vector<std::string> lines;
   for (std::string line; std::getline(in, line);) {
     if (!line.empty()) lines.push_back(line);

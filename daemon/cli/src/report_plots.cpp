@@ -20,6 +20,7 @@
 
 #include "mergemu/batch/report.hpp"
 #include "mergemu/config/atomic_file.hpp"
+#include "mergemu/config/bounded_file.hpp"
 
 extern char** environ;
 
@@ -96,18 +97,22 @@ constexpr const char* kCloseLoop = "  set output\n}\n";
 const char* const kColours[] = {"#1b6ac9", "#d1495b", "#2a9d8f", "#e9a23b", "#6d597a"};
 std::string Colour(std::size_t i) { return kColours[i % std::size(kColours)]; }
 
+// merges.jsonl's records; none when the file is absent. Read with the data-file limits
+// (config/bounded_file.hpp): a FIFO or a device in a run's folder is refused by name.
 std::vector<json> ReadJsonLines(const fs::path& file) {
   std::vector<json> lines;
-  std::ifstream in(file);
-  for (std::string line; std::getline(in, line);) {
-    if (line.empty()) continue;
-    try {
-      json j = json::parse(line);
-      if (j.is_object()) lines.push_back(std::move(j));
-    } catch (const json::exception&) {
-      // A torn last line of an interrupted run: the records before it still count.
-    }
-  }
+  std::error_code error;
+  if (!fs::exists(file, error)) return lines;
+  config::ForEachLine("merges file", file.string(), config::kDataFileLimitBytes,
+                      [&](const std::string& line) {
+                        if (line.empty()) return;
+                        try {
+                          json j = json::parse(line);
+                          if (j.is_object()) lines.push_back(std::move(j));
+                        } catch (const json::exception&) {
+                          // A torn last line of an interrupted run: the records before it count.
+                        }
+                      });
   return lines;
 }
 
@@ -139,9 +144,11 @@ std::map<std::string, std::vector<Sample>> ReadWindow(const fs::path& file,
                                                       const std::set<std::string>& vehicles,
                                                       double t_merge) {
   std::map<std::string, std::vector<Sample>> out;
-  std::ifstream in(file);
+  std::error_code error;
+  if (!fs::exists(file, error)) return out;
+  config::LineReader in("trajectories file", file.string(), config::kDataFileLimitBytes);
   std::string line;
-  if (!std::getline(in, line)) return out;
+  if (!in.Next(&line)) return out;
   std::vector<std::string> header;
   {
     std::istringstream cells(line);
@@ -157,7 +164,7 @@ std::map<std::string, std::vector<Sample>> ReadWindow(const fs::path& file,
     return out;
   std::map<std::string, std::pair<double, double>> previous;  // vehicle -> (t, v).
   std::vector<std::string> cells;
-  while (std::getline(in, line)) {
+  while (in.Next(&line)) {
     cells.clear();
     std::istringstream fields(line);
     for (std::string cell; std::getline(fields, cell, ',');) cells.push_back(cell);

@@ -4,9 +4,11 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <cerrno>
 #include <cstring>
+#include <limits>
 
 #include "mergemu/config/json_reader.hpp"
 
@@ -183,6 +185,23 @@ std::string ReadBoundedFile(const std::string& what, const std::string& file,
   }
 }
 
+std::string ReadFileTail(const std::string& what, const std::string& file, std::size_t max_bytes) {
+  const Fd fd(OpenRegular(what, file, std::numeric_limits<std::size_t>::max()));
+  struct stat st {};
+  if (::fstat(fd.get(), &st) == 0 && static_cast<std::uintmax_t>(st.st_size) > max_bytes) {
+    ::lseek(fd.get(), static_cast<off_t>(st.st_size - static_cast<off_t>(max_bytes)), SEEK_SET);
+  }
+  std::string out;
+  std::array<char, 16 * 1024> chunk{};
+  while (out.size() < max_bytes) {
+    const std::size_t n = ReadSome(fd.get(), chunk.data(),
+                                   std::min(chunk.size(), max_bytes - out.size()), what, file);
+    if (n == 0) break;
+    out.append(chunk.data(), n);
+  }
+  return out;
+}
+
 class BoundedFileStream::Buffer : public std::streambuf {
  public:
   Buffer(std::string what, std::string file, std::size_t limit_bytes)
@@ -242,6 +261,28 @@ LineRead ReadLine(std::istream& in, std::string* line, std::size_t limit_bytes) 
     line->push_back(Traits::to_char_type(c));
     buffer->sbumpc();
   }
+}
+
+LineReader::LineReader(const std::string& what, const std::string& file, std::size_t limit_bytes)
+    : file_(file), in_(what, file, limit_bytes) {}
+
+bool LineReader::Next(std::string* line) {
+  const LineRead read = ReadLine(in_, line);
+  if (read == LineRead::kEnd) return false;
+  ++number_;
+  if (read == LineRead::kTooLong) {
+    // Only the line's start was read: quote some of it, and not its (unknown) length.
+    const std::string start = Excerpt(std::string_view(*line).substr(0, 40));
+    throw ConfigError(file_ + ":" + std::to_string(number_), start + "...",
+                      "a line of at most " + DescribeLimit(kInputLineLimitBytes));
+  }
+  return true;
+}
+
+void ForEachLine(const std::string& what, const std::string& file, std::size_t limit_bytes,
+                 const std::function<void(const std::string&)>& line_fn) {
+  LineReader lines(what, file, limit_bytes);
+  for (std::string line; lines.Next(&line);) line_fn(line);
 }
 
 }  // namespace mergemu::config

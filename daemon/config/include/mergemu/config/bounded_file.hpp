@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstddef>
+#include <functional>
 #include <istream>
 #include <memory>
 #include <streambuf>
@@ -21,6 +22,11 @@ inline constexpr std::size_t kWeightsFileLimitBytes = std::size_t{16} << 20;    
 inline constexpr std::size_t kDistributionsFileLimitBytes = std::size_t{1} << 20;  // 1 MiB
 inline constexpr std::size_t kDataFileLimitBytes = std::size_t{1} << 30;           // 1 GiB
 inline constexpr std::size_t kInputLineLimitBytes = std::size_t{1} << 20;          // 1 MiB
+// A run's or a batch's JSON document (summary.json, comparison.json): an hour's summary is
+// ~0.5 MB. A run's line files (merges.jsonl, trajectories.csv) are data files (1 GiB).
+inline constexpr std::size_t kRunDocumentLimitBytes = std::size_t{64} << 20;  // 64 MiB
+// Of a failed run's stderr.log only the end is read, so any size is fine.
+inline constexpr std::size_t kLogTailBytes = std::size_t{64} << 10;  // 64 KiB
 // Offending values are quoted up to this many bytes.
 inline constexpr std::size_t kQuotedLimitBytes = 120;
 // A JSON library's message is kept up to this many bytes (its start and its end), a token it
@@ -66,6 +72,12 @@ class BoundedFileStream : public std::istream {
   std::unique_ptr<Buffer> buffer_;
 };
 
+// The last `max_bytes` of `file` (all of it when smaller): for a log whose end is quoted.
+// Throws ConfigError as ReadBoundedFile does when it cannot be opened or is not a regular file;
+// its size is not limited.
+[[nodiscard]] std::string ReadFileTail(const std::string& what, const std::string& file,
+                                       std::size_t max_bytes);
+
 enum class LineRead { kLine, kEnd, kTooLong };
 
 // std::getline with a limit: reads up to '\n' (not stored; a trailing '\r' is kept) into *line.
@@ -73,5 +85,24 @@ enum class LineRead { kLine, kEnd, kTooLong };
 // and the rest stays unread); kEnd when nothing was left to read.
 [[nodiscard]] LineRead ReadLine(std::istream& in, std::string* line,
                                 std::size_t limit_bytes = kInputLineLimitBytes);
+
+// The lines of `file`, opened as BoundedFileStream with `limit_bytes` (a trailing '\r' kept). A
+// line over kInputLineLimitBytes throws ConfigError: "FILE:N = <its start>...: expected a line
+// of at most 1 MiB (1048576 bytes)".
+class LineReader {
+ public:
+  LineReader(const std::string& what, const std::string& file, std::size_t limit_bytes);
+  // The next line into *line; false at the end of the file.
+  [[nodiscard]] bool Next(std::string* line);
+
+ private:
+  std::string file_;
+  BoundedFileStream in_;
+  std::size_t number_{0};
+};
+
+// Calls `line_fn` with each line of `file`, read by a LineReader.
+void ForEachLine(const std::string& what, const std::string& file, std::size_t limit_bytes,
+                 const std::function<void(const std::string&)>& line_fn);
 
 }  // namespace mergemu::config
