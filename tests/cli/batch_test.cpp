@@ -356,5 +356,30 @@ TEST_F(BatchTest, StopSignalIsPassedOnToTheRunsAndTheOutputsArePartial) {
       << report.str();
 }
 
+TEST_F(BatchTest, HangupIsPassedOnToTheRunsLikeSigterm) {
+  // A closed terminal or SSH session: SIGHUP reaches the batch, which passes it on; each run
+  // stops in order and says so, and the batch exits 128 + 1.
+  const pid_t batch = SpawnMergemu(Batch("1", "fixed:0.5,fixed:1.0", "3600"), dir_ / "hup.log");
+  ASSERT_GT(batch, 0);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::minutes(1);
+  const auto stepping = [&] {
+    return StagingGrownPast(dir_ / "runs", "fixed-0.5-1", 4096) &&
+           StagingGrownPast(dir_ / "runs", "fixed-1.0-1", 4096);
+  };
+  while (!stepping() && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  ASSERT_TRUE(stepping());
+  ::kill(batch, SIGHUP);
+  int status = 0;
+  ASSERT_EQ(::waitpid(batch, &status, 0), batch);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 128 + SIGHUP);
+  for (const char* run : {"fixed-0.5-1", "fixed-1.0-1"}) {
+    const auto summary = nlohmann::json::parse(std::ifstream(dir_ / "runs" / run / "summary.json"));
+    EXPECT_FALSE(summary["complete"].get<bool>()) << run;
+    EXPECT_EQ(summary.value("stop_reason", ""), "stopped by SIGHUP") << run;
+  }
+}
+
 }  // namespace
 }  // namespace mergemu::cli

@@ -225,6 +225,30 @@ TEST_F(HardeningTest, FullDiskLeavesTheEarlierRunWholeAndSaysWhy) {
   EXPECT_EQ(Names(dir_), (std::set<std::string>{"out"}));
 }
 
+TEST_F(HardeningTest, UnwritableSummaryLeavesTheEarlierRunWholeAndSaysWhy) {
+  // A tmpfs of 7 inodes: the first run's set fits (root, lock, staging folder, merges, summary);
+  // the second, beside the first set, gets its merges file and then no inode for summary.json,
+  // the last file written.
+  if (::geteuid() != 0 || ::mount("tmpfs", dir_.c_str(), "tmpfs", 0, "size=1m,nr_inodes=7") != 0) {
+    GTEST_SKIP() << "mounting a small tmpfs needs root";
+  }
+  mounted_ = true;
+  const fs::path out = dir_ / "out";
+  ASSERT_EQ(Run(out, {"--duration", "2", "--no-trajectories"}).code, kExitOk);
+  std::ifstream summary_in(out / "summary.json");
+  const nlohmann::json earlier = nlohmann::json::parse(summary_in);
+  const Outcome o = Run(out, {"--duration", "5", "--no-trajectories"});
+  EXPECT_EQ(o.code, kExitFailure);
+  EXPECT_NE(o.err.find("the outputs were not written: cannot write "), std::string::npos) << o.err;
+  EXPECT_NE(o.err.find("/summary.json (opening "), std::string::npos) << o.err;
+  EXPECT_NE(o.err.find("No space left on device); " + out.string() + " is left as it was"),
+            std::string::npos)
+      << o.err;
+  std::ifstream after_in(out / "summary.json");
+  EXPECT_EQ(nlohmann::json::parse(after_in), earlier);
+  EXPECT_EQ(Names(dir_), (std::set<std::string>{"out"}));
+}
+
 TEST_F(HardeningTest, TrainRefusesASplitWithoutValidationOrTestSamples) {
   const std::string data = (dir_ / "one.csv").string();
   const std::string distributions = std::string(MERGEMU_SOURCE_DIR) + "/config/distributions.json";

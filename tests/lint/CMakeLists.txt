@@ -17,3 +17,9 @@ if(MERGEMU_LINT_FUNCTION_SIZE)
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/function_size.sh ${PROJECT_BINARY_DIR})
   set_tests_properties(lint.function_size PROPERTIES LABELS lint TIMEOUT 3600)
 endif()
+# Every row of docs/reliability.md's tables names a ctest test and every test it names exists
+# (reliability_tests.sh): the fault table CI runs is the one the page shows.
+add_test(NAME lint.reliability_rows_name_ctest_tests
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/reliability_tests.sh ${PROJECT_SOURCE_DIR}/docs/reliability.md
+    ${PROJECT_BINARY_DIR})
+set_tests_properties(lint.reliability_rows_name_ctest_tests PROPERTIES LABELS unit)
