@@ -249,6 +249,24 @@ TEST_F(HardeningTest, UnwritableSummaryLeavesTheEarlierRunWholeAndSaysWhy) {
   EXPECT_EQ(Names(dir_), (std::set<std::string>{"out"}));
 }
 
+TEST_F(HardeningTest, ReadOnlyFolderOfAnEarlierRunIsRefusedAsSuch) {
+  // The folder exists (an earlier run's) but nothing can be written beside it: said as that,
+  // not as a folder to be created.
+  if (::geteuid() != 0 || ::mount("tmpfs", dir_.c_str(), "tmpfs", 0, "size=1m") != 0) {
+    GTEST_SKIP() << "mounting a tmpfs needs root";
+  }
+  mounted_ = true;
+  const fs::path out = dir_ / "out";
+  ASSERT_EQ(Run(out, {"--duration", "2", "--no-trajectories"}).code, kExitOk);
+  ASSERT_EQ(::mount("tmpfs", dir_.c_str(), "tmpfs", MS_REMOUNT | MS_RDONLY, "size=1m"), 0);
+  const Outcome o = Run(out, {"--duration", "2"});
+  EXPECT_EQ(o.code, kExitBadInput);
+  EXPECT_EQ(o.err, "mergemu run: run.out_dir = \"" + out.string() +
+                       "\": expected a folder whose parent this run can write (the lock and the "
+                       "staging folder go beside it) (Read-only file system)\n");
+  EXPECT_EQ(Names(out), (std::set<std::string>{"merges.jsonl", "summary.json"}));
+}
+
 TEST_F(HardeningTest, TrainRefusesASplitWithoutValidationOrTestSamples) {
   const std::string data = (dir_ / "one.csv").string();
   const std::string distributions = std::string(MERGEMU_SOURCE_DIR) + "/config/distributions.json";

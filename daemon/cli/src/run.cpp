@@ -277,9 +277,16 @@ void OpenOutputs(const fs::path& dir, Outputs& outputs) {
                                                       "summary.json", "routes.rou.xml"});
   } catch (const config::OutputError& e) {
     using Kind = config::OutputError::Kind;
+    // A folder that exists yet cannot take the lock or the staging folder beside it (a
+    // read-only file system, no permission) is not one to be created.
+    std::error_code error;
+    const std::string unusable = fs::is_directory(dir, error)
+                                     ? "a folder whose parent this run can write (the lock and "
+                                       "the staging folder go beside it)"
+                                     : "a directory that can be created";
     const std::string expected = e.kind() == Kind::kInUse     ? "a folder no other run is writing"
                                  : e.kind() == Kind::kForeign ? "a folder of files only"
-                                                              : "a directory that can be created";
+                                                              : unusable;
     throw config::ConfigError("run.out_dir", "\"" + dir.string() + "\"",
                               expected + " (" + e.reason() + ")");
   }
