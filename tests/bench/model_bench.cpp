@@ -62,14 +62,18 @@ void BM_ForceTerms(benchmark::State& state) {
 }
 BENCHMARK(BM_ForceTerms)->Unit(benchmark::kNanosecond);
 
+// With rk4_fixed the search as it was (Brent to 24 bits), the reference the defaults are held to.
 void BM_OptimizeMu(benchmark::State& state) {
-  const HorizonOptions h = With(static_cast<IntegratorKind>(state.range(0)));
+  const auto kind = static_cast<IntegratorKind>(state.range(0));
+  const HorizonOptions h = With(kind);
+  OptimizerOptions o;
+  if (kind == IntegratorKind::kRk4Fixed) o.brent_bits = 24;
   std::vector<PlatoonState> zones;
   for (std::uint64_t i = 0; i < 64; ++i) zones.push_back(Zone(static_cast<int>(state.range(1)), i));
   std::size_t i = 0;
   long evaluations = 0;
   for (auto _ : state) {
-    const MuSearchResult r = OptimizeMu({}, h, {}, {}, zones[i++ % zones.size()]);
+    const MuSearchResult r = OptimizeMu({}, h, {}, o, zones[i++ % zones.size()]);
     evaluations += r.evaluations;
     benchmark::DoNotOptimize(r.best.mu);
   }
