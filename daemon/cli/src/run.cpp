@@ -22,6 +22,7 @@
 #include "mergemu/config/net_json.hpp"
 #include "mergemu/config/output_set.hpp"
 #include "mergemu/config/run_json.hpp"
+#include "mergemu/config/zones_io.hpp"
 #include "mergemu/coordinator/gain_policy.hpp"
 #include "mergemu/git_revision.hpp"
 #include "mergemu/runtime/control_loop.hpp"
@@ -55,6 +56,9 @@ const std::vector<FlagSpec> kRunFlags = {
     {"out", "DIR", "output directory (trajectories.csv, merges.jsonl, summary.json)"},
     {"weights", "FILE", "the mu network's weights (learned policy)"},
     {"no-trajectories", "", "do not write trajectories.csv"},
+    {"record-zones", "FILE",
+     "write every zone state a gain was assigned for to FILE (JSON Lines, for mergemu dataset "
+     "--from)"},
     {"main-flow", "VPS",
      "main-road Poisson rate in veh/s (demand.main_flow_vps; sparse 0.2, moderate 0.3, peak "
      "0.4-0.5)"},
@@ -77,7 +81,7 @@ constexpr const char* kHelp =
     "                   [--duration SECONDS] [--out DIR] [--weights FILE]\n"
     "                   [--main-flow VPS] [--ramp-flow VPS] [--listen HOST:PORT] [--gui] "
     "[--fcd-output FILE]\n"
-    "                   [--tripinfo-output FILE] [--emission-output FILE]\n\n"
+    "                   [--tripinfo-output FILE] [--emission-output FILE] [--record-zones FILE]\n\n"
     "Co-simulates with SUMO headless: main-road vehicles driven by the bidirectional cruise\n"
     "controller, ramp vehicles merged on cubic plans, gains reassigned at every merge by the\n"
     "policy. Flags override the config. Writes DIR/trajectories.csv, DIR/merges.jsonl and\n"
@@ -405,6 +409,35 @@ void PrintRunSummary(std::ostream& o, const config::RunSummary& s, const std::st
     << "  outputs in " << out_dir.string() << "/\n";
 }
 
+// --record-zones FILE, opened before SUMO starts so that a path in a missing folder costs
+// nothing (exit 2 naming the flag); written when the run's outputs are.
+std::optional<config::AtomicFile> OpenZonesFile(const Args& args) {
+  const auto given = args.Get("record-zones");
+  if (!given) return std::nullopt;
+  const fs::path path = fs::absolute(*given).lexically_normal();
+  std::error_code error;
+  const std::string name = "--record-zones = " + *given + ": expected ";
+  if (!fs::is_directory(path.parent_path(), error)) {
+    throw UsageError(name + "a file in an existing folder (" + path.parent_path().string() +
+                     " does not exist)");
+  }
+  if (fs::is_directory(path, error)) throw UsageError(name + "a file, not a folder");
+  try {
+    return std::optional<config::AtomicFile>(std::in_place, path.string());
+  } catch (const std::runtime_error& e) {
+    throw UsageError(name + "a file that can be written (" + e.what() + ")");
+  }
+}
+
+void WriteRecordedZones(config::AtomicFile& file, const config::Config& cfg,
+                        const std::string& policy, bool complete,
+                        const std::vector<runtime::MergeRecord>& merges) {
+  const config::ZonesHeader header{cfg.scenario.name, cfg.run.seed, policy, complete,
+                                   cfg.controller};
+  config::WriteZones(file.stream(), header, merges);
+  file.Commit();
+}
+
 // Why a run did not start. A signal during the attach is said once, with the peer: "stopped by
 // SIGTERM while attaching to sumo at HOST:PORT; nothing written".
 std::string NotStartedMessage(const sumo::Status& status, const RunService& service,
@@ -448,6 +481,7 @@ int RunRun(const std::vector<std::string>& argv, Io io) {
   Outputs outputs;
   OpenOutputs(out_dir, outputs);
   OutputWriter writer(outputs.set->staging(), cfg.run.write_trajectories);
+  std::optional<config::AtomicFile> zones_file = OpenZonesFile(args);
   const std::vector<std::string> route_files = WriteRunRoutes(demand, *outputs.set);
   // Signals and the endpoint, bound before SUMO starts so a taken port costs nothing.
   std::optional<RunService> service;
@@ -498,6 +532,9 @@ int RunRun(const std::vector<std::string>& argv, Io io) {
     config::WriteFileAtomically(outputs.set->Path("summary.json").string(),
                                 config::ToJson(summary).dump(1) + "\n");
     outputs.set->Commit();
+    if (zones_file) {
+      WriteRecordedZones(*zones_file, cfg, first_label, summary.complete, writer.merges());
+    }
   } catch (const config::OutputError& e) {
     io.err << "mergemu run: " << e.what() << "\n";
     return kExitFailure;

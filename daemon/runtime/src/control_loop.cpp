@@ -261,6 +261,9 @@ void ControlLoop::ReassignGains(TrackedVehicle& merged) {
     return;
   }
   const coordinator::GainDecision d = policy_.Assign(zone.state);
+  r->zone_position_m.assign(zone.state.position_m.begin(), zone.state.position_m.end());
+  r->zone_speed_mps.assign(zone.state.speed_mps.begin(), zone.state.speed_mps.end());
+  r->gain_time_s = time_s_;
   r->gain_status = coordinator::ToString(d.status);
   r->gain_message = d.message;
   r->policy_latency_s = d.compute_time_s;

@@ -61,6 +61,11 @@ struct MergeRecord {
   std::string gain_message;
   std::vector<std::string> assigned_vehicles;  // The control zone, leader first.
   std::vector<double> assigned_mu;
+  // The zone's state as the gain policy saw it, leader first (positions from the merge point,
+  // m; speeds as measured, m/s), and the time it was taken: `run --record-zones`.
+  std::vector<double> zone_position_m;
+  std::vector<double> zone_speed_mps;
+  double gain_time_s{kNone};
   double policy_latency_s{0.0};
   // Realised acceleration of the merged vehicle from its merge over the window.
   double peak_abs_accel_after_mps2{0.0};
