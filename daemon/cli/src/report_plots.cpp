@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -199,6 +200,141 @@ const BatchRun* RunOf(const BatchOutputs& b, std::uint64_t seed, std::size_t pol
   return nullptr;
 }
 
+// The merged vehicle `vehicle` in one policy's run of the plot seed: its merge, leader and
+// follower, and their trajectory rows around the merge.
+PolicyMerge FindMerge(const BatchRun* run, const std::string& vehicle) {
+  PolicyMerge m;
+  if (!run) {
+    m.reason = "no complete run";
+    return m;
+  }
+  if (!fs::exists(run->dir / "trajectories.csv")) {
+    m.reason = "no trajectories.csv";
+    return m;
+  }
+  for (const json& r : ReadJsonLines(run->dir / "merges.jsonl")) {
+    if (Text(r, "vehicle") != vehicle) continue;
+    m.found = true;
+    m.t_merge = MergeTime(r);
+    m.peak_after = PeakAfter(r);
+    m.vehicles.push_back({"merging", vehicle});
+    if (!Text(r, "leader").empty()) m.vehicles.push_back({"leader", Text(r, "leader")});
+    if (!Text(r, "follower").empty()) m.vehicles.push_back({"follower", Text(r, "follower")});
+    break;
+  }
+  if (!m.found) {
+    m.reason = vehicle + " did not merge";
+    return m;
+  }
+  std::set<std::string> ids;
+  for (const auto& [role, id] : m.vehicles) ids.insert(id);
+  m.samples = ReadWindow(run->dir / "trajectories.csv", ids, m.t_merge);
+  return m;
+}
+
+json MergeMeta(const PolicyMerge& m) {
+  json pm = {{"found", m.found}};
+  if (!m.found) {
+    pm["reason"] = m.reason;
+    return pm;
+  }
+  pm["merge_time_s"] = m.t_merge;
+  pm["peak_abs_accel_after_mps2"] = std::isfinite(m.peak_after) ? json(m.peak_after) : json();
+  for (const auto& [role, id] : m.vehicles) pm[role] = id;
+  return pm;
+}
+
+// The y ranges of both panels over every policy's samples: {a_lo, a_hi, v_lo, v_hi}; v_lo is
+// +inf when there is no sample.
+std::array<double, 4> MergeRanges(const std::vector<PolicyMerge>& merges) {
+  std::array<double, 4> r{0.0, 0.0, std::numeric_limits<double>::infinity(), 0.0};
+  for (const PolicyMerge& m : merges) {
+    for (const auto& [id, samples] : m.samples) {
+      for (const Sample& s : samples) {
+        r[0] = std::min(r[0], s.accel);
+        r[1] = std::max(r[1], s.accel);
+        r[2] = std::min(r[2], s.speed);
+        r[3] = std::max(r[3], s.speed);
+      }
+    }
+  }
+  return r;
+}
+
+// One panel's plot command: a line per vehicle with rows, or a label saying why there is none.
+void MergePanel(std::ostream& gp, const PolicyMerge& m, const std::string& data, bool accel) {
+  std::vector<std::string> clauses;
+  if (m.found) {
+    std::size_t index = 0;
+    for (std::size_t k = 0; k < m.vehicles.size(); ++k) {
+      const auto it = m.samples.find(m.vehicles[k].second);
+      if (it == m.samples.end() || it->second.empty()) continue;
+      std::ostringstream c;
+      c << Quote(data) << " index " << index++ << " using 1:" << (accel ? 2 : 3)
+        << " with lines lw 2 lc rgb " << Quote(Colour(k)) << " title "
+        << Quote(m.vehicles[k].first + " " + m.vehicles[k].second);
+      clauses.push_back(c.str());
+    }
+  }
+  if (clauses.empty()) {
+    gp << "  set label 1 " << Quote(m.found ? "no trajectory rows" : m.reason)
+       << " at graph 0.5, graph 0.5 center\n  plot 1/0 notitle\n  unset label 1\n";
+    return;
+  }
+  gp << "  set arrow 1 from 0, graph 0 to 0, graph 1 nohead dt 2 lc rgb 'gray40'\n  plot ";
+  for (std::size_t k = 0; k < clauses.size(); ++k) gp << (k ? ", \\\n       " : "") << clauses[k];
+  gp << "\n  unset arrow 1\n";
+}
+
+std::string MergeScript(const BatchOutputs& b, const std::vector<PolicyMerge>& merges,
+                        const std::string& title) {
+  const std::array<double, 4> r = MergeRanges(merges);
+  const double a_pad = 0.08 * std::max(r[1] - r[0], 0.5);
+  const double v_pad = 0.08 * std::max(r[3] - r[2], 1.0);
+  const std::size_t columns = b.policies.size();
+  std::ostringstream gp;
+  gp << OpenLoop("merge", kPanelWidthPx * static_cast<int>(columns), 2 * kPanelHeightPx)
+     << "  set multiplot layout 2," << columns << " title " << Quote(title) << "\n"
+     << "  set grid\n  set key top right\n  set xrange [" << -kBeforeMergeS << ":" << kAfterMergeS
+     << "]\n";
+  for (int row = 0; row < 2; ++row) {
+    const bool accel = row == 0;
+    gp << "  set yrange [" << Num(accel ? r[0] - a_pad : r[2] - v_pad) << ":"
+       << Num(accel ? r[1] + a_pad : r[3] + v_pad) << "]\n"
+       << "  set ylabel " << Quote(accel ? "realised acceleration (m/s^2)" : "speed (m/s)")
+       << "\n  set xlabel 't - t_merge (s)'\n";
+    for (std::size_t p = 0; p < columns; ++p) {
+      gp << "  set title " << Quote(b.policies[p].label + (accel ? ": acceleration" : ": speed"))
+         << "\n";
+      MergePanel(gp, merges[p], "merge-" + b.policies[p].dir_name() + ".dat", accel);
+    }
+  }
+  gp << "  unset multiplot\n" << kCloseLoop;
+  return gp.str();
+}
+
+void WriteMergeData(const BatchOutputs& b, const std::vector<PolicyMerge>& merges,
+                    const std::string& vehicle, const fs::path& dir) {
+  for (std::size_t p = 0; p < merges.size(); ++p) {
+    const PolicyMerge& m = merges[p];
+    if (!m.found) continue;
+    std::ostringstream data;
+    data << "# t - t_merge (s), realised acceleration (m/s^2), speed (m/s); seed " << b.plot_seed
+         << ", " << b.policies[p].label << ", merge of " << vehicle << " at t = " << Num(m.t_merge)
+         << " s\n";
+    for (const auto& [role, id] : m.vehicles) {
+      const auto it = m.samples.find(id);
+      if (it == m.samples.end() || it->second.empty()) continue;
+      data << "# " << role << " " << id << "\n";
+      for (const Sample& s : it->second)
+        data << Num(s.t_rel) << " " << Num(s.accel) << " " << Num(s.speed) << "\n";
+      data << "\n\n";
+    }
+    config::WriteFileAtomically((dir / ("merge-" + b.policies[p].dir_name() + ".dat")).string(),
+                                data.str());
+  }
+}
+
 // Figure (a). Returns the figure with drawn = false when it has nothing to draw.
 Figure MergeFigure(const BatchOutputs& b, const fs::path& dir, json* meta) {
   Figure f{"merge", "", "", false, ""};
@@ -223,128 +359,27 @@ Figure MergeFigure(const BatchOutputs& b, const fs::path& dir, json* meta) {
     return f;
   }
   const std::string vehicle = Text(reference_merges[*chosen], "vehicle");
+  const std::string under = b.policies[*reference].label;
   (*meta)["merge_vehicle"] = vehicle;
-  (*meta)["merge_chosen_under"] = b.policies[*reference].label;
+  (*meta)["merge_chosen_under"] = under;
   (*meta)["merge_choice"] = "largest peak |a| of the merged vehicle after its merge under " +
-                            b.policies[*reference].label +
-                            "; the same vehicle id under the other policies";
+                            under + "; the same vehicle id under the other policies";
 
-  std::vector<PolicyMerge> merges(b.policies.size());
-  double a_lo = 0.0, a_hi = 0.0, v_lo = std::numeric_limits<double>::infinity(), v_hi = 0.0;
+  std::vector<PolicyMerge> merges;
   json per_policy = json::object();
   for (std::size_t p = 0; p < b.policies.size(); ++p) {
-    PolicyMerge& m = merges[p];
-    const BatchRun* run = RunOf(b, b.plot_seed, p);
-    if (!run) {
-      m.reason = "no complete run";
-    } else if (!fs::exists(run->dir / "trajectories.csv")) {
-      m.reason = "no trajectories.csv";
-    } else {
-      for (const json& r : ReadJsonLines(run->dir / "merges.jsonl")) {
-        if (Text(r, "vehicle") != vehicle) continue;
-        m.found = true;
-        m.t_merge = MergeTime(r);
-        m.peak_after = PeakAfter(r);
-        m.vehicles.push_back({"merging", vehicle});
-        if (!Text(r, "leader").empty()) m.vehicles.push_back({"leader", Text(r, "leader")});
-        if (!Text(r, "follower").empty()) m.vehicles.push_back({"follower", Text(r, "follower")});
-        break;
-      }
-      if (!m.found) m.reason = vehicle + " did not merge";
-    }
-    json pm = {{"found", m.found}};
-    if (m.found) {
-      std::set<std::string> ids;
-      for (const auto& [role, id] : m.vehicles) ids.insert(id);
-      m.samples = ReadWindow(run->dir / "trajectories.csv", ids, m.t_merge);
-      for (const auto& [id, samples] : m.samples) {
-        for (const Sample& s : samples) {
-          a_lo = std::min(a_lo, s.accel);
-          a_hi = std::max(a_hi, s.accel);
-          v_lo = std::min(v_lo, s.speed);
-          v_hi = std::max(v_hi, s.speed);
-        }
-      }
-      pm["merge_time_s"] = m.t_merge;
-      pm["peak_abs_accel_after_mps2"] = std::isfinite(m.peak_after) ? json(m.peak_after) : json();
-      for (const auto& [role, id] : m.vehicles) pm[role] = id;
-    } else {
-      pm["reason"] = m.reason;
-    }
-    per_policy[b.policies[p].label] = pm;
+    merges.push_back(FindMerge(RunOf(b, b.plot_seed, p), vehicle));
+    per_policy[b.policies[p].label] = MergeMeta(merges.back());
   }
   (*meta)["merge_per_policy"] = per_policy;
-  if (!std::isfinite(v_lo)) {
+  if (!std::isfinite(MergeRanges(merges)[2])) {
     f.absent_reason = "no trajectory rows of " + vehicle + " around its merge";
     return f;
   }
-  const double a_pad = 0.08 * std::max(a_hi - a_lo, 0.5);
-  const double v_pad = 0.08 * std::max(v_hi - v_lo, 1.0);
-
-  const std::size_t columns = b.policies.size();
-  std::ostringstream gp;
-  gp << OpenLoop("merge", kPanelWidthPx * static_cast<int>(columns), 2 * kPanelHeightPx)
-     << "  set multiplot layout 2," << columns << " title " << Quote(f.title) << "\n"
-     << "  set grid\n  set key top right\n  set xrange [" << -kBeforeMergeS << ":" << kAfterMergeS
-     << "]\n";
-  for (int row = 0; row < 2; ++row) {
-    const bool accel = row == 0;
-    gp << "  set yrange [" << Num(accel ? a_lo - a_pad : v_lo - v_pad) << ":"
-       << Num(accel ? a_hi + a_pad : v_hi + v_pad) << "]\n"
-       << "  set ylabel " << Quote(accel ? "realised acceleration (m/s^2)" : "speed (m/s)")
-       << "\n  set xlabel 't - t_merge (s)'\n";
-    for (std::size_t p = 0; p < columns; ++p) {
-      const PolicyMerge& m = merges[p];
-      const std::string label = b.policies[p].label;
-      gp << "  set title " << Quote(label + (accel ? ": acceleration" : ": speed")) << "\n";
-      std::vector<std::string> clauses;
-      if (m.found) {
-        const std::string data = "merge-" + b.policies[p].dir_name() + ".dat";
-        std::size_t index = 0;
-        for (std::size_t k = 0; k < m.vehicles.size(); ++k) {
-          const auto it = m.samples.find(m.vehicles[k].second);
-          if (it == m.samples.end() || it->second.empty()) continue;
-          std::ostringstream c;
-          c << Quote(data) << " index " << index++ << " using 1:" << (accel ? 2 : 3)
-            << " with lines lw 2 lc rgb " << Quote(Colour(k)) << " title "
-            << Quote(m.vehicles[k].first + " " + m.vehicles[k].second);
-          clauses.push_back(c.str());
-        }
-      }
-      if (clauses.empty()) {
-        gp << "  set label 1 " << Quote(m.found ? "no trajectory rows" : m.reason)
-           << " at graph 0.5, graph 0.5 center\n  plot 1/0 notitle\n  unset label 1\n";
-        continue;
-      }
-      gp << "  set arrow 1 from 0, graph 0 to 0, graph 1 nohead dt 2 lc rgb 'gray40'\n  plot ";
-      for (std::size_t k = 0; k < clauses.size(); ++k)
-        gp << (k ? ", \\\n       " : "") << clauses[k];
-      gp << "\n  unset arrow 1\n";
-    }
-  }
-  gp << "  unset multiplot\n" << kCloseLoop;
-
-  for (std::size_t p = 0; p < columns; ++p) {
-    const PolicyMerge& m = merges[p];
-    if (!m.found) continue;
-    std::ostringstream data;
-    data << "# t - t_merge (s), realised acceleration (m/s^2), speed (m/s); seed " << b.plot_seed
-         << ", " << b.policies[p].label << ", merge of " << vehicle << " at t = " << Num(m.t_merge)
-         << " s\n";
-    for (const auto& [role, id] : m.vehicles) {
-      const auto it = m.samples.find(id);
-      if (it == m.samples.end() || it->second.empty()) continue;
-      data << "# " << role << " " << id << "\n";
-      for (const Sample& s : it->second)
-        data << Num(s.t_rel) << " " << Num(s.accel) << " " << Num(s.speed) << "\n";
-      data << "\n\n";
-    }
-    config::WriteFileAtomically((dir / ("merge-" + b.policies[p].dir_name() + ".dat")).string(),
-                                data.str());
-  }
-  config::WriteFileAtomically((dir / "merge.gp").string(), gp.str());
+  WriteMergeData(b, merges, vehicle, dir);
+  config::WriteFileAtomically((dir / "merge.gp").string(), MergeScript(b, merges, f.title));
   f.caption = "Seed " + std::to_string(b.plot_seed) + ", merge of " + vehicle +
-              " (the largest peak |a| after a merge under " + b.policies[*reference].label +
+              " (the largest peak |a| after a merge under " + under +
               "); t = 0 is its merge under each policy; dashed line: the merge.";
   f.drawn = true;  // Scripted; RunGnuplot decides whether it is drawn.
   return f;

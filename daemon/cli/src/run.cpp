@@ -429,13 +429,61 @@ std::optional<config::AtomicFile> OpenZonesFile(const Args& args) {
   }
 }
 
-void WriteRecordedZones(config::AtomicFile& file, const config::Config& cfg,
+// False (said on `err`) when the zones file could not be written; the run's set stands.
+bool WriteRecordedZones(config::AtomicFile& file, const config::Config& cfg,
                         const std::string& policy, bool complete,
-                        const std::vector<runtime::MergeRecord>& merges) {
+                        const std::vector<runtime::MergeRecord>& merges, std::ostream& err) {
   const config::ZonesHeader header{cfg.scenario.name, cfg.run.seed, policy, complete,
                                    cfg.controller};
-  config::WriteZones(file.stream(), header, merges);
-  file.Commit();
+  try {
+    config::WriteZones(file.stream(), header, merges);
+    file.Commit();
+  } catch (const std::runtime_error& e) {
+    err << "mergemu run: the recorded zones were not written: " << e.what()
+        << " (the run's outputs were)\n";
+    return false;
+  }
+  return true;
+}
+
+// The run's outputs committed as one set with its summary; false (said on `err`) when they
+// could not be, out_dir then left as it was.
+bool CommitOutputs(OutputWriter& writer, const config::RunSummary& summary, Outputs& outputs,
+                   const fs::path& out_dir, std::ostream& err) {
+  try {
+    writer.Commit();
+    config::WriteFileAtomically(outputs.set->Path("summary.json").string(),
+                                config::ToJson(summary).dump(1) + "\n");
+    outputs.set->Commit();
+  } catch (const config::OutputError& e) {
+    err << "mergemu run: " << e.what() << "\n";
+    return false;
+  } catch (const std::runtime_error& e) {
+    // Nothing of this run reached out_dir: the staging folder is removed with the set.
+    err << "mergemu run: the outputs were not written: " << e.what() << "; " << out_dir.string()
+        << " is left as it was\n";
+    return false;
+  }
+  return true;
+}
+
+// What must be said on stderr even with --quiet: commands outside the bounds (not a clean run
+// of the model, whatever else it reports) and a SUMO lost mid-run (exit 3).
+int WarnAboutTheRun(const config::RunSummary& summary, const runtime::RunResult& result,
+                    std::ostream& err) {
+  if (summary.metrics.accel_bound_violations > 0) {
+    err << "mergemu run: warning: " << summary.metrics.accel_bound_violations
+        << " commanded accelerations outside the coordinator's bounds (worst "
+        << Fixed(summary.metrics.accel_bound_worst_mps2, 2)
+        << " m/s^2; summary.json accel_bound_violations)\n";
+  }
+  if (!result.outcome.complete && result.outcome.status.code == sumo::StatusCode::kConnectionLost) {
+    err << "mergemu run: SUMO was lost at t = " << result.reached_time_s
+        << " s: " << result.outcome.status.message
+        << "; partial outputs kept, summary marked incomplete\n";
+    return kExitSimulationLost;
+  }
+  return kExitOk;
 }
 
 // Why a run did not start. A signal during the attach is said once, with the peer: "stopped by
@@ -527,38 +575,13 @@ int RunRun(const std::vector<std::string>& argv, Io io) {
 
   config::RunSummary summary = SummaryOf(result, *service, policy, demand);
   summary.meta = MetaOf(cfg, policies, first_policy, first_label, result);
-  try {
-    writer.Commit();
-    config::WriteFileAtomically(outputs.set->Path("summary.json").string(),
-                                config::ToJson(summary).dump(1) + "\n");
-    outputs.set->Commit();
-    if (zones_file) {
-      WriteRecordedZones(*zones_file, cfg, first_label, summary.complete, writer.merges());
-    }
-  } catch (const config::OutputError& e) {
-    io.err << "mergemu run: " << e.what() << "\n";
-    return kExitFailure;
-  } catch (const std::runtime_error& e) {
-    // Nothing of this run reached out_dir: the staging folder is removed with the set.
-    io.err << "mergemu run: the outputs were not written: " << e.what() << "; " << out_dir.string()
-           << " is left as it was\n";
+  if (!CommitOutputs(writer, summary, outputs, out_dir, io.err)) return kExitFailure;
+  if (zones_file && !WriteRecordedZones(*zones_file, cfg, first_label, summary.complete,
+                                        writer.merges(), io.err)) {
     return kExitFailure;
   }
-
   if (!quiet) PrintRunSummary(io.out, summary, policy.label(), out_dir);
-  if (summary.metrics.accel_bound_violations > 0) {
-    // Even with --quiet: such a run is not a clean run of the model, whatever else it reports.
-    io.err << "mergemu run: warning: " << summary.metrics.accel_bound_violations
-           << " commanded accelerations outside the coordinator's bounds (worst "
-           << Fixed(summary.metrics.accel_bound_worst_mps2, 2)
-           << " m/s^2; summary.json accel_bound_violations)\n";
-  }
-  if (!result.outcome.complete && result.outcome.status.code == sumo::StatusCode::kConnectionLost) {
-    io.err << "mergemu run: SUMO was lost at t = " << result.reached_time_s
-           << " s: " << result.outcome.status.message
-           << "; partial outputs kept, summary marked incomplete\n";
-    return kExitSimulationLost;
-  }
+  if (const int code = WarnAboutTheRun(summary, result, io.err); code != kExitOk) return code;
   return summary.complete || service->stopped() ? kExitOk : kExitFailure;
 }
 

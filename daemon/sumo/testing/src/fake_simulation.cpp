@@ -127,6 +127,19 @@ Status FakeSimulation::Step() {
   next.vanished = std::move(removed_);
   removed_.clear();
 
+  AdvanceActive(now, dt, next);
+  DepartDue(now, next);
+  for (const std::size_t index : active_) next.vehicles.push_back(StateOf(vehicles_[index]));
+  int waiting = 0;
+  for (const Vehicle& v : vehicles_) waiting += v.departed ? 0 : 1;
+  next.expected_vehicles = static_cast<int>(active_.size()) + waiting;
+  counters_.vanished_vehicles += static_cast<std::int64_t>(next.vanished.size());
+  ++counters_.steps;
+  current_ = std::move(next);
+  return {};
+}
+
+void FakeSimulation::AdvanceActive(double now, double dt, StepData& next) {
   std::vector<std::size_t> still;
   still.reserve(active_.size());
   for (const std::size_t index : active_) {
@@ -162,7 +175,9 @@ Status FakeSimulation::Step() {
     still.push_back(index);
   }
   active_ = std::move(still);
+}
 
+void FakeSimulation::DepartDue(double now, StepData& next) {
   for (std::size_t index = 0; index < vehicles_.size(); ++index) {
     Vehicle& v = vehicles_[index];
     if (v.departed || !Reached(now, v.spec.depart_time_s)) continue;
@@ -173,44 +188,36 @@ Status FakeSimulation::Step() {
     next.departed.push_back(v.spec.id);
     active_.push_back(index);
   }
+}
 
-  for (const std::size_t index : active_) {
-    const Vehicle& v = vehicles_[index];
-    VehicleState s;
-    s.id = v.spec.id;
-    s.route_id = v.spec.route_id;
-    s.speed_mps = v.v_mps;
-    s.accel_mps2 = v.a_mps2;
-    s.length_m = v.spec.length_m;
-    s.on_road = !v.teleporting;
-    if (v.teleporting) {
-      s.lane_position_m = -1073741824.0;  // SUMO's INVALID_DOUBLE_VALUE.
-    } else {
-      double start = 0.0;
-      for (const PathSegment& segment : v.route.segments()) {
-        if (v.x_m < start + segment.length_m || &segment == &v.route.segments().back()) {
-          s.road_id = segment.edge_id;
-          s.lane_position_m = v.x_m - start;
-          const auto origin = network_.origins_m.find(segment.edge_id);
-          const auto [x0, y0] =
-              origin == network_.origins_m.end() ? std::pair{0.0, 0.0} : origin->second;
-          constexpr double kRadians = 0.017453292519943295;  // pi / 180
-          s.x_m = x0 + s.lane_position_m * std::cos(segment.start_heading_deg * kRadians);
-          s.y_m = y0 + s.lane_position_m * std::sin(segment.start_heading_deg * kRadians);
-          break;
-        }
-        start += segment.length_m;
+VehicleState FakeSimulation::StateOf(const Vehicle& v) const {
+  VehicleState s;
+  s.id = v.spec.id;
+  s.route_id = v.spec.route_id;
+  s.speed_mps = v.v_mps;
+  s.accel_mps2 = v.a_mps2;
+  s.length_m = v.spec.length_m;
+  s.on_road = !v.teleporting;
+  if (v.teleporting) {
+    s.lane_position_m = -1073741824.0;  // SUMO's INVALID_DOUBLE_VALUE.
+  } else {
+    double start = 0.0;
+    for (const PathSegment& segment : v.route.segments()) {
+      if (v.x_m < start + segment.length_m || &segment == &v.route.segments().back()) {
+        s.road_id = segment.edge_id;
+        s.lane_position_m = v.x_m - start;
+        const auto origin = network_.origins_m.find(segment.edge_id);
+        const auto [x0, y0] =
+            origin == network_.origins_m.end() ? std::pair{0.0, 0.0} : origin->second;
+        constexpr double kRadians = 0.017453292519943295;  // pi / 180
+        s.x_m = x0 + s.lane_position_m * std::cos(segment.start_heading_deg * kRadians);
+        s.y_m = y0 + s.lane_position_m * std::sin(segment.start_heading_deg * kRadians);
+        break;
       }
+      start += segment.length_m;
     }
-    next.vehicles.push_back(std::move(s));
   }
-  int waiting = 0;
-  for (const Vehicle& v : vehicles_) waiting += v.departed ? 0 : 1;
-  next.expected_vehicles = static_cast<int>(active_.size()) + waiting;
-  counters_.vanished_vehicles += static_cast<std::int64_t>(next.vanished.size());
-  ++counters_.steps;
-  current_ = std::move(next);
-  return {};
+  return s;
 }
 
 CommandStatus FakeSimulation::Record(const std::string& id, Command::Kind kind, double value,

@@ -115,6 +115,11 @@ class FakeSimulation final : public Simulation {
   [[nodiscard]] double TimeAt(long step) const { return start_time_s_ + step * step_length_s_; }
   [[nodiscard]] bool Reached(double now_s, double time_s) const;
   CommandStatus Record(const std::string& id, Command::Kind kind, double value, Vehicle** vehicle);
+  // Step()'s parts: the active vehicles moved by dt (vanished, arrived and teleport events into
+  // `next`), the vehicles due at `now` inserted, and one vehicle's state as SUMO reports it.
+  void AdvanceActive(double now, double dt, StepData& next);
+  void DepartDue(double now, StepData& next);
+  [[nodiscard]] VehicleState StateOf(const Vehicle& v) const;
 
   FakeNetwork network_;
   std::map<std::string, PathSegment> edges_;  // Normal edges and internal segments by id.
