@@ -108,6 +108,16 @@ TEST_F(MixedTrafficTest, HalfPenetrationLeavesTheDrawnVehiclesToSumo) {
   EXPECT_EQ(controlled + uncontrolled, m["vehicles_seen"].get<int>());
   EXPECT_GT(controlled, 0);
   EXPECT_GT(uncontrolled, 0);
+  // Commands outside the bounds (mixed traffic is not safe yet: docs/daemon.md) are said on the
+  // terminal even with --quiet, with the summary's count; a run without any says nothing.
+  const int outside = m["accel_bound_violations"];
+  const std::string warning = "mergemu run: warning: " + std::to_string(outside) +
+                              " commanded accelerations outside the coordinator's bounds (worst ";
+  if (outside > 0) {
+    EXPECT_EQ(o.err.rfind(warning, 0), 0U) << o.err;
+  } else {
+    EXPECT_EQ(o.err, "") << o.err;
+  }
   // Every row's vehicle is commanded exactly when the seed's draw controls it.
   std::ifstream csv(dir_ / "half" / "trajectories.csv");
   std::string line;
