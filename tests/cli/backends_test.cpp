@@ -28,7 +28,7 @@ std::string ReadAll(const fs::path& file) {
 // The merge records without the wall-clock field.
 std::vector<nlohmann::json> Merges(const fs::path& file) {
   std::vector<nlohmann::json> records = testing::Lines(ReadAll(file));
-  for (nlohmann::json& r : records) r.erase("policy_latency_us");
+  for (nlohmann::json& r : records) r.erase("policy_latency_s");
   return records;
 }
 

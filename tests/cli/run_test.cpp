@@ -214,7 +214,7 @@ TEST_F(RunTest, LibsumoAndLibtraciGiveTheSameRun) {
   auto b = Merges("libsumo");
   ASSERT_FALSE(a.empty());
   for (auto* list : {&a, &b}) {
-    for (auto& r : *list) r.erase("policy_latency_us");
+    for (auto& r : *list) r.erase("policy_latency_s");
   }
   EXPECT_EQ(a, b);
   std::ifstream ta(dir_ / "libtraci" / "trajectories.csv"),

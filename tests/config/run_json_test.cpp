@@ -1,8 +1,12 @@
 #include "mergemu/config/run_json.hpp"
 
+#include <cmath>
 #include <limits>
+#include <string>
 
 #include <gtest/gtest.h>
+
+#include "mergemu/config/json_reader.hpp"
 
 namespace mergemu::config {
 namespace {
@@ -27,6 +31,85 @@ TEST(RunMetricsJson, MergedPeaksAreNumbersOnceAVehicleMerged) {
   EXPECT_EQ(j.at("merged_peak_abs_accel_mean").get<double>(), 0.75);
   EXPECT_EQ(j.at("merged_peak_abs_accel_max").get<double>(), 1.25);
   EXPECT_EQ(j.at("merges").get<int>(), 2);
+}
+
+// The path of the ConfigError MergeRecordFromJson throws for `j`; empty when it reads.
+std::string MergeError(const nlohmann::json& j) {
+  try {
+    (void)MergeRecordFromJson(j, "merges.jsonl:4");
+  } catch (const ConfigError& e) {
+    return e.path();
+  }
+  return {};
+}
+
+runtime::MergeRecord AMerge() {
+  runtime::MergeRecord r;
+  r.vehicle = "ramp.2";
+  r.planned = true;
+  r.plan_time_s = 10.0;
+  r.planned_merge_time_s = 18.5;
+  r.actual_merge_time_s = 18.49;
+  r.planned_terminal_speed_mps = 28.0;
+  r.drawn_terminal_speed_mps = 29.0;
+  r.actual_merge_speed_mps = 28.01;
+  r.gap_to_leader_s = 2.5;
+  r.leader = "main.4";
+  r.policy = "learned";
+  r.gain_status = "assigned";
+  r.assigned_vehicles = {"main.4", "ramp.2"};
+  r.assigned_mu = {0.07, 0.07};
+  r.policy_latency_s = 1.5e-5;
+  r.peak_abs_accel_after_mps2 = 0.4;
+  r.max_accel_after_mps2 = 0.4;
+  r.min_accel_after_mps2 = -0.3;
+  r.window_s = 30.0;
+  return r;
+}
+
+TEST(MergeRecordJson, AnotherFormatOrAnUnknownKeyIsRefusedByPath) {
+  nlohmann::json j = ToJson(AMerge());
+  j.erase("format_version");
+  EXPECT_EQ(MergeError(j), "merges.jsonl:4.format_version");
+  j = ToJson(AMerge());
+  j["format_version"] = 0;
+  EXPECT_EQ(MergeError(j), "merges.jsonl:4.format_version");
+  j = ToJson(AMerge());
+  j["actual_t_f"] = 18.49;  // The key of an older build.
+  EXPECT_NE(MergeError(j).find("actual_t_f"), std::string::npos) << MergeError(j);
+  j = ToJson(AMerge());
+  j["actual_merge_time_s"] = "late";
+  EXPECT_EQ(MergeError(j), "merges.jsonl:4.actual_merge_time_s");
+}
+
+TEST(MergeRecordJson, KeysAreTheFieldNamesAndReadBackTheRecord) {
+  const runtime::MergeRecord r = AMerge();
+  const nlohmann::json j = ToJson(r);
+  for (const char* key :
+       {"actual_merge_time_s", "planned_merge_time_s", "plan_time_s", "planned_terminal_speed_mps",
+        "peak_abs_accel_after_mps2", "policy_latency_s"}) {
+    EXPECT_TRUE(j.contains(key)) << key;
+  }
+  EXPECT_TRUE(j.at("gap_to_follower_s").is_null());  // None after it (yet).
+  const runtime::MergeRecord back = MergeRecordFromJson(j, "merges.jsonl:1");
+  EXPECT_EQ(back.vehicle, r.vehicle);
+  EXPECT_EQ(back.planned, r.planned);
+  EXPECT_DOUBLE_EQ(back.actual_merge_time_s, r.actual_merge_time_s);
+  EXPECT_DOUBLE_EQ(back.planned_merge_time_s, r.planned_merge_time_s);
+  EXPECT_DOUBLE_EQ(back.drawn_terminal_speed_mps, r.drawn_terminal_speed_mps);
+  ASSERT_TRUE(back.gap_to_leader_s.has_value());
+  EXPECT_DOUBLE_EQ(*back.gap_to_leader_s, 2.5);
+  EXPECT_FALSE(back.gap_to_follower_s.has_value());
+  EXPECT_EQ(back.assigned_vehicles, r.assigned_vehicles);
+  EXPECT_EQ(back.assigned_mu, r.assigned_mu);
+  EXPECT_DOUBLE_EQ(back.policy_latency_s, r.policy_latency_s);
+  EXPECT_DOUBLE_EQ(back.peak_abs_accel_after_mps2, r.peak_abs_accel_after_mps2);
+  EXPECT_DOUBLE_EQ(back.window_s, r.window_s);
+  // A merge made without a plan has no plan time: null on the wire, NaN in the record.
+  runtime::MergeRecord unplanned = r;
+  unplanned.planned = false;
+  unplanned.plan_time_s = runtime::kNone;
+  EXPECT_TRUE(std::isnan(MergeRecordFromJson(ToJson(unplanned), "x").plan_time_s));
 }
 
 }  // namespace

@@ -21,6 +21,7 @@
 #include "args.hpp"
 #include "commands.hpp"
 #include "mergemu/config/bounded_file.hpp"
+#include "mergemu/config/run_json.hpp"
 
 namespace mergemu::cli {
 namespace {
@@ -90,13 +91,17 @@ std::vector<std::pair<std::string, double>> ReadMerges(const fs::path& file) {
   std::vector<std::pair<std::string, double>> merges;
   std::error_code error;
   if (!fs::exists(file, error)) return merges;
+  long number = 0;
   config::ForEachLine(
       "merges file", file.string(), config::kDataFileLimitBytes, [&](const std::string& line) {
-        const nlohmann::json r = nlohmann::json::parse(line, nullptr, false);
-        if (r.is_discarded() || !r.contains("actual_t_f") || !r["actual_t_f"].is_number()) {
-          return;
+        ++number;
+        const nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
+        if (j.is_discarded()) return;  // The torn last line of an interrupted run.
+        const runtime::MergeRecord r =
+            config::MergeRecordFromJson(j, file.string() + ":" + std::to_string(number));
+        if (std::isfinite(r.actual_merge_time_s)) {
+          merges.emplace_back(r.vehicle, r.actual_merge_time_s);
         }
-        merges.emplace_back(r.value("vehicle", ""), r["actual_t_f"].get<double>());
       });
   return merges;
 }

@@ -22,6 +22,7 @@
 #include "mergemu/batch/report.hpp"
 #include "mergemu/config/atomic_file.hpp"
 #include "mergemu/config/bounded_file.hpp"
+#include "mergemu/config/run_json.hpp"
 
 extern char** environ;
 
@@ -98,41 +99,29 @@ constexpr const char* kCloseLoop = "  set output\n}\n";
 const char* const kColours[] = {"#1b6ac9", "#d1495b", "#2a9d8f", "#e9a23b", "#6d597a"};
 std::string Colour(std::size_t i) { return kColours[i % std::size(kColours)]; }
 
-// merges.jsonl's records; none when the file is absent. Read with the data-file limits
-// (config/bounded_file.hpp): a FIFO or a device in a run's folder is refused by name.
-std::vector<json> ReadJsonLines(const fs::path& file) {
-  std::vector<json> lines;
+// merges.jsonl's records, read back through the mapping that writes them (config/run_json.hpp);
+// none when the file is absent. Read with the data-file limits (config/bounded_file.hpp): a FIFO
+// or a device in a run's folder is refused by name. A line that is not JSON is the torn last line
+// of an interrupted run and is skipped; a record of another format is an error naming its line.
+std::vector<runtime::MergeRecord> ReadMergeRecords(const fs::path& file) {
+  std::vector<runtime::MergeRecord> records;
   std::error_code error;
-  if (!fs::exists(file, error)) return lines;
-  config::ForEachLine("merges file", file.string(), config::kDataFileLimitBytes,
-                      [&](const std::string& line) {
-                        if (line.empty()) return;
-                        try {
-                          json j = json::parse(line);
-                          if (j.is_object()) lines.push_back(std::move(j));
-                        } catch (const json::exception&) {
-                          // A torn last line of an interrupted run: the records before it count.
-                        }
-                      });
-  return lines;
+  if (!fs::exists(file, error)) return records;
+  long number = 0;
+  config::ForEachLine(
+      "merges file", file.string(), config::kDataFileLimitBytes, [&](const std::string& line) {
+        ++number;
+        if (line.empty()) return;
+        const json j = json::parse(line, nullptr, false);
+        if (j.is_discarded()) return;
+        records.push_back(
+            config::MergeRecordFromJson(j, file.string() + ":" + std::to_string(number)));
+      });
+  return records;
 }
 
-// A number of a merge record under either of its names (with or without a unit suffix).
-double Field(const json& record, std::initializer_list<const char*> names) {
-  for (const char* name : names) {
-    const auto it = record.find(name);
-    if (it != record.end() && it->is_number()) return it->get<double>();
-  }
-  return std::numeric_limits<double>::quiet_NaN();
-}
-double PeakAfter(const json& r) {
-  return Field(r, {"peak_abs_accel_after_mps2", "peak_abs_accel_after"});
-}
-double MergeTime(const json& r) { return Field(r, {"actual_merge_time_s", "actual_t_f"}); }
-std::string Text(const json& r, const char* name) {
-  const auto it = r.find(name);
-  return it != r.end() && it->is_string() ? it->get<std::string>() : std::string();
-}
+double PeakAfter(const runtime::MergeRecord& r) { return r.peak_abs_accel_after_mps2; }
+double MergeTime(const runtime::MergeRecord& r) { return r.actual_merge_time_s; }
 
 struct Sample {
   double t_rel{0.0};
@@ -212,14 +201,14 @@ PolicyMerge FindMerge(const BatchRun* run, const std::string& vehicle) {
     m.reason = "no trajectories.csv";
     return m;
   }
-  for (const json& r : ReadJsonLines(run->dir / "merges.jsonl")) {
-    if (Text(r, "vehicle") != vehicle) continue;
+  for (const runtime::MergeRecord& r : ReadMergeRecords(run->dir / "merges.jsonl")) {
+    if (r.vehicle != vehicle) continue;
     m.found = true;
     m.t_merge = MergeTime(r);
     m.peak_after = PeakAfter(r);
     m.vehicles.push_back({"merging", vehicle});
-    if (!Text(r, "leader").empty()) m.vehicles.push_back({"leader", Text(r, "leader")});
-    if (!Text(r, "follower").empty()) m.vehicles.push_back({"follower", Text(r, "follower")});
+    if (!r.leader.empty()) m.vehicles.push_back({"leader", r.leader});
+    if (!r.follower.empty()) m.vehicles.push_back({"follower", r.follower});
     break;
   }
   if (!m.found) {
@@ -348,17 +337,17 @@ Figure MergeFigure(const BatchOutputs& b, const fs::path& dir, json* meta) {
     f.absent_reason = "no complete run of seed " + std::to_string(b.plot_seed);
     return f;
   }
-  const std::vector<json> reference_merges =
-      ReadJsonLines(RunOf(b, b.plot_seed, *reference)->dir / "merges.jsonl");
+  const std::vector<runtime::MergeRecord> reference_merges =
+      ReadMergeRecords(RunOf(b, b.plot_seed, *reference)->dir / "merges.jsonl");
   std::vector<double> peaks;
-  for (const json& r : reference_merges) peaks.push_back(PeakAfter(r));
+  for (const runtime::MergeRecord& r : reference_merges) peaks.push_back(PeakAfter(r));
   const auto chosen = batch::LargestPeakMerge(peaks);
   if (!chosen) {
     f.absent_reason = "no merge with a peak acceleration in seed " + std::to_string(b.plot_seed) +
                       " under " + b.policies[*reference].label;
     return f;
   }
-  const std::string vehicle = Text(reference_merges[*chosen], "vehicle");
+  const std::string vehicle = reference_merges[*chosen].vehicle;
   const std::string under = b.policies[*reference].label;
   (*meta)["merge_vehicle"] = vehicle;
   (*meta)["merge_chosen_under"] = under;
@@ -454,16 +443,14 @@ Figure MuFigure(const BatchOutputs& b, const fs::path& dir) {
     if (!run) continue;
     std::ostringstream all, mean;
     std::size_t merges = 0;
-    for (const json& r : ReadJsonLines(run->dir / "merges.jsonl")) {
+    for (const runtime::MergeRecord& r : ReadMergeRecords(run->dir / "merges.jsonl")) {
       const double t = MergeTime(r);
-      const auto mu = r.find("assigned_mu");
-      if (!std::isfinite(t) || mu == r.end() || !mu->is_array() || mu->empty()) continue;
+      if (!std::isfinite(t) || r.assigned_mu.empty()) continue;
       double sum = 0.0;
       std::size_t n = 0;
-      for (const json& v : *mu) {
-        if (!v.is_number()) continue;
-        all << Num(t) << " " << Num(v.get<double>()) << "\n";
-        sum += v.get<double>();
+      for (const double v : r.assigned_mu) {
+        all << Num(t) << " " << Num(v) << "\n";
+        sum += v;
         ++n;
       }
       if (n > 0) mean << Num(t) << " " << Num(sum / static_cast<double>(n)) << "\n";

@@ -101,14 +101,15 @@ void WriteTrajectoryRow(std::ostream& csv, const runtime::TrajectoryRow& row) {
 }
 
 json ToJson(const runtime::MergeRecord& r) {
-  return {{"vehicle", r.vehicle},
+  return {{"format_version", kMergesFormatVersion},
+          {"vehicle", r.vehicle},
           {"planned", r.planned},
-          {"plan_time", Finite(r.plan_time_s)},
-          {"planned_t_f", Finite(r.planned_merge_time_s)},
-          {"actual_t_f", Finite(r.actual_merge_time_s)},
-          {"planned_terminal_speed", Finite(r.planned_terminal_speed_mps)},
-          {"drawn_terminal_speed", Finite(r.drawn_terminal_speed_mps)},
-          {"actual_merge_speed", Finite(r.actual_merge_speed_mps)},
+          {"plan_time_s", Finite(r.plan_time_s)},
+          {"planned_merge_time_s", Finite(r.planned_merge_time_s)},
+          {"actual_merge_time_s", Finite(r.actual_merge_time_s)},
+          {"planned_terminal_speed_mps", Finite(r.planned_terminal_speed_mps)},
+          {"drawn_terminal_speed_mps", Finite(r.drawn_terminal_speed_mps)},
+          {"actual_merge_speed_mps", Finite(r.actual_merge_speed_mps)},
           {"gap_to_leader_s", Optional(r.gap_to_leader_s)},
           {"leader", r.leader},
           {"gap_to_follower_s", Optional(r.gap_to_follower_s)},
@@ -118,11 +119,70 @@ json ToJson(const runtime::MergeRecord& r) {
           {"gain_message", r.gain_message},
           {"assigned_vehicles", r.assigned_vehicles},
           {"assigned_mu", r.assigned_mu},
-          {"policy_latency_us", r.policy_latency_s * 1e6},
-          {"peak_abs_accel_after", r.peak_abs_accel_after_mps2},
-          {"max_accel_after", Finite(r.max_accel_after_mps2)},
-          {"min_accel_after", Finite(r.min_accel_after_mps2)},
+          {"policy_latency_s", r.policy_latency_s},
+          {"peak_abs_accel_after_mps2", r.peak_abs_accel_after_mps2},
+          {"max_accel_after_mps2", Finite(r.max_accel_after_mps2)},
+          {"min_accel_after_mps2", Finite(r.min_accel_after_mps2)},
           {"window_s", r.window_s}};
+}
+
+namespace {
+
+// A number of a merges.jsonl record; null is "none" (NaN) where the writer writes none.
+double NumberOrNone(ObjectReader& r, const char* key) {
+  const json* v = r.Find(key);
+  if (v == nullptr) throw ConfigError(r.PathOf(key), "(missing)", "a number or null");
+  if (v->is_null()) return runtime::kNone;
+  if (!v->is_number()) throw ConfigError(r.PathOf(key), Show(*v), "a number or null");
+  return v->get<double>();
+}
+
+std::optional<double> OptionalNumber(ObjectReader& r, const char* key) {
+  const double v = NumberOrNone(r, key);
+  return std::isfinite(v) ? std::optional<double>(v) : std::nullopt;
+}
+
+}  // namespace
+
+runtime::MergeRecord MergeRecordFromJson(const json& j, const std::string& path) {
+  ObjectReader r(j, path);
+  const json* version = r.Find("format_version");
+  if (version == nullptr || *version != kMergesFormatVersion) {
+    throw ConfigError(
+        r.PathOf("format_version"), version ? Show(*version) : "(missing)",
+        std::to_string(kMergesFormatVersion) + " (merges.jsonl as this build writes it)");
+  }
+  runtime::MergeRecord m;
+  r.Read("vehicle", m.vehicle);
+  r.Read("planned", m.planned);
+  m.plan_time_s = NumberOrNone(r, "plan_time_s");
+  m.planned_merge_time_s = NumberOrNone(r, "planned_merge_time_s");
+  m.actual_merge_time_s = NumberOrNone(r, "actual_merge_time_s");
+  m.planned_terminal_speed_mps = NumberOrNone(r, "planned_terminal_speed_mps");
+  m.drawn_terminal_speed_mps = NumberOrNone(r, "drawn_terminal_speed_mps");
+  m.actual_merge_speed_mps = NumberOrNone(r, "actual_merge_speed_mps");
+  m.gap_to_leader_s = OptionalNumber(r, "gap_to_leader_s");
+  r.Read("leader", m.leader);
+  m.gap_to_follower_s = OptionalNumber(r, "gap_to_follower_s");
+  r.Read("follower", m.follower);
+  r.Read("policy", m.policy);
+  r.Read("gain_status", m.gain_status);
+  r.Read("gain_message", m.gain_message);
+  r.Read("assigned_vehicles", m.assigned_vehicles);
+  if (const json* mu = r.Find("assigned_mu")) {
+    if (!mu->is_array()) throw ConfigError(r.PathOf("assigned_mu"), Show(*mu), "an array");
+    for (const json& v : *mu) {
+      if (!v.is_number()) throw ConfigError(r.PathOf("assigned_mu"), Show(v), "numbers");
+      m.assigned_mu.push_back(v.get<double>());
+    }
+  }
+  m.policy_latency_s = NumberOrNone(r, "policy_latency_s");
+  m.peak_abs_accel_after_mps2 = NumberOrNone(r, "peak_abs_accel_after_mps2");
+  m.max_accel_after_mps2 = NumberOrNone(r, "max_accel_after_mps2");
+  m.min_accel_after_mps2 = NumberOrNone(r, "min_accel_after_mps2");
+  m.window_s = NumberOrNone(r, "window_s");
+  r.Finish();
+  return m;
 }
 
 json ToJson(const runtime::RunMetrics& m) {

@@ -86,7 +86,13 @@ struct RunOptions {
 inline constexpr const char* kTrajectoryHeader =
     "t,vehicle,road,position,speed,accel_cmd,mu,edge,lane,lane_position,x,y";
 void WriteTrajectoryRow(std::ostream& csv, const runtime::TrajectoryRow& row);
+// merges.jsonl: one record per merge, keys equal to MergeRecord's field names (NaN as null),
+// with "format_version"; MergeRecordFromJson reads such a record back strictly (unknown keys and
+// another format_version refused, `path` naming the line), for the plots and the report.
+inline constexpr int kMergesFormatVersion = 1;
 [[nodiscard]] nlohmann::json ToJson(const runtime::MergeRecord& r);
+[[nodiscard]] runtime::MergeRecord MergeRecordFromJson(const nlohmann::json& j,
+                                                       const std::string& path);
 [[nodiscard]] nlohmann::json ToJson(const runtime::RunMetrics& m);
 [[nodiscard]] nlohmann::json ToJson(const runtime::VehicleMetrics& v);
 
