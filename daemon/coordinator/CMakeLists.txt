@@ -7,6 +7,7 @@ add_library(mergemu_coordinator
   src/planner.cpp
   src/ramp_scheduler.cpp
   src/hold.cpp
+  src/road_control.cpp
   src/arrivals.cpp
   src/cooperation.cpp
   src/cooperative_planner.cpp

@@ -6,6 +6,9 @@ add_library(mergemu_runtime
   src/describe_roads.cpp
   src/mixed_traffic.cpp
   src/control_loop.cpp
+  src/fleet.cpp
+  src/main_prediction.cpp
+  src/paint.cpp
   src/latency_histogram.cpp
   src/merge_ledger.cpp
   src/served_demand.cpp

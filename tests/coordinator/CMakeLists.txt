@@ -6,5 +6,6 @@ mergemu_test(coordinator_tests
   forecast_test.cpp
   policies_test.cpp
   ramp_scheduler_test.cpp
-  hold_test.cpp)
+  hold_test.cpp
+  road_control_test.cpp)
 target_link_libraries(coordinator_tests PRIVATE mergemu_coordinator)

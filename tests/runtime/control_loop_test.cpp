@@ -1,4 +1,5 @@
 #include "mergemu/runtime/control_loop.hpp"
+#include "mergemu/runtime/colours.hpp"
 
 #include <cmath>
 #include <map>

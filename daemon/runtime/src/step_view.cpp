@@ -4,7 +4,7 @@
 
 namespace mergemu::runtime {
 
-void CompleteView(StepView& view) {
+void CompleteView(StepView& view, double max_speed_mps) {
   // Leader first: decreasing position; ties (which cannot happen without an overlap) by id.
   const auto leader_first = [](const RoadSlot& a, const RoadSlot& b) {
     return a.position_m != b.position_m ? a.position_m > b.position_m : *a.id < *b.id;
@@ -22,12 +22,30 @@ void CompleteView(StepView& view) {
     view.main_road.speed_mps(i) = s.speed_mps;
     view.main_keys.push_back(s.vehicle->ordinal);
   }
+  view.model_road.position_m = view.main_road.position_m;
+  view.model_road.speed_mps = view.main_road.speed_mps.cwiseMin(max_speed_mps);
   view.ramp_vehicles.clear();
   for (const RoadSlot& s : view.ramp) {
     if (!s.vehicle->controlled) continue;  // SUMO drives it: nothing to schedule.
     view.ramp_vehicles.push_back(
         {s.vehicle->ordinal, s.position_m, s.speed_mps, &s.vehicle->schedule});
   }
+}
+
+void AppendTrajectoryRows(const StepView& view, std::vector<TrajectoryRow>& rows) {
+  const auto row = [&](const RoadSlot& s, Road road, double mu) {
+    const sumo::VehicleState& r = *s.reading;
+    return TrajectoryRow{view.time_s,  *s.id,
+                         road,         s.position_m,
+                         s.speed_mps,  s.vehicle->commanded_accel_mps2,
+                         mu,           r.road_id,
+                         r.lane_index, r.lane_position_m,
+                         r.x_m,        r.y_m};
+  };
+  for (const RoadSlot& s : view.main) {
+    rows.push_back(row(s, Road::kMain, s.vehicle->controlled ? s.vehicle->mu : kNone));
+  }
+  for (const RoadSlot& s : view.ramp) rows.push_back(row(s, Road::kRamp, kNone));
 }
 
 }  // namespace mergemu::runtime

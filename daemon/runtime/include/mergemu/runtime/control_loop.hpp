@@ -1,22 +1,23 @@
-// The co-simulation loop. Each step is a list of named phases (step_clock.hpp times each):
+// The co-simulation loop: the wiring of one step as a list of named phases, each timed by one
+// scope (step_clock.hpp); the laws and the schedule live in coordinator/ and model/, pure.
 //   1. simulate: Simulation::Step(), then every vehicle is read (one round trip on libtraci);
-//   2. observe: each vehicle placed on the main road or the ramp by its distance along that
-//      road from the merge point (road.hpp), crossings of the merge point recorded in the
-//      MergeLedger, and the step's view of both roads built once (step_view.hpp);
+//   2. observe: the Fleet (fleet.hpp) places each vehicle on the main road or the ramp by its
+//      distance along that road from the merge point (road.hpp), records crossings of the merge
+//      point in the MergeLedger and builds the step's view of both roads once (step_view.hpp);
 //   3. merges: a ramp vehicle that crossed the merge point joins the main road and the control
 //      zone's vehicles get new gains from the GainPolicy (seed Remark 3); merge records whose
-//      window passed are written;
-//   4. plan: the ramp's control zone is scheduled (coordinator::ScheduleRamp: first in, first
-//      out, each merge a coordinator::PlanMerge against the main road's arrivals predicted by
-//      the model with each vehicle's own mu, or with cooperation the earliest merge the main
-//      road can make room for, coordinator/cooperation.hpp) when a vehicle wants a plan or the
-//      main road changed under existing plans;
-//   5. control: every main-road vehicle gets F_i of seed eq. (2) with its own mu, its leader and
-//      follower (V' = 0 beyond lambda) and, with cooperation, the planned ramp vehicles as
-//      virtual vehicles in its interaction term; every planned ramp vehicle its cubic's speed,
-//      every unplanned one in the zone the hold law (coordinator/hold.hpp);
+//      window passed are written; the main road's gains for the rest of the step are taken;
+//   4. plan: when a vehicle wants a plan or the main road changed under existing plans, the
+//      main road's crossings are predicted (main_prediction.hpp) and the ramp's control zone is
+//      scheduled (coordinator::ScheduleRamp: first in, first out, each merge a
+//      coordinator::PlanMerge in the predicted gaps or, with cooperation, the earliest merge the
+//      main road can make room for, coordinator/cooperation.hpp);
+//   5. control: coordinator/road_control.hpp: every main-road vehicle F_i of seed eq. (2) with
+//      its own mu (and the planned ramp vehicles as virtual vehicles when cooperating), every
+//      planned ramp vehicle its cubic's speed, every unplanned one in the zone the hold law;
 //   6. actuate: each acceleration is sent as the speed v + a dt under speed mode 32 and the
-//      ballistic update, checked first (never NaN, never outside [0, v_max]);
+//      ballistic update, checked first (never NaN, never outside [0, v_max]) (command.hpp);
+//      for sumo-gui each vehicle's colour by its role (paint.hpp);
 //   7. outputs: the step's trajectory rows to the observer.
 // Vehicles that vanish or teleport are skipped and counted; a lost SUMO is a status.
 #pragma once
@@ -27,11 +28,11 @@
 #include <string>
 #include <vector>
 
-#include "mergemu/coordinator/forecast.hpp"
 #include "mergemu/coordinator/gain_policy.hpp"
 #include "mergemu/coordinator/ramp_scheduler.hpp"
-#include "mergemu/runtime/colours.hpp"
 #include "mergemu/runtime/command.hpp"
+#include "mergemu/runtime/fleet.hpp"
+#include "mergemu/runtime/main_prediction.hpp"
 #include "mergemu/runtime/merge_ledger.hpp"
 #include "mergemu/runtime/params.hpp"
 #include "mergemu/runtime/records.hpp"
@@ -83,7 +84,9 @@ class ControlLoop {
 
   [[nodiscard]] const RunMetrics& metrics() const { return metrics_; }
   // Every vehicle seen so far, in order of first sight.
-  [[nodiscard]] std::vector<VehicleMetrics> vehicle_metrics() const;
+  [[nodiscard]] std::vector<VehicleMetrics> vehicle_metrics() const {
+    return fleet_.vehicle_metrics();
+  }
   [[nodiscard]] double time_s() const { return time_s_; }
   // The current gains of the main-road vehicles (for status reports).
   [[nodiscard]] std::map<std::string, double> CurrentGains() const;
@@ -98,21 +101,12 @@ class ControlLoop {
   void Control();
   void Actuate();
   void Report();
-  void Paint();
 
-  void Track(const sumo::VehicleState& v, double dt);
   void ReassignGains(TrackedVehicle& merged);
-  [[nodiscard]] bool PredictMainArrivals(std::vector<double>& arrivals);
-  [[nodiscard]] bool PredictCooperatively(std::vector<double>& arrivals);
+  void RefreshGains();
   [[nodiscard]] bool Cooperating() const;
-  // The main road's gains, leader first (the initial mu where none was assigned yet).
-  [[nodiscard]] const Eigen::VectorXd& MainGains();
-  [[nodiscard]] model::PlatoonState ModelRoad() const;
-  void SeedControl();
-  void CooperativeControl();
+  void MainRoadControl();
   void RampControl();
-  [[nodiscard]] double FreeFlowTime(const TrackedVehicle& t, double position_m, double speed_mps);
-  void Forget(const std::string& id);
   void CopyTimes();
   template <class Body>
   void Timed(Phase phase, Body&& body) {
@@ -125,9 +119,6 @@ class ControlLoop {
   sumo::Simulation& sim_;
   const coordinator::GainPolicy& policy_;
   RunObserver* observer_;
-  std::optional<RoadMap> road_map_;
-  std::map<std::string, TrackedVehicle> tracked_;
-  std::vector<VehicleMetrics> finished_;
   RunMetrics metrics_;
   MergeLedger ledger_;
   StepView view_;                        // This step's roads (rebuilt in the observe phase).
@@ -135,15 +126,13 @@ class ControlLoop {
   std::vector<Command> commands_;        // This step's, in the order they are sent.
   std::vector<double> arrivals_;         // The schedule's main-road crossings (reused buffer).
   ServedDemand served_;
-  coordinator::MainRoadForecast forecast_;  // The last prediction, reused while the road follows.
-  coordinator::CooperativePrediction cooperative_;  // This step's, when cooperating.
-  model::PlatoonState cooperative_road_;            // The model's road the planner was given.
-  Eigen::VectorXd gains_;                           // MainGains' buffer.
-  std::vector<coordinator::VirtualState> virtual_states_;  // This step's (control).
-  Eigen::VectorXd accel_;                                  // CooperativeControl's buffer.
+  Fleet fleet_;
+  MainRoadPredictor predictor_;
+  Eigen::VectorXd gains_;  // The main road's, leader first, from the merges phase on.
+  std::vector<coordinator::VirtualState> virtual_states_;  // The control phase's buffers.
+  Eigen::VectorXd accel_;
   std::vector<TrajectoryRow> rows_;
   StepClock clock_;
-  std::uint64_t next_ordinal_{0};
   bool colour_by_role_{false};
   bool main_changed_{false};  // A vehicle entered the main road since the last schedule.
   double time_s_{0.0};

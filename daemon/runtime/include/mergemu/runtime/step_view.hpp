@@ -50,12 +50,19 @@ struct StepView {
   std::vector<RoadSlot> main;            // Leader first.
   std::vector<RoadSlot> ramp;            // Most downstream first.
   model::PlatoonState main_road;         // `main`'s positions and speeds, leader first.
+  model::PlatoonState model_road;        // The same with speeds capped at v_max (the model's).
   std::vector<std::uint64_t> main_keys;  // `main`'s ordinals, leader first.
   std::vector<coordinator::RampVehicle> ramp_vehicles;  // `ramp` for the scheduler.
 };
 
-// Orders the roads (leader first: decreasing position, ties by id) and fills main_road and
-// ramp_vehicles from them.
-void CompleteView(StepView& view);
+// Orders the roads (leader first: decreasing position, ties by id) and fills main_road,
+// model_road (speeds capped at max_speed_mps, the controller's state space) and ramp_vehicles
+// from them.
+void CompleteView(StepView& view, double max_speed_mps);
+
+// The step's trajectory rows, main road then ramp, with SUMO's own view of where each vehicle is
+// (as its FCD output has it): the commanded acceleration of the step and, on the main road, the
+// gain of a controlled vehicle.
+void AppendTrajectoryRows(const StepView& view, std::vector<TrajectoryRow>& rows);
 
 }  // namespace mergemu::runtime
