@@ -21,12 +21,14 @@
 
 #include "cli_support.hpp"
 #include "mergemu/cli/cli.hpp"
+#include "mergemu/config/runs_csv.hpp"
 
 namespace mergemu::cli {
 namespace {
 
+using config::ReadRunsCsv;
 using testing::Outcome;
-using testing::ReadCsv;
+using testing::ReadSummary;
 using testing::RunWith;
 
 namespace fs = std::filesystem;
@@ -161,16 +163,13 @@ TEST_F(BatchTest, RunsPairsWritesOutputsAndResumesOnlyWhatIsMissing) {
   ASSERT_EQ(first.code, kExitOk) << first.out << first.err;
   EXPECT_NE(first.out.find("0 already complete, 4 to run"), std::string::npos) << first.out;
 
-  const auto rows = ReadCsv(dir_ / "runs.csv");
-  ASSERT_EQ(rows.size(), 5u);
-  ASSERT_GE(rows[0].size(), 5u);
-  EXPECT_EQ(rows[0][0], "seed");
-  EXPECT_EQ(rows[0][2], "status");
-  const auto merges_col = std::find(rows[0].begin(), rows[0].end(), "merges") - rows[0].begin();
-  ASSERT_LT(static_cast<std::size_t>(merges_col), rows[0].size());
-  for (std::size_t i = 1; i < rows.size(); ++i) {
-    EXPECT_EQ(rows[i].size(), rows[0].size());
-    EXPECT_EQ(rows[i][2], "ok");
+  const config::RunsTable runs_csv = ReadRunsCsv((dir_ / "runs.csv").string());
+  ASSERT_EQ(runs_csv.rows.size(), 4u);
+  EXPECT_NE(std::find(runs_csv.metrics.begin(), runs_csv.metrics.end(), "merges"),
+            runs_csv.metrics.end());
+  for (const config::RunsRow& row : runs_csv.rows) {
+    EXPECT_EQ(row.status, "ok");
+    EXPECT_TRUE(row.metrics.count("merges")) << row.seed << " " << row.policy;
   }
 
   const nlohmann::json c = Comparison();
@@ -186,8 +185,8 @@ TEST_F(BatchTest, RunsPairsWritesOutputsAndResumesOnlyWhatIsMissing) {
   EXPECT_GE(d["ci_high"].get<double>(), d["mean_difference"].get<double>());
   // The CSV and the comparison agree: the baseline's mean merges is the mean of its rows.
   double sum = 0.0;
-  for (std::size_t i = 1; i < rows.size(); ++i)
-    if (rows[i][1] == "fixed:0.5") sum += std::stod(rows[i][static_cast<std::size_t>(merges_col)]);
+  for (const config::RunsRow& row : runs_csv.rows)
+    if (row.policy == "fixed:0.5") sum += row.metrics.at("merges").get<double>();
   EXPECT_DOUBLE_EQ(merges["per_policy"]["fixed:0.5"]["mean"].get<double>(), sum / 2.0);
 
   // Only the plot seed's (the first seed's) runs wrote trajectories.
@@ -218,13 +217,14 @@ TEST_F(BatchTest, FailingRunIsRecordedAndTheBatchGoesOn) {
   EXPECT_EQ(o.code, kExitFailure);
   EXPECT_NE(o.err.find("fixed:99 seed 1 failed (exit 2)"), std::string::npos) << o.err;
   EXPECT_NE(o.err.find("1 of 2 runs failed"), std::string::npos) << o.err;
-  const auto rows = ReadCsv(dir_ / "runs.csv");
-  ASSERT_EQ(rows.size(), 3u);
-  EXPECT_EQ(rows[1][1], "fixed:0.5");
-  EXPECT_EQ(rows[1][2], "ok");
-  EXPECT_EQ(rows[2][1], "fixed:99");
-  EXPECT_EQ(rows[2][2], "failed");
-  EXPECT_EQ(rows[2][3], "2");
+  const std::vector<config::RunsRow> rows = ReadRunsCsv((dir_ / "runs.csv").string()).rows;
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[0].policy, "fixed:0.5");
+  EXPECT_EQ(rows[0].status, "ok");
+  EXPECT_EQ(rows[1].policy, "fixed:99");
+  EXPECT_EQ(rows[1].status, "failed");
+  EXPECT_EQ(rows[1].exit_code, 2);
+  EXPECT_TRUE(rows[1].metrics.empty());
   const nlohmann::json c = Comparison();
   ASSERT_EQ(c["failures"].size(), 1u);
   EXPECT_EQ(c["failures"][0]["exit_code"], 2);
@@ -242,12 +242,12 @@ TEST_F(BatchTest, ShardRunsItsSliceOnly) {
   const Outcome o = RunWith(args);
   EXPECT_EQ(o.code, kExitFailure);
   EXPECT_NE(o.out.find("2 runs in shard 2/2"), std::string::npos) << o.out;
-  const auto rows = ReadCsv(dir_ / "runs.csv");
-  ASSERT_EQ(rows.size(), 3u);
-  EXPECT_EQ(rows[1][0], "1");
-  EXPECT_EQ(rows[1][1], "fixed:99");
-  EXPECT_EQ(rows[2][0], "2");
-  EXPECT_EQ(rows[2][1], "fixed:99");
+  const std::vector<config::RunsRow> rows = ReadRunsCsv((dir_ / "runs.csv").string()).rows;
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[0].seed, 1u);
+  EXPECT_EQ(rows[0].policy, "fixed:99");
+  EXPECT_EQ(rows[1].seed, 2u);
+  EXPECT_EQ(rows[1].policy, "fixed:99");
   EXPECT_FALSE(fs::exists(dir_ / "runs" / "fixed-0.5-1"));
   EXPECT_EQ(Comparison()["meta"]["shard"], "2/2");
 }
@@ -344,7 +344,7 @@ TEST_F(BatchTest, StopSignalIsPassedOnToTheRunsAndTheOutputsArePartial) {
   EXPECT_EQ(c["runs"]["by_status"]["not_run"], 1);
   EXPECT_FALSE(fs::exists(dir_ / "runs" / "fixed-2.0-1"));
   for (const char* run : {"fixed-0.5-1", "fixed-1.0-1"}) {
-    const auto summary = nlohmann::json::parse(std::ifstream(dir_ / "runs" / run / "summary.json"));
+    const auto summary = ReadSummary(dir_ / "runs" / run / "summary.json");
     EXPECT_FALSE(summary["complete"].get<bool>()) << run;
     // The run's signal handler restarts interrupted calls, so a SIGTERM that lands while
     // libtraci waits in recv() is not taken for a lost SUMO.
@@ -375,7 +375,7 @@ TEST_F(BatchTest, HangupIsPassedOnToTheRunsLikeSigterm) {
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 128 + SIGHUP);
   for (const char* run : {"fixed-0.5-1", "fixed-1.0-1"}) {
-    const auto summary = nlohmann::json::parse(std::ifstream(dir_ / "runs" / run / "summary.json"));
+    const auto summary = ReadSummary(dir_ / "runs" / run / "summary.json");
     EXPECT_FALSE(summary["complete"].get<bool>()) << run;
     EXPECT_EQ(summary.value("stop_reason", ""), "stopped by SIGHUP") << run;
   }

@@ -1,16 +1,18 @@
 // What the CLI tests share: running `mergemu ARGS...` in process on string streams, and reading
-// JSON-lines and CSV output.
+// JSON-lines output and a run's summary.
 #pragma once
 
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "mergemu/cli/cli.hpp"
+#include "mergemu/config/run_json.hpp"
 
 namespace mergemu::cli::testing {
 
@@ -36,20 +38,12 @@ inline std::vector<nlohmann::json> Lines(const std::string& text) {
   return lines;
 }
 
-// The cells of each line of a CSV file without quoting (as runs.csv is written); a trailing comma
-// is an empty last cell.
-inline std::vector<std::vector<std::string>> ReadCsv(const std::filesystem::path& file) {
-  std::vector<std::vector<std::string>> rows;
-  std::ifstream in(file);
-  for (std::string line; std::getline(in, line);) {
-    std::vector<std::string> cells;
-    std::string cell;
-    std::istringstream fields(line);
-    while (std::getline(fields, cell, ',')) cells.push_back(cell);
-    if (!line.empty() && line.back() == ',') cells.emplace_back();
-    rows.push_back(cells);
-  }
-  return rows;
+// A run's summary.json through the reader the batch and the report use (which checks its
+// format_version); throws when there is none.
+inline nlohmann::json ReadSummary(const std::filesystem::path& file) {
+  std::optional<nlohmann::json> summary = config::ReadRunSummary(file.string());
+  if (!summary) throw std::runtime_error(file.string() + ": no summary, or not a JSON object");
+  return *summary;
 }
 
 }  // namespace mergemu::cli::testing

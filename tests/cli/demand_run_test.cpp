@@ -3,6 +3,7 @@
 // and the same seed and rates give the same run.
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -15,6 +16,7 @@
 
 #include "cli_support.hpp"
 #include "mergemu/cli/cli.hpp"
+#include "mergemu/config/runs_csv.hpp"
 
 namespace mergemu::cli {
 namespace {
@@ -58,7 +60,7 @@ class DemandRunTest : public ::testing::Test {
                     "--quiet", "--no-trajectories"});
   }
   json Summary(const std::string& out) const {
-    return json::parse(std::ifstream(dir_ / out / "summary.json"));
+    return testing::ReadSummary(dir_ / out / "summary.json");
   }
   fs::path dir_;
 };
@@ -128,10 +130,11 @@ TEST_F(DemandRunTest, BatchesAtTwoDemandLevelsMergeIntoTheDemandFigure) {
   EXPECT_EQ(peak["meta"]["ramp_flow_vps"], 0.1);
   EXPECT_NEAR(peak["metrics"]["ramp_due"]["per_policy"]["fixed:0.5"]["mean"].get<double>(),
               0.1 * 60.0, kExact);
-  const std::string csv_header = Text(dir_ / "peak" / "runs.csv").substr(0, 4096);
+  const std::vector<std::string> columns =
+      config::ReadRunsCsv((dir_ / "peak" / "runs.csv").string()).metrics;
   for (const char* column : {"main_flow_vps", "ramp_due", "ramp_delay_median_s", "throughput_vph",
                              "ramp_served_fraction"}) {
-    EXPECT_NE(csv_header.find(column), std::string::npos) << column;
+    EXPECT_NE(std::find(columns.begin(), columns.end(), column), columns.end()) << column;
   }
 
   const Outcome r = RunWith({"report", (dir_ / "sparse").string(), (dir_ / "peak").string(),

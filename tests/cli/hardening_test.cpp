@@ -212,16 +212,14 @@ TEST_F(HardeningTest, FullDiskLeavesTheEarlierRunWholeAndSaysWhy) {
   mounted_ = true;
   const fs::path out = dir_ / "out";
   ASSERT_EQ(Run(out, {"--duration", "2", "--no-trajectories"}).code, kExitOk);
-  std::ifstream summary_in(out / "summary.json");
-  const nlohmann::json earlier = nlohmann::json::parse(summary_in);
+  const nlohmann::json earlier = testing::ReadSummary(out / "summary.json");
   // Two simulated minutes of trajectories do not fit in what is left of 32 KiB.
   const Outcome o = Run(out, {"--duration", "120"});
   EXPECT_EQ(o.code, kExitFailure);
   EXPECT_NE(o.err.find("No space left on device"), std::string::npos) << o.err;
   EXPECT_NE(o.err.find(out.string() + " is left as it was"), std::string::npos) << o.err;
   EXPECT_EQ(Names(out), (std::set<std::string>{"merges.jsonl", "summary.json"}));
-  std::ifstream after_in(out / "summary.json");
-  EXPECT_EQ(nlohmann::json::parse(after_in), earlier);
+  EXPECT_EQ(testing::ReadSummary(out / "summary.json"), earlier);
   EXPECT_EQ(Names(dir_), (std::set<std::string>{"out"}));
 }
 
@@ -235,8 +233,7 @@ TEST_F(HardeningTest, UnwritableSummaryLeavesTheEarlierRunWholeAndSaysWhy) {
   mounted_ = true;
   const fs::path out = dir_ / "out";
   ASSERT_EQ(Run(out, {"--duration", "2", "--no-trajectories"}).code, kExitOk);
-  std::ifstream summary_in(out / "summary.json");
-  const nlohmann::json earlier = nlohmann::json::parse(summary_in);
+  const nlohmann::json earlier = testing::ReadSummary(out / "summary.json");
   const Outcome o = Run(out, {"--duration", "5", "--no-trajectories"});
   EXPECT_EQ(o.code, kExitFailure);
   EXPECT_NE(o.err.find("the outputs were not written: cannot write "), std::string::npos) << o.err;
@@ -244,8 +241,7 @@ TEST_F(HardeningTest, UnwritableSummaryLeavesTheEarlierRunWholeAndSaysWhy) {
   EXPECT_NE(o.err.find("No space left on device); " + out.string() + " is left as it was"),
             std::string::npos)
       << o.err;
-  std::ifstream after_in(out / "summary.json");
-  EXPECT_EQ(nlohmann::json::parse(after_in), earlier);
+  EXPECT_EQ(testing::ReadSummary(out / "summary.json"), earlier);
   EXPECT_EQ(Names(dir_), (std::set<std::string>{"out"}));
 }
 

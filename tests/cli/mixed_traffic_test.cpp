@@ -4,6 +4,7 @@
 // starts with the flag or JSON path named.
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -16,6 +17,7 @@
 
 #include "cli_support.hpp"
 #include "mergemu/cli/cli.hpp"
+#include "mergemu/config/trajectories_csv.hpp"
 #include "mergemu/runtime/mixed_traffic.hpp"
 
 namespace mergemu::cli {
@@ -55,7 +57,7 @@ class MixedTrafficTest : public ::testing::Test {
     return text.str();
   }
   nlohmann::json Summary(const std::string& name) const {
-    return nlohmann::json::parse(std::ifstream(dir_ / name / "summary.json"));
+    return testing::ReadSummary(dir_ / name / "summary.json");
   }
   std::string WriteConfig(const std::string& name, const nlohmann::json& loop) const {
     nlohmann::json config = nlohmann::json::parse(std::ifstream(Bronx()));
@@ -119,21 +121,17 @@ TEST_F(MixedTrafficTest, HalfPenetrationLeavesTheDrawnVehiclesToSumo) {
     EXPECT_EQ(o.err, "") << o.err;
   }
   // Every row's vehicle is commanded exactly when the seed's draw controls it.
-  std::ifstream csv(dir_ / "half" / "trajectories.csv");
-  std::string line;
-  std::getline(csv, line);
   std::set<std::string> commanded, left;
-  while (std::getline(csv, line)) {
-    std::vector<std::string> cell;
-    std::istringstream items(line);
-    for (std::string c; std::getline(items, c, ',');) cell.push_back(c);
-    ASSERT_GE(cell.size(), 7u) << line;
-    const bool drawn = runtime::DrawnControlled(0.5, 7, cell[1]);
+  for (const runtime::TrajectoryRow& row :
+       config::ReadTrajectories((dir_ / "half" / "trajectories.csv").string())) {
+    const bool drawn = runtime::DrawnControlled(0.5, 7, row.vehicle);
     if (!drawn) {
-      EXPECT_TRUE(cell[5].empty() && cell[6].empty()) << line;  // No command, no gain.
-      left.insert(cell[1]);
-    } else if (!cell[5].empty()) {
-      commanded.insert(cell[1]);
+      // No command, no gain.
+      EXPECT_TRUE(std::isnan(row.accel_cmd_mps2) && std::isnan(row.mu))
+          << row.vehicle << " at " << row.time_s;
+      left.insert(row.vehicle);
+    } else if (!std::isnan(row.accel_cmd_mps2)) {
+      commanded.insert(row.vehicle);
     }
   }
   EXPECT_FALSE(commanded.empty());

@@ -10,6 +10,7 @@
 
 #include "cli_support.hpp"
 #include "mergemu/cli/cli.hpp"
+#include "mergemu/config/trajectories_csv.hpp"
 
 namespace mergemu::cli {
 namespace {
@@ -47,8 +48,9 @@ TEST(PlotCommand, DrawsTheTimeSpaceDiagramOfARun) {
     EXPECT_GT(fs::file_size(dir / "plots" / png), 5000u) << png;
   }
   std::size_t main_rows = 0;
-  for (const auto& row : testing::ReadCsv(dir / "run" / "trajectories.csv")) {
-    main_rows += row.size() > 2 && row[2] == "main" ? 1 : 0;
+  for (const runtime::TrajectoryRow& row :
+       config::ReadTrajectories((dir / "run" / "trajectories.csv").string())) {
+    main_rows += row.road == runtime::Road::kMain ? 1 : 0;
   }
   EXPECT_EQ(DataLines(dir / "plots" / "time_space.dat"), main_rows);
   // One mark per merge record (merges.jsonl has no comment lines).

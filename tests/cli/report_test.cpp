@@ -16,12 +16,12 @@
 
 #include "cli_support.hpp"
 #include "mergemu/cli/cli.hpp"
+#include "mergemu/config/runs_csv.hpp"
 
 namespace mergemu::cli {
 namespace {
 
 using testing::Outcome;
-using testing::ReadCsv;
 using testing::RunWith;
 
 namespace fs = std::filesystem;
@@ -123,17 +123,25 @@ TEST_F(ReportTest, ShardsMergedEqualTheUnshardedBatchAndDisagreeingOnesAreRefuse
   EXPECT_NE(report.out.find("4 of 4 runs complete"), std::string::npos) << report.out;
 
   // runs.csv: the same header and rows, but for the columns that time the machine.
-  const auto a = ReadCsv(dir_ / "full" / "runs.csv");
-  const auto b = ReadCsv(merged / "runs.csv");
-  ASSERT_EQ(a.size(), 5u);
-  ASSERT_EQ(b.size(), a.size());
-  ASSERT_EQ(b[0], a[0]);
+  const config::RunsTable a = config::ReadRunsCsv((dir_ / "full" / "runs.csv").string());
+  const config::RunsTable b = config::ReadRunsCsv((merged / "runs.csv").string());
+  ASSERT_EQ(a.rows.size(), 4u);
+  ASSERT_EQ(b.rows.size(), a.rows.size());
+  ASSERT_EQ(b.metrics, a.metrics);
   std::size_t compared = 0;
-  for (std::size_t r = 1; r < a.size(); ++r) {
-    ASSERT_EQ(b[r].size(), a[r].size());
-    for (std::size_t c = 0; c < a[0].size(); ++c) {
-      if (TimesTheMachine(a[0][c])) continue;
-      EXPECT_EQ(b[r][c], a[r][c]) << "row " << r << " column " << a[0][c];
+  for (std::size_t r = 0; r < a.rows.size(); ++r) {
+    EXPECT_EQ(b.rows[r].seed, a.rows[r].seed) << "row " << r;
+    EXPECT_EQ(b.rows[r].policy, a.rows[r].policy) << "row " << r;
+    EXPECT_EQ(b.rows[r].status, a.rows[r].status) << "row " << r;
+    EXPECT_EQ(b.rows[r].exit_code, a.rows[r].exit_code) << "row " << r;
+    for (const std::string& metric : a.metrics) {
+      if (TimesTheMachine(metric)) continue;
+      const auto in_a = a.rows[r].metrics.find(metric);
+      const auto in_b = b.rows[r].metrics.find(metric);
+      ASSERT_EQ(in_b == b.rows[r].metrics.end(), in_a == a.rows[r].metrics.end()) << metric;
+      if (in_a != a.rows[r].metrics.end()) {
+        EXPECT_EQ(in_b->second, in_a->second) << "row " << r << " column " << metric;
+      }
       ++compared;
     }
   }
@@ -174,7 +182,7 @@ TEST_F(ReportTest, ShardsMergedEqualTheUnshardedBatchAndDisagreeingOnesAreRefuse
   // A copy of a shard whose run has another result: refused, naming it.
   fs::copy(dir_ / "shard1", dir_ / "altered", fs::copy_options::recursive);
   const fs::path altered = dir_ / "altered" / "runs" / "fixed-0.5-1" / "summary.json";
-  json summary = ReadJson(altered);
+  json summary = testing::ReadSummary(altered);
   summary["metrics"]["merges"] = summary["metrics"]["merges"].get<int>() + 1;
   std::ofstream(altered) << summary.dump();
   const Outcome conflict =
@@ -259,18 +267,18 @@ TEST_F(ReportTest, FailingRunsAreReportedTheBatchGoesOnAndTheReportHasItsPlots) 
   EXPECT_EQ(o.code, kExitFailure) << o.out << o.err;
   EXPECT_NE(o.err.find("2 of 4 runs failed"), std::string::npos) << o.err;
 
-  const auto rows = ReadCsv(out / "runs.csv");
-  ASSERT_EQ(rows.size(), 5u);
+  const std::vector<config::RunsRow> rows = config::ReadRunsCsv((out / "runs.csv").string()).rows;
+  ASSERT_EQ(rows.size(), 4u);
   // Seed-major: (1, 0.5), (1, 1.0), (2, 0.5), (2, 1.0).
-  EXPECT_EQ(rows[1][2], "ok");
-  EXPECT_EQ(rows[2][2], "ok");
-  EXPECT_EQ(rows[3][1], "fixed:0.5");
-  EXPECT_EQ(rows[3][2], "failed");
-  EXPECT_EQ(rows[3][3], "3");
-  EXPECT_EQ(rows[4][1], "fixed:1.0");
-  EXPECT_EQ(rows[4][2], "failed");
-  EXPECT_EQ(rows[4][3], "2");
-  const json killed = ReadJson(out / "runs" / "fixed-0.5-2" / "summary.json");
+  EXPECT_EQ(rows[0].status, "ok");
+  EXPECT_EQ(rows[1].status, "ok");
+  EXPECT_EQ(rows[2].policy, "fixed:0.5");
+  EXPECT_EQ(rows[2].status, "failed");
+  EXPECT_EQ(rows[2].exit_code, 3);
+  EXPECT_EQ(rows[3].policy, "fixed:1.0");
+  EXPECT_EQ(rows[3].status, "failed");
+  EXPECT_EQ(rows[3].exit_code, 2);
+  const json killed = testing::ReadSummary(out / "runs" / "fixed-0.5-2" / "summary.json");
   EXPECT_FALSE(killed["complete"].get<bool>());
 
   const json c = ReadJson(out / "comparison.json");

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <future>
+#include <sstream>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -17,6 +18,7 @@
 #include "cli_support.hpp"
 #include "mergemu/batch/plan.hpp"
 #include "mergemu/cli/cli.hpp"
+#include "mergemu/config/trajectories_csv.hpp"
 
 namespace mergemu::cli {
 namespace {
@@ -53,6 +55,12 @@ class RunFilesTest : public ::testing::Test {
   void Write(const fs::path& file, const std::string& text) const {
     std::ofstream(file, std::ios::binary) << text;
   }
+  // trajectories.csv's version and column lines, as a run writes them.
+  static std::string Head() {
+    std::ostringstream head;
+    config::WriteTrajectoriesHead(head);
+    return head.str();
+  }
   // A batch folder of one policy (fixed 0.5) and one seed, whose run folder is returned.
   fs::path Batch() const {
     const fs::path batch = dir_ / "batch";
@@ -79,7 +87,7 @@ TEST_F(RunFilesTest, PlotRefusesAFifoAsTrajectoriesByNameWithoutWaiting) {
 }
 
 TEST_F(RunFilesTest, PlotRefusesAMergesFileThatIsADirectory) {
-  Write(dir_ / "run" / "trajectories.csv", "t,vehicle,road,position,speed\n0,a,main,-10,30\n");
+  Write(dir_ / "run" / "trajectories.csv", Head() + "0,a,main,-10,30,,,e,0,5,1,2\n");
   fs::create_directories(dir_ / "run" / "merges.jsonl");
   const Outcome o = Prompt({"plot", (dir_ / "run").string()});
   EXPECT_EQ(o.code, kExitBadInput);
@@ -89,11 +97,22 @@ TEST_F(RunFilesTest, PlotRefusesAMergesFileThatIsADirectory) {
 
 TEST_F(RunFilesTest, PlotRefusesATrajectoriesLineOverTheLimitQuotingItsStart) {
   const fs::path file = dir_ / "run" / "trajectories.csv";
-  Write(file, "t,vehicle,road,position,speed\n1" + std::string(2 << 20, '0') + "\n");
+  Write(file, Head() + "1" + std::string(2 << 20, '0') + "\n");
   const Outcome o = Prompt({"plot", (dir_ / "run").string()});
   EXPECT_EQ(o.code, kExitBadInput);
-  EXPECT_EQ(o.err, "mergemu plot: " + file.string() + ":2 = 1" + std::string(39, '0') +
+  EXPECT_EQ(o.err, "mergemu plot: " + file.string() + ":3 = 1" + std::string(39, '0') +
                        "...: expected a line of at most 1 MiB (1048576 bytes)\n");
+}
+
+TEST_F(RunFilesTest, PlotRefusesTrajectoriesOfAnotherFormatByFileAndLine) {
+  const fs::path file = dir_ / "run" / "trajectories.csv";
+  Write(file, "t,vehicle,road,position,speed\n0,a,main,-10,30\n");
+  const Outcome o = Prompt({"plot", (dir_ / "run").string()});
+  EXPECT_EQ(o.code, kExitBadInput);
+  EXPECT_EQ(o.err, "mergemu plot: " + file.string() +
+                       ":1 = t,vehicle,road,position,speed: expected \"# mergemu trajectories.csv "
+                       "format_version 1\" (trajectories.csv as this build writes it)\n");
+  EXPECT_FALSE(fs::exists(dir_ / "run" / "plots"));
 }
 
 TEST_F(RunFilesTest, ReportRefusesAFifoAsComparisonByName) {
@@ -113,6 +132,16 @@ TEST_F(RunFilesTest, ReportRefusesASummaryThatIsAFifo) {
   EXPECT_EQ(o.code, kExitBadInput);
   EXPECT_EQ(o.err, "mergemu report: summary file = " + summary.string() +
                        ": expected a regular file (it is a FIFO)\n");
+}
+
+TEST_F(RunFilesTest, ReportRefusesASummaryOfAnotherFormatByFile) {
+  const fs::path summary = Batch() / "summary.json";
+  Write(summary, R"({"complete": true, "metrics": {"merges": 3}})");
+  const Outcome o = Prompt({"report", (dir_ / "batch").string(), "--out", (dir_ / "o").string()});
+  EXPECT_EQ(o.code, kExitBadInput);
+  EXPECT_EQ(o.err, "mergemu report: " + summary.string() +
+                       " format_version = (missing): expected 1 (summary.json as this build "
+                       "writes it)\n");
 }
 
 TEST_F(RunFilesTest, ReportRefusesASummaryOverTheLimitBeforeReadingIt) {

@@ -10,6 +10,7 @@
 
 #include "cli_support.hpp"
 #include "mergemu/cli/cli.hpp"
+#include "mergemu/config/trajectories_csv.hpp"
 
 namespace mergemu::cli {
 namespace {
@@ -42,7 +43,7 @@ class RunTest : public ::testing::Test {
     return std::string(MERGEMU_SOURCE_DIR) + "/config/" + name + ".json";
   }
   nlohmann::json Summary(const std::string& out) const {
-    return nlohmann::json::parse(std::ifstream(dir_ / out / "summary.json"));
+    return testing::ReadSummary(dir_ / out / "summary.json");
   }
   std::vector<nlohmann::json> Merges(const std::string& out) const {
     std::vector<nlohmann::json> lines;
@@ -144,23 +145,15 @@ TEST_F(RunTest, BronxRunMergesSafelyAndRealisesTheCommands) {
     EXPECT_FALSE(r["assigned_vehicles"].empty());
   }
   // Trajectories: main and ramp rows, positions negative before the merge point.
-  std::ifstream csv(dir_ / "bronx" / "trajectories.csv");
-  std::string header;
-  std::getline(csv, header);
-  EXPECT_EQ(header, "t,vehicle,road,position,speed,accel_cmd,mu,edge,lane,lane_position,x,y");
+  // Read by the reader the plots use (which checks the version and column lines).
   bool saw_ramp = false, saw_main_after = false;
-  for (std::string line; std::getline(csv, line);) {
-    std::stringstream row(line);
-    std::string t, id, road, position;
-    std::getline(row, t, ',');
-    std::getline(row, id, ',');
-    std::getline(row, road, ',');
-    std::getline(row, position, ',');
-    if (road == "ramp") {
+  for (const runtime::TrajectoryRow& row :
+       config::ReadTrajectories((dir_ / "bronx" / "trajectories.csv").string())) {
+    if (row.road == runtime::Road::kRamp) {
       saw_ramp = true;
-      ASSERT_LT(std::stod(position), 0.0) << line;
+      ASSERT_LT(row.position_m, 0.0) << row.vehicle << " at " << row.time_s;
     }
-    if (road == "main" && std::stod(position) > 0.0) saw_main_after = true;
+    if (row.road == runtime::Road::kMain && row.position_m > 0.0) saw_main_after = true;
   }
   EXPECT_TRUE(saw_ramp && saw_main_after);
 }

@@ -18,6 +18,7 @@
 
 #include "cli_support.hpp"
 #include "mergemu/cli/cli.hpp"
+#include "mergemu/config/trajectories_csv.hpp"
 
 namespace mergemu::cli {
 namespace {
@@ -136,7 +137,7 @@ TEST_F(ScenarioChecksTest, ACleanRunCountsNoCommandOutsideTheBounds) {
   const Outcome o = RunWith({"run", "--policy", "fixed", "--duration", "60", "--no-trajectories",
                              "--out", (dir_ / "clean").string()});
   ASSERT_EQ(o.code, kExitOk) << o.err;
-  const nlohmann::json s = nlohmann::json::parse(std::ifstream(dir_ / "clean" / "summary.json"));
+  const nlohmann::json s = testing::ReadSummary(dir_ / "clean" / "summary.json");
   EXPECT_EQ(s["metrics"]["accel_bound_violations"], 0);
   EXPECT_TRUE(s["metrics"]["accel_bound_worst"].is_null());
   EXPECT_NE(o.out.find("commands outside the acceleration bounds: 0"), std::string::npos) << o.out;
@@ -218,7 +219,7 @@ TEST_F(ScenarioChecksTest, TheWorkedExampleNetworkRunsEndToEnd) {
       {"run", "--config", std::string(MERGEMU_SOURCE_DIR) + "/config/curved_left_onramp.json",
        "--policy", "fixed", "--duration", "180", "--quiet", "--out", (dir_ / "curved").string()});
   ASSERT_EQ(o.code, kExitOk) << o.err;
-  const nlohmann::json s = nlohmann::json::parse(std::ifstream(dir_ / "curved" / "summary.json"));
+  const nlohmann::json s = testing::ReadSummary(dir_ / "curved" / "summary.json");
   EXPECT_TRUE(s["complete"].get<bool>());
   EXPECT_EQ(s["meta"]["scenario"], "curved_left_onramp");
   const nlohmann::json& m = s["metrics"];
@@ -230,8 +231,9 @@ TEST_F(ScenarioChecksTest, TheWorkedExampleNetworkRunsEndToEnd) {
   EXPECT_GT(m["min_spacing_m"].get<double>(), 5.0);
   // Rows on the arc carry SUMO's edges, including the junction's internal lane.
   std::set<std::string> edges;
-  for (const auto& row : testing::ReadCsv(dir_ / "curved" / "trajectories.csv")) {
-    if (row.size() > 7) edges.insert(row[7]);
+  for (const runtime::TrajectoryRow& row :
+       config::ReadTrajectories((dir_ / "curved" / "trajectories.csv").string())) {
+    edges.insert(row.edge);
   }
   EXPECT_TRUE(edges.count("arc_in") && edges.count("left_ramp") && edges.count("arc_out"));
 }

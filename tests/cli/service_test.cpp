@@ -28,6 +28,7 @@
 
 #include "cli_support.hpp"
 #include "mergemu/cli/cli.hpp"
+#include "mergemu/config/trajectories_csv.hpp"
 
 extern char** environ;
 
@@ -270,7 +271,7 @@ class ServiceTest : public ::testing::Test {
     return -1;
   }
 
-  json Summary() const { return json::parse(std::ifstream(Out() / "summary.json")); }
+  json Summary() const { return testing::ReadSummary(Out() / "summary.json"); }
 
   void ExpectKilledSumoIsOneLineAnIncompleteSummaryAndExit3(const char* backend);
 
@@ -454,11 +455,8 @@ TEST_F(ServiceTest, OneSignalStopsInOrderAndKeepsEveryOutput) {
   const json summary = Summary();
   EXPECT_FALSE(summary.at("complete").get<bool>());
   EXPECT_EQ(summary.at("stop_reason"), "stopped by SIGINT");
-  std::ifstream csv(Out() / "trajectories.csv");
-  std::string header, row;
-  ASSERT_TRUE(std::getline(csv, header));
-  EXPECT_EQ(header, "t,vehicle,road,position,speed,accel_cmd,mu,edge,lane,lane_position,x,y");
-  EXPECT_TRUE(std::getline(csv, row));
+  // Whole: the version and column lines, then rows (the reader refuses anything else).
+  EXPECT_FALSE(config::ReadTrajectories((Out() / "trajectories.csv").string()).empty());
 }
 
 TEST_F(ServiceTest, HangupStopsInOrderAndKeepsEveryOutput) {
@@ -521,10 +519,7 @@ TEST_F(ServiceTest, SecondSignalExitsAtOnceLeavingNoHalfWrittenFile) {
   // The outputs are a set: the folder is absent (the run had no earlier set) or whole, with a
   // summary that parses; no staging folder or lock is left beside it.
   if (fs::exists(Out())) {
-    std::ifstream in(Out() / "summary.json");
-    std::stringstream text;
-    text << in.rdbuf();
-    EXPECT_TRUE(json::accept(text.str()));
+    EXPECT_TRUE(config::ReadRunSummary((Out() / "summary.json").string()).has_value());
     std::ifstream merges(Out() / "merges.jsonl");
     for (std::string line; std::getline(merges, line);) EXPECT_TRUE(json::accept(line)) << line;
   }

@@ -16,6 +16,7 @@
 
 #include "cli_support.hpp"
 #include "mergemu/cli/cli.hpp"
+#include "mergemu/config/trajectories_csv.hpp"
 #include "mergemu/sumo/options.hpp"
 
 namespace mergemu::cli {
@@ -112,23 +113,23 @@ TEST_F(SumoOutputsTest, OutputsReachSumoAndTrajectoriesMatchTheFcdOutput) {
   ASSERT_GT(fcd.size(), 100u);
   // The FCD output has 6 decimals only when asked; without --precision it has 2.
   constexpr double kFcdPrecision = 0.005 + 1e-9;  // m
-  const auto rows = testing::ReadCsv(dir_ / "run" / "trajectories.csv");
+  const auto rows = config::ReadTrajectories((dir_ / "run" / "trajectories.csv").string());
   ASSERT_GT(rows.size(), 100u);
-  ASSERT_EQ(rows[0].size(), 12u);
   std::size_t compared = 0;
-  for (std::size_t k = 1; k < rows.size(); ++k) {
-    const auto& r = rows[k];
-    const std::pair<long, std::string> key{std::lround(std::stod(r[0]) * 10.0), r[1]};
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    const runtime::TrajectoryRow& r = rows[k];
+    const std::pair<long, std::string> key{std::lround(r.time_s * 10.0), r.vehicle};
     const auto it = fcd.find(key);
-    ASSERT_NE(it, fcd.end()) << "row " << k << ": " << r[1] << " at " << r[0] << " s not in FCD";
-    EXPECT_EQ(fcd_lane[key], r[7] + "_" + r[8]) << "row " << k;
-    EXPECT_NEAR(std::stod(r[9]), it->second[2], kFcdPrecision) << "row " << k;
-    EXPECT_NEAR(std::stod(r[10]), it->second[0], kFcdPrecision) << "row " << k;
-    EXPECT_NEAR(std::stod(r[11]), it->second[1], kFcdPrecision) << "row " << k;
+    ASSERT_NE(it, fcd.end()) << "row " << k << ": " << r.vehicle << " at " << r.time_s
+                             << " s not in FCD";
+    EXPECT_EQ(fcd_lane[key], r.edge + "_" + std::to_string(r.lane)) << "row " << k;
+    EXPECT_NEAR(r.lane_position_m, it->second[2], kFcdPrecision) << "row " << k;
+    EXPECT_NEAR(r.x_m, it->second[0], kFcdPrecision) << "row " << k;
+    EXPECT_NEAR(r.y_m, it->second[1], kFcdPrecision) << "row " << k;
     ++compared;
   }
-  EXPECT_EQ(compared, rows.size() - 1);
-  const nlohmann::json s = nlohmann::json::parse(std::ifstream(dir_ / "run" / "summary.json"));
+  EXPECT_EQ(compared, rows.size());
+  const nlohmann::json s = testing::ReadSummary(dir_ / "run" / "summary.json");
   // Recorded as SUMO's own option.
   const auto& extra = s["meta"]["config"]["sumo"]["extra_args"];
   EXPECT_NE(std::find(extra.begin(), extra.end(), Path("fcd.xml")), extra.end()) << extra.dump();
@@ -158,7 +159,7 @@ TEST_F(SumoOutputsTest, GuiRunsUnderXvfbAndTakesAScreenshot) {
                               config + "' --gui --duration 45 --quiet --out '" + Path("gui_run") +
                               "' > '" + Path("gui.log") + "' 2>&1";
   ASSERT_EQ(std::system(command.c_str()), 0) << command;
-  const nlohmann::json s = nlohmann::json::parse(std::ifstream(dir_ / "gui_run" / "summary.json"));
+  const nlohmann::json s = testing::ReadSummary(dir_ / "gui_run" / "summary.json");
   EXPECT_TRUE(s["complete"].get<bool>());
   EXPECT_EQ(s["meta"]["config"]["sumo"]["binary"], "sumo-gui");
   ASSERT_TRUE(fs::exists(Path("shot.png")));

@@ -1,6 +1,10 @@
 #include "mergemu/config/run_json.hpp"
 
+#include <unistd.h>
+
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <limits>
 #include <string>
 
@@ -110,6 +114,43 @@ TEST(MergeRecordJson, KeysAreTheFieldNamesAndReadBackTheRecord) {
   unplanned.planned = false;
   unplanned.plan_time_s = runtime::kNone;
   EXPECT_TRUE(std::isnan(MergeRecordFromJson(ToJson(unplanned), "x").plan_time_s));
+}
+
+// summary.json: written with its format_version and read back through ReadRunSummary, which
+// refuses another version by the file's name and reads an absent or torn file as no summary.
+TEST(RunSummaryJson, ReadBackWithItsFormatVersionAnotherRefusedByFile) {
+  const std::filesystem::path file = std::filesystem::temp_directory_path() /
+                                     ("mergemu-summary-" + std::to_string(::getpid()) + ".json");
+  EXPECT_FALSE(ReadRunSummary(file.string()).has_value());  // Not run yet.
+  RunSummary s;
+  s.complete = true;
+  s.stop_reason = "duration reached";
+  const nlohmann::json written = ToJson(s);
+  EXPECT_EQ(written.at("format_version"), kSummaryFormatVersion);
+  std::ofstream(file) << written.dump(1);
+  const std::optional<nlohmann::json> read = ReadRunSummary(file.string());
+  ASSERT_TRUE(read.has_value());
+  EXPECT_EQ(*read, written);
+
+  std::ofstream(file) << written.dump().substr(0, 40);  // Torn.
+  EXPECT_FALSE(ReadRunSummary(file.string()).has_value());
+  for (const nlohmann::json& version : {nlohmann::json(2), nlohmann::json("1"), nlohmann::json()}) {
+    nlohmann::json other = written;
+    if (version.is_null()) {
+      other.erase("format_version");
+    } else {
+      other["format_version"] = version;
+    }
+    std::ofstream(file) << other.dump();
+    try {
+      (void)ReadRunSummary(file.string());
+      ADD_FAILURE() << "format_version " << version.dump() << " read";
+    } catch (const ConfigError& e) {
+      EXPECT_EQ(e.path(), file.string() + " format_version") << version.dump();
+      EXPECT_EQ(e.expected(), "1 (summary.json as this build writes it)");
+    }
+  }
+  std::filesystem::remove(file);
 }
 
 }  // namespace

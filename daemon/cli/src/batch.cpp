@@ -23,6 +23,7 @@
 #include "mergemu/batch/statistics.hpp"
 #include "mergemu/common/fnv1a.hpp"
 #include "mergemu/config/config.hpp"
+#include "mergemu/config/run_json.hpp"
 #include "mergemu/git_revision.hpp"
 #include "progress.hpp"
 #include "report_outputs.hpp"
@@ -227,7 +228,7 @@ std::vector<std::size_t> PlanRuns(const BatchFlags& f, const fs::path& out_dir,
     run.seed = key.seed;
     run.policy = key.policy;
     run.dir = out_dir / "runs" / RunDirName(f.policies[key.policy], key.seed);
-    run.summary = ReadSummary(run.dir / "summary.json");
+    run.summary = config::ReadRunSummary((run.dir / "summary.json").string());
     const bool wants_trajectories = key.seed == f.plot_seed;
     if (IsComplete(run.summary) &&
         (!wants_trajectories || fs::exists(run.dir / "trajectories.csv"))) {
@@ -254,7 +255,7 @@ void RecordEnded(BatchRun& run, int wait_status, const std::vector<batch::Policy
   } else {
     run.exit_code = 128 + (WIFSIGNALED(wait_status) ? WTERMSIG(wait_status) : 0);
   }
-  run.summary = ReadSummary(run.dir / "summary.json");
+  run.summary = config::ReadRunSummary((run.dir / "summary.json").string());
   if (run.exit_code == 0 && IsComplete(run.summary)) {
     run.status = "ok";
     return;

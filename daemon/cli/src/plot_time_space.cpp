@@ -22,6 +22,7 @@
 #include "commands.hpp"
 #include "mergemu/config/bounded_file.hpp"
 #include "mergemu/config/run_json.hpp"
+#include "mergemu/config/trajectories_csv.hpp"
 
 namespace mergemu::cli {
 namespace {
@@ -56,33 +57,13 @@ struct Row {
   double speed;
 };
 
-// trajectories.csv's rows, columns found by name (the header names them).
+// trajectories.csv's rows, read through the mapping that writes them
+// (config/trajectories_csv.hpp), of the columns the figures draw.
 std::vector<Row> ReadRows(const fs::path& file) {
-  config::LineReader in("trajectories file", file.string(), config::kDataFileLimitBytes);
-  std::string line;
-  if (!in.Next(&line)) throw UsageError(file.string() + ": empty, expected a header");
-  std::map<std::string, std::size_t> col;
-  {
-    std::istringstream cells(line);
-    std::size_t k = 0;
-    for (std::string c; std::getline(cells, c, ',');) col[c] = k++;
-  }
-  for (const char* name : {"t", "vehicle", "road", "position", "speed"}) {
-    if (!col.count(name)) {
-      throw UsageError(file.string() + ": header \"" + line + "\": expected a column " + name);
-    }
-  }
   std::vector<Row> rows;
-  std::vector<std::string> cells;
-  while (in.Next(&line)) {
-    cells.clear();
-    std::istringstream fields(line);
-    for (std::string c; std::getline(fields, c, ',');) cells.push_back(c);
-    if (cells.size() <= col["speed"] || cells.size() <= col["position"]) continue;
-    rows.push_back({std::strtod(cells[col["t"]].c_str(), nullptr), cells[col["vehicle"]],
-                    cells[col["road"]], std::strtod(cells[col["position"]].c_str(), nullptr),
-                    std::strtod(cells[col["speed"]].c_str(), nullptr)});
-  }
+  config::ForEachTrajectoryRow(file.string(), [&](const runtime::TrajectoryRow& r) {
+    rows.push_back({r.time_s, r.vehicle, runtime::ToString(r.road), r.position_m, r.speed_mps});
+  });
   return rows;
 }
 

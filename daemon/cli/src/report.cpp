@@ -13,6 +13,7 @@
 #include "mergemu/batch/plan.hpp"
 #include "mergemu/batch/report.hpp"
 #include "mergemu/config/bounded_file.hpp"
+#include "mergemu/config/run_json.hpp"
 #include "mergemu/git_revision.hpp"
 #include "report_outputs.hpp"
 
@@ -131,7 +132,7 @@ BatchRun ReadRun(const fs::path& dir, const batch::RunKey& key,
   run.seed = key.seed;
   run.policy = key.policy;
   run.dir = dir / "runs" / RunDirName(policies[key.policy], key.seed);
-  run.summary = ReadSummary(run.dir / "summary.json");
+  run.summary = config::ReadRunSummary((run.dir / "summary.json").string());
   if (IsComplete(run.summary)) {
     run.status = "ok";
     return run;

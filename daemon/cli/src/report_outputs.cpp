@@ -1,7 +1,6 @@
 #include "report_outputs.hpp"
 
 #include <fstream>
-#include <iomanip>
 #include <map>
 #include <ostream>
 #include <set>
@@ -11,6 +10,7 @@
 #include "mergemu/config/batch_json.hpp"
 #include "mergemu/config/bounded_file.hpp"
 #include "mergemu/config/json_reader.hpp"
+#include "mergemu/config/runs_csv.hpp"
 #include "report_document.hpp"
 #include "report_plots.hpp"
 
@@ -23,13 +23,6 @@ using nlohmann::json;
 constexpr std::size_t kTailLines = 3;
 constexpr std::size_t kTailChars = 600;
 
-std::string CsvNumber(const json& v) {
-  if (v.is_number_integer() || v.is_number_unsigned()) return v.dump();
-  std::ostringstream out;
-  out << std::setprecision(12) << v.get<double>();
-  return out.str();
-}
-
 std::map<std::string, json> NumericMetrics(const json& summary) {
   std::map<std::string, json> metrics;
   for (const auto& [name, value] : summary["metrics"].items()) {
@@ -39,21 +32,6 @@ std::map<std::string, json> NumericMetrics(const json& summary) {
 }
 
 }  // namespace
-
-std::optional<json> ReadSummary(const fs::path& file) {
-  std::error_code error;
-  if (!fs::exists(file, error)) return std::nullopt;  // Not run yet.
-  // A FIFO, a device or an oversized file is refused by name (ConfigError), never waited on.
-  const std::string text =
-      config::ReadBoundedFile("summary file", file.string(), config::kRunDocumentLimitBytes);
-  try {
-    json j = json::parse(text);
-    if (!j.is_object()) return std::nullopt;
-    return j;
-  } catch (const json::exception&) {
-    return std::nullopt;  // Torn by a run killed while writing it: that run is incomplete.
-  }
-}
 
 bool IsComplete(const std::optional<json>& summary) {
   return summary && summary->value("complete", false) && summary->contains("metrics") &&
@@ -118,21 +96,14 @@ OutputsWritten WriteBatchOutputs(const BatchOutputs& b, const fs::path& out_dir,
     results.push_back(std::move(r));
   }
 
-  std::ostringstream csv;
-  csv << "seed,policy,status,exit_code";
-  for (const std::string& name : metric_names) csv << "," << name;
-  csv << "\n";
+  config::RunsTable table;
+  table.metrics.assign(metric_names.begin(), metric_names.end());
   for (const BatchRun& run : b.runs) {
-    csv << run.seed << "," << labels[run.policy] << "," << run.status << "," << run.exit_code;
-    const std::map<std::string, json> metrics =
-        run.summary ? NumericMetrics(*run.summary) : std::map<std::string, json>{};
-    for (const std::string& name : metric_names) {
-      const auto it = metrics.find(name);
-      csv << "," << (it == metrics.end() ? "" : CsvNumber(it->second));
-    }
-    csv << "\n";
+    table.rows.push_back(
+        {run.seed, labels[run.policy], run.status, run.exit_code,
+         run.summary ? NumericMetrics(*run.summary) : std::map<std::string, json>{}});
   }
-  config::WriteFileAtomically((out_dir / "runs.csv").string(), csv.str());
+  config::WriteFileAtomically((out_dir / "runs.csv").string(), config::RunsCsvText(table));
 
   const batch::Comparison comparison = batch::Compare(results, labels, b.bootstrap);
   const PlotsResult plots = WritePlots(b, comparison, out_dir / "plots", err);

@@ -55,8 +55,6 @@ struct OutputsWritten {
                                                const std::filesystem::path& out_dir,
                                                std::ostream& err);
 
-// A run's summary.json when it parses to an object.
-[[nodiscard]] std::optional<nlohmann::json> ReadSummary(const std::filesystem::path& file);
 // Complete: "complete": true and a "metrics" object.
 [[nodiscard]] bool IsComplete(const std::optional<nlohmann::json>& summary);
 // The last few non-empty lines of a file (a failed run's stderr.log), at most a few hundred

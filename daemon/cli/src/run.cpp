@@ -22,6 +22,7 @@
 #include "mergemu/config/net_json.hpp"
 #include "mergemu/config/output_set.hpp"
 #include "mergemu/config/run_json.hpp"
+#include "mergemu/config/trajectories_csv.hpp"
 #include "mergemu/config/zones_io.hpp"
 #include "mergemu/coordinator/gain_policy.hpp"
 #include "mergemu/git_revision.hpp"
@@ -105,7 +106,7 @@ class OutputWriter final : public runtime::RunObserver {
   OutputWriter(const fs::path& dir, bool trajectories) : merges_((dir / "merges.jsonl").string()) {
     if (trajectories) {
       trajectories_ = std::make_unique<config::AtomicFile>((dir / "trajectories.csv").string());
-      trajectories_->stream() << config::kTrajectoryHeader << '\n' << std::setprecision(9);
+      config::WriteTrajectoriesHead(trajectories_->stream());
     }
   }
   void OnStep(const std::vector<runtime::TrajectoryRow>& rows) override {

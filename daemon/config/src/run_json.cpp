@@ -1,9 +1,11 @@
 #include "mergemu/config/run_json.hpp"
 
 #include <cmath>
+#include <filesystem>
 #include <limits>
 #include <ostream>
 
+#include "mergemu/config/bounded_file.hpp"
 #include "mergemu/config/json_reader.hpp"
 
 namespace mergemu::config {
@@ -88,16 +90,6 @@ sumo::AttachOptions SumoConfig::ResolvedAttachOptions() const {
   options.client_order = launch.client_order;
   options.num_clients = launch.num_clients;
   return options;
-}
-
-void WriteTrajectoryRow(std::ostream& csv, const runtime::TrajectoryRow& row) {
-  csv << row.time_s << ',' << row.vehicle << ',' << runtime::ToString(row.road) << ','
-      << row.position_m << ',' << row.speed_mps << ',';
-  if (std::isfinite(row.accel_cmd_mps2)) csv << row.accel_cmd_mps2;
-  csv << ',';
-  if (std::isfinite(row.mu)) csv << row.mu;
-  csv << ',' << row.edge << ',' << row.lane << ',' << row.lane_position_m << ',' << row.x_m << ','
-      << row.y_m << '\n';
 }
 
 json ToJson(const runtime::MergeRecord& r) {
@@ -280,6 +272,7 @@ json ToJson(const RunMeta& m) {
 
 json ToJson(const RunSummary& s) {
   json summary;
+  summary["format_version"] = kSummaryFormatVersion;
   summary["complete"] = s.complete;
   summary["stop_reason"] = s.stop_reason;
   summary["reached_time_s"] = s.reached_time_s;
@@ -312,6 +305,22 @@ json ToJson(const RunSummary& s) {
   json vehicles = json::array();
   for (const runtime::VehicleMetrics& v : s.vehicles) vehicles.push_back(ToJson(v));
   summary["vehicles"] = vehicles;
+  return summary;
+}
+
+std::optional<json> ReadRunSummary(const std::string& file) {
+  std::error_code error;
+  if (!std::filesystem::exists(file, error)) return std::nullopt;  // Not run yet.
+  // A FIFO, a device or an oversized file is refused by name, never waited on.
+  const std::string text = ReadBoundedFile("summary file", file, kRunDocumentLimitBytes);
+  json summary = json::parse(text, nullptr, false);
+  if (summary.is_discarded() || !summary.is_object()) return std::nullopt;
+  const auto version = summary.find("format_version");
+  if (version == summary.end() || *version != kSummaryFormatVersion) {
+    throw ConfigError(
+        file + " format_version", version == summary.end() ? "(missing)" : Show(*version),
+        std::to_string(kSummaryFormatVersion) + " (summary.json as this build writes it)");
+  }
   return summary;
 }
 

@@ -11,6 +11,8 @@ import os
 import statistics
 import sys
 
+SUMMARY_FORMAT_VERSION = 1  # summary.json as the daemon writes it (config::kSummaryFormatVersion).
+
 LABELS = {
     "plain": "plain `sumo` (no client, `--end`)",
     "libsumo": "`mergemu run --backend libsumo`",
@@ -63,6 +65,10 @@ def read_run(directory):
     if os.path.exists(summary):
         with open(summary) as f:
             data = json.load(f)
+        # The summary format this script reads (docs/daemon.md, summary.json).
+        if data.get("format_version") != SUMMARY_FORMAT_VERSION:
+            sys.exit("report.py: %s: format_version %r, expected %d"
+                     % (summary, data.get("format_version"), SUMMARY_FORMAT_VERSION))
         if not data.get("complete"):
             return None
         run["metrics"] = data["metrics"]

@@ -3,7 +3,7 @@
 # an idle client connected. Runs the real `mergemu run` on the Bronx scenario.
 add_executable(bench_endpoint_flood flood_bench.cpp)
 target_link_libraries(bench_endpoint_flood
-  PRIVATE Boost::headers Threads::Threads nlohmann_json::nlohmann_json mergemu_warnings)
+  PRIVATE Boost::headers Threads::Threads nlohmann_json::nlohmann_json mergemu_config mergemu_warnings)
 target_compile_definitions(bench_endpoint_flood PRIVATE
   MERGEMU_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   MERGEMU_SCENARIO_DIR="${MERGEMU_SCENARIO_DIR}"

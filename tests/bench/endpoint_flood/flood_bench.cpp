@@ -35,6 +35,7 @@
 #include <iostream>
 #include <map>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -50,6 +51,8 @@
 #include <boost/beast/http/string_body.hpp>
 #include <boost/beast/http/write.hpp>
 #include <nlohmann/json.hpp>
+
+#include "mergemu/config/run_json.hpp"
 
 extern char** environ;
 
@@ -338,7 +341,14 @@ Result RunOnce(const std::string& mode, const fs::path& dir, const std::string& 
     std::cerr << mode << ": the daemon failed: " << ReadFile(err) << "\n";
     std::exit(1);
   }
-  const nlohmann::json summary = nlohmann::json::parse(std::ifstream(dir / "out/summary.json"));
+  // Through the daemon's summary reader, which checks its format_version.
+  const std::optional<nlohmann::json> read =
+      mergemu::config::ReadRunSummary((dir / "out/summary.json").string());
+  if (!read) {
+    std::cerr << mode << ": no summary in " << (dir / "out").string() << "\n";
+    std::exit(1);
+  }
+  const nlohmann::json& summary = *read;
   const nlohmann::json& m = summary.at("metrics");
   Result r;
   r.steps_per_second = m.at("steps").get<double>() / m.at("wall_s").get<double>();

@@ -1,6 +1,6 @@
 // JSON mappings of a co-simulation run: the scenario, how SUMO is reached, the loop's
 // parameters and the run's own options (the gain policy is coordinator.gain); and the run's outputs
-// (trajectory rows as CSV, merge records and the summary as JSON).
+// (merge records and the summary as JSON).
 #pragma once
 
 #include <cstdint>
@@ -82,10 +82,7 @@ struct RunOptions {
   [[nodiscard]] std::optional<common::FieldError> Validate() const;
 };
 
-// Outputs.
-inline constexpr const char* kTrajectoryHeader =
-    "t,vehicle,road,position,speed,accel_cmd,mu,edge,lane,lane_position,x,y";
-void WriteTrajectoryRow(std::ostream& csv, const runtime::TrajectoryRow& row);
+// Outputs (trajectories.csv: config/trajectories_csv.hpp).
 // merges.jsonl: one record per merge, keys equal to MergeRecord's field names (NaN as null),
 // with "format_version"; MergeRecordFromJson reads such a record back strictly (unknown keys and
 // another format_version refused, `path` naming the line), for the plots and the report.
@@ -139,6 +136,15 @@ struct RunSummary {
   std::optional<RunDemand> demand;
 };
 [[nodiscard]] nlohmann::json ToJson(const RunMeta& m);
+// The document, "format_version": kSummaryFormatVersion first.
+inline constexpr int kSummaryFormatVersion = 1;
 [[nodiscard]] nlohmann::json ToJson(const RunSummary& s);
+// summary.json read back (the batch's resume, the report, the tests), the one check of its
+// format: nothing when `file` does not exist or does not hold a JSON object (torn by a run
+// killed while writing it: that run is incomplete). Throws ConfigError naming the file when it
+// is not a regular file within kRunDocumentLimitBytes, or its format_version is not
+// kSummaryFormatVersion ("FILE format_version = (missing): expected 1 (summary.json as this
+// build writes it)").
+[[nodiscard]] std::optional<nlohmann::json> ReadRunSummary(const std::string& file);
 
 }  // namespace mergemu::config
