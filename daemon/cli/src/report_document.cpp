@@ -159,14 +159,22 @@ std::string ReadBytes(const fs::path& file) {
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
-}  // namespace
+// What report.md and report.html both say, in the order they say it.
+struct ReportContent {
+  std::string baseline;
+  std::string status_line;
+  std::vector<std::string> sentences;  // Each main metric of each policy against the baseline.
+  Table main_table;
+  Table other_table;
+  Table failures;
+  Table meta_table;
+  std::string choice;  // Why the merge figure shows the merge it shows; empty
+                       // without one.
+};
 
-void WriteReport(const BatchOutputs& b, const batch::Comparison& comparison,
-                 const PlotsResult& plots, const OutputsWritten& written, const fs::path& out_dir) {
-  const std::vector<MainMetric> main = MainMetrics(comparison);
-  const std::string baseline = b.policies.front().label;
-
-  // Headline sentences: every main metric of every policy against the baseline.
+std::vector<std::string> HeadlineSentences(const BatchOutputs& b,
+                                           const batch::Comparison& comparison,
+                                           const std::vector<MainMetric>& main) {
   std::vector<std::string> sentences;
   for (const MainMetric& m : main) {
     for (const batch::MetricComparison& c : comparison.metrics) {
@@ -177,7 +185,13 @@ void WriteReport(const BatchOutputs& b, const batch::Comparison& comparison,
             batch::ChangeSentence(d.policy, m.subject, d.difference, b.bootstrap.confidence));
     }
   }
+  return sentences;
+}
 
+// The main metrics' table and the other metrics' (wall-clock metrics in
+// neither).
+void MetricTables(const BatchOutputs& b, const batch::Comparison& comparison,
+                  const std::vector<MainMetric>& main, ReportContent* content) {
   const std::string level = Fmt(100.0 * b.bootstrap.confidence, "%.0f") + " % CI";
   const Row header = {"metric",
                       "policy",
@@ -186,19 +200,21 @@ void WriteReport(const BatchOutputs& b, const batch::Comparison& comparison,
                       "median",
                       "sd",
                       "IQR",
-                      "difference vs " + baseline + " [" + level + "]",
+                      "difference vs " + content->baseline + " [" + level + "]",
                       "change % [" + level + "]"};
-  Table main_table{header, {}};
+  content->main_table = {header, {}};
   for (const MainMetric& m : main)
     for (const batch::MetricComparison& c : comparison.metrics)
-      if (c.metric == m.name) AddMetricRows(c, m.name + " (" + m.unit + ")", &main_table);
-  Table other_table{header, {}};
+      if (c.metric == m.name) AddMetricRows(c, m.name + " (" + m.unit + ")", &content->main_table);
+  content->other_table = {header, {}};
   for (const batch::MetricComparison& c : comparison.metrics) {
     bool is_main = batch::IsWallClockMetric(c.metric);
     for (const MainMetric& m : main) is_main = is_main || m.name == c.metric;
-    if (!is_main) AddMetricRows(c, c.metric, &other_table);
+    if (!is_main) AddMetricRows(c, c.metric, &content->other_table);
   }
+}
 
+Table FailuresTable(const BatchOutputs& b) {
   Table failures{{"seed", "policy", "status", "exit code", "reason (stderr tail)"}, {}};
   for (const BatchRun& r : b.runs) {
     if (r.summary) continue;
@@ -208,7 +224,10 @@ void WriteReport(const BatchOutputs& b, const batch::Comparison& comparison,
     failures.rows.push_back({std::to_string(r.seed), b.policies[r.policy].label, r.status,
                              std::to_string(r.exit_code), reason});
   }
+  return failures;
+}
 
+Table MetaTable(const BatchOutputs& b) {
   const json& meta = b.meta;
   const auto get = [&](const char* key) { return meta.contains(key) ? meta[key] : json(); };
   Table meta_table{{"", ""}, {}};
@@ -231,28 +250,42 @@ void WriteReport(const BatchOutputs& b, const batch::Comparison& comparison,
       {"runs' own wall time, summed (s)", MetaText(get("runs_wall_s"))},
       {"plot seed", std::to_string(b.plot_seed)},
   };
+  return meta_table;
+}
 
-  std::string status_line =
+ReportContent Content(const BatchOutputs& b, const batch::Comparison& comparison,
+                      const PlotsResult& plots, const OutputsWritten& written) {
+  const std::vector<MainMetric> main = MainMetrics(comparison);
+  ReportContent content;
+  content.baseline = b.policies.front().label;
+  content.status_line =
       std::to_string(written.complete) + " of " + std::to_string(b.runs.size()) + " runs complete";
   if (written.not_complete > 0)
-    status_line += "; " + std::to_string(written.not_complete) +
-                   " not (listed under Failures; the statistics cover the complete ones)";
-  std::string choice;
+    content.status_line += "; " + std::to_string(written.not_complete) +
+                           " not (listed under Failures; the statistics cover the complete ones)";
+  content.sentences = HeadlineSentences(b, comparison, main);
+  MetricTables(b, comparison, main, &content);
+  content.failures = FailuresTable(b);
+  content.meta_table = MetaTable(b);
   if (plots.meta.contains("merge_choice"))
-    choice = "Merge shown: " + plots.meta["merge_vehicle"].get<std::string>() + ", chosen as the " +
-             plots.meta["merge_choice"].get<std::string>() +
-             " (same seed, same demand, so the same vehicle merges under every policy; its "
-             "leader and follower are each policy's own).";
+    content.choice = "Merge shown: " + plots.meta["merge_vehicle"].get<std::string>() +
+                     ", chosen as the " + plots.meta["merge_choice"].get<std::string>() +
+                     " (same seed, same demand, so the same vehicle merges under every "
+                     "policy; "
+                     "its leader and follower are each policy's own).";
+  return content;
+}
 
-  // Markdown.
+std::string ReportMarkdown(const BatchOutputs& b, const ReportContent& c,
+                           const PlotsResult& plots) {
   std::ostringstream md;
   md << "# mergemu batch report\n\n";
   if (!b.partial_reason.empty()) md << "**Partial:** " << b.partial_reason << "\n\n";
-  md << status_line << ".\n\n";
-  for (const std::string& s : sentences) md << "- " << s << "\n";
+  md << c.status_line << ".\n\n";
+  for (const std::string& s : c.sentences) md << "- " << s << "\n";
   md << "\n## Main metrics\n\n"
-     << (main_table.rows.empty() ? "None.\n" : Markdown(main_table))
-     << "\nDifferences are paired by seed (policy minus " << baseline
+     << (c.main_table.rows.empty() ? "None.\n" : Markdown(c.main_table))
+     << "\nDifferences are paired by seed (policy minus " << c.baseline
      << "), with seeded percentile-bootstrap intervals.\n\n## Plots\n\n";
   if (!plots.note.empty()) md << "*" << plots.note << "*\n\n";
   for (const Figure& f : plots.figures) {
@@ -264,30 +297,40 @@ void WriteReport(const BatchOutputs& b, const batch::Comparison& comparison,
       md << "*Absent: " << f.absent_reason << ".*\n\n";
     }
   }
-  if (!choice.empty()) md << choice << "\n\n";
+  if (!c.choice.empty()) md << c.choice << "\n\n";
   md << "## Other metrics\n\n"
-     << (other_table.rows.empty() ? "None.\n" : Markdown(other_table))
-     << "\nWall-clock metrics (wall_s, *_us_per_step, steps_per_second) are in comparison.json "
+     << (c.other_table.rows.empty() ? "None.\n" : Markdown(c.other_table))
+     << "\nWall-clock metrics (wall_s, *_us_per_step, steps_per_second) are in "
+        "comparison.json "
         "and runs.csv only.\n\n## Failures\n\n"
-     << (failures.rows.empty() ? "None.\n" : Markdown(failures)) << "\n## Metadata\n\n"
-     << Markdown(meta_table);
-  config::WriteFileAtomically((out_dir / "report.md").string(), md.str());
+     << (c.failures.rows.empty() ? "None.\n" : Markdown(c.failures)) << "\n## Metadata\n\n"
+     << Markdown(c.meta_table);
+  return md.str();
+}
 
-  // HTML, self-contained.
+// Self-contained: the figures' PNGs inlined.
+std::string ReportHtml(const BatchOutputs& b, const ReportContent& c, const PlotsResult& plots,
+                       const fs::path& out_dir) {
   std::ostringstream html;
-  html << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
+  html << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta "
+          "charset=\"utf-8\">\n"
        << "<title>mergemu batch report</title>\n<style>\n"
-       << "body{font-family:sans-serif;max-width:1400px;margin:2em auto;padding:0 1em}\n"
-       << "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:2px "
-          "6px;text-align:right}td:first-child,td:nth-child(2){text-align:left}\n"
-       << "img{max-width:100%}.partial{color:#a00;font-weight:bold}\n</style>\n</head>\n<body>\n"
+       << "body{font-family:sans-serif;max-width:1400px;margin:2em "
+          "auto;padding:0 1em}\n"
+       << "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid "
+          "#bbb;padding:2px "
+          "6px;text-align:right}td:first-child,td:nth-child(2){text-align:left}"
+          "\n"
+       << "img{max-width:100%}.partial{color:#a00;font-weight:bold}\n</"
+          "style>\n</head>\n<body>\n"
        << "<h1>mergemu batch report</h1>\n";
   if (!b.partial_reason.empty())
     html << "<p class=\"partial\">Partial: " << Escape(b.partial_reason) << "</p>\n";
-  html << "<p>" << Escape(status_line) << ".</p>\n<ul>\n";
-  for (const std::string& s : sentences) html << "<li>" << Escape(s) << "</li>\n";
+  html << "<p>" << Escape(c.status_line) << ".</p>\n<ul>\n";
+  for (const std::string& s : c.sentences) html << "<li>" << Escape(s) << "</li>\n";
   html << "</ul>\n<h2>Main metrics</h2>\n"
-       << Html(main_table) << "<p>Differences are paired by seed (policy minus " << Escape(baseline)
+       << Html(c.main_table) << "<p>Differences are paired by seed (policy minus "
+       << Escape(c.baseline)
        << "), with seeded percentile-bootstrap intervals.</p>\n<h2>Plots</h2>\n";
   if (!plots.note.empty()) html << "<p><em>" << Escape(plots.note) << "</em></p>\n";
   for (const Figure& f : plots.figures) {
@@ -300,12 +343,22 @@ void WriteReport(const BatchOutputs& b, const batch::Comparison& comparison,
       html << "<p><em>Absent: " << Escape(f.absent_reason) << ".</em></p>\n";
     }
   }
-  if (!choice.empty()) html << "<p>" << Escape(choice) << "</p>\n";
+  if (!c.choice.empty()) html << "<p>" << Escape(c.choice) << "</p>\n";
   html << "<h2>Other metrics</h2>\n"
-       << Html(other_table) << "<h2>Failures</h2>\n"
-       << (failures.rows.empty() ? "<p>None.</p>\n" : Html(failures)) << "<h2>Metadata</h2>\n"
-       << Html(meta_table) << "</body>\n</html>\n";
-  config::WriteFileAtomically((out_dir / "report.html").string(), html.str());
+       << Html(c.other_table) << "<h2>Failures</h2>\n"
+       << (c.failures.rows.empty() ? "<p>None.</p>\n" : Html(c.failures)) << "<h2>Metadata</h2>\n"
+       << Html(c.meta_table) << "</body>\n</html>\n";
+  return html.str();
+}
+
+}  // namespace
+
+void WriteReport(const BatchOutputs& b, const batch::Comparison& comparison,
+                 const PlotsResult& plots, const OutputsWritten& written, const fs::path& out_dir) {
+  const ReportContent content = Content(b, comparison, plots, written);
+  config::WriteFileAtomically((out_dir / "report.md").string(), ReportMarkdown(b, content, plots));
+  config::WriteFileAtomically((out_dir / "report.html").string(),
+                              ReportHtml(b, content, plots, out_dir));
 }
 
 }  // namespace mergemu::cli

@@ -130,50 +130,104 @@ void WriteDataSet(std::ostream& out, DataFormat format, const DataSet& data) {
   }
 }
 
-DataSet ReadDataSet(const std::string& file) {
-  const DataFormat format = DataFormatFor(file, "data file");
-  BoundedFileStream in("data file", file, kDataFileLimitBytes);
-  DataSet data;
-  std::string line;
-  long number = 0;
-  auto where = [&] { return file + ":" + std::to_string(number); };
-  auto next_line = [&] {
-    const LineRead read = ReadLine(in, &line);
+namespace {
+
+// A data file's lines, numbered from 1; a line over kInputLineLimitBytes is an error naming it.
+class DataLines {
+ public:
+  explicit DataLines(const std::string& file)
+      : file_(file), in_("data file", file, kDataFileLimitBytes) {}
+  // The next line into line(); false at the end.
+  bool Next() {
+    const LineRead read = ReadLine(in_, &line_);
     if (read == LineRead::kTooLong) {
-      throw ConfigError(file + ":" + std::to_string(number + 1), Excerpt(line, kQuotedLimitBytes),
+      throw ConfigError(file_ + ":" + std::to_string(number_ + 1),
+                        Excerpt(line_, kQuotedLimitBytes),
                         "a line of at most " + DescribeLimit(kInputLineLimitBytes));
     }
-    return read == LineRead::kLine;
-  };
-  if (format == DataFormat::kJsonLines) {
-    while (next_line()) {
-      ++number;
-      if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-      json j;
-      try {
-        j = json::parse(line);
-      } catch (const json::exception& e) {
-        throw ConfigError(where(), "(line)", "valid JSON (" + LibraryMessage(e.what()) + ")");
-      }
-      if (number == 1 && j.is_object() && j.contains("recipe")) {
-        data.recipe = j["recipe"];
-        continue;
-      }
-      data.records.push_back(RecordFromJson(j, where()));
-    }
-    return data;
+    if (read != LineRead::kLine) return false;
+    ++number_;
+    return true;
   }
+  std::string& line() { return line_; }
+  [[nodiscard]] long number() const { return number_; }
+  [[nodiscard]] std::string Where() const { return file_ + ":" + std::to_string(number_); }
+  [[nodiscard]] const std::string& file() const { return file_; }
+
+ private:
+  std::string file_;
+  BoundedFileStream in_;
+  std::string line_;
+  long number_{0};
+};
+
+// The recipe line (first), then a record per non-blank line.
+void ReadJsonLines(DataLines& lines, DataSet* data) {
+  while (lines.Next()) {
+    const std::string& line = lines.line();
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    json j;
+    try {
+      j = json::parse(line);
+    } catch (const json::exception& e) {
+      throw ConfigError(lines.Where(), "(line)", "valid JSON (" + LibraryMessage(e.what()) + ")");
+    }
+    if (lines.number() == 1 && j.is_object() && j.contains("recipe")) {
+      data->recipe = j["recipe"];
+      continue;
+    }
+    data->records.push_back(RecordFromJson(j, lines.Where()));
+  }
+}
+
+// One CSV row under `header` (n vehicles), every cell but status a finite number (violation may
+// be infinite: no feasible mu).
+DataRecord CsvRecord(const std::vector<std::string>& cells, const std::vector<std::string>& header,
+                     int n, const std::string& where) {
+  auto cell = [&](std::size_t c) {
+    const std::string& text = cells[c];
+    char* end = nullptr;
+    const double v = std::strtod(text.c_str(), &end);
+    const bool inf_ok = header[c] == "violation" && std::isinf(v);
+    if (text.empty() || end != text.c_str() + text.size() || (!std::isfinite(v) && !inf_ok)) {
+      throw ConfigError(where + ": " + header[c], Show(json(text)), "a finite number");
+    }
+    return v;
+  };
+  DataRecord d;
+  d.index = static_cast<std::uint64_t>(cell(0));
+  d.state.position_m.resize(n);
+  d.state.speed_mps.resize(n);
+  for (int i = 0; i < n; ++i) {
+    d.state.position_m(i) = cell(1 + i);
+    d.state.speed_mps(i) = cell(1 + n + i);
+  }
+  std::size_t c = 1 + 2 * static_cast<std::size_t>(n);
+  d.mu_star = cell(c++);
+  d.cost_star = cell(c++);
+  d.feasible = cell(c++) != 0.0;
+  d.status = cells[c++];
+  d.violation_mps2 = cell(c++);
+  d.max_accel_mps2 = cell(c++);
+  d.min_accel_mps2 = cell(c++);
+  d.cost_0_5 = cell(c++);
+  d.feasible_0_5 = cell(c++) != 0.0;
+  return d;
+}
+
+// "# <recipe JSON>" comment lines, the header CsvHeader(n) wrote, then a record per row.
+void ReadCsvLines(DataLines& lines, DataSet* data) {
   std::vector<std::string> header;
   int n = -1;
-  while (next_line()) {
-    ++number;
+  while (lines.Next()) {
+    std::string& line = lines.line();
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.empty()) continue;
     if (line.rfind("# ", 0) == 0) {
       try {
-        data.recipe = json::parse(line.substr(2));
+        data->recipe = json::parse(line.substr(2));
       } catch (const json::exception& e) {
-        throw ConfigError(where(), "(recipe comment)",
+        throw ConfigError(lines.Where(), "(recipe comment)",
                           "valid JSON (" + LibraryMessage(e.what()) + ")");
       }
       continue;
@@ -183,45 +237,30 @@ DataSet ReadDataSet(const std::string& file) {
       header = cells;
       n = static_cast<int>((header.size() - 10) / 2);
       if (header.size() < 12 || CsvHeader(n) != header) {
-        throw ConfigError(where(), Show(line), "the header written by mergemu dataset");
+        throw ConfigError(lines.Where(), Show(line), "the header written by mergemu dataset");
       }
       continue;
     }
     if (cells.size() != header.size()) {
-      throw ConfigError(where(), std::to_string(cells.size()) + " columns",
+      throw ConfigError(lines.Where(), std::to_string(cells.size()) + " columns",
                         std::to_string(header.size()) + " columns");
     }
-    auto cell = [&](std::size_t c) {
-      const std::string& text = cells[c];
-      char* end = nullptr;
-      const double v = std::strtod(text.c_str(), &end);
-      const bool inf_ok = header[c] == "violation" && std::isinf(v);
-      if (text.empty() || end != text.c_str() + text.size() || (!std::isfinite(v) && !inf_ok)) {
-        throw ConfigError(where() + ": " + header[c], Show(json(text)), "a finite number");
-      }
-      return v;
-    };
-    DataRecord d;
-    d.index = static_cast<std::uint64_t>(cell(0));
-    d.state.position_m.resize(n);
-    d.state.speed_mps.resize(n);
-    for (int i = 0; i < n; ++i) {
-      d.state.position_m(i) = cell(1 + i);
-      d.state.speed_mps(i) = cell(1 + n + i);
-    }
-    std::size_t c = 1 + 2 * static_cast<std::size_t>(n);
-    d.mu_star = cell(c++);
-    d.cost_star = cell(c++);
-    d.feasible = cell(c++) != 0.0;
-    d.status = cells[c++];
-    d.violation_mps2 = cell(c++);
-    d.max_accel_mps2 = cell(c++);
-    d.min_accel_mps2 = cell(c++);
-    d.cost_0_5 = cell(c++);
-    d.feasible_0_5 = cell(c++) != 0.0;
-    data.records.push_back(std::move(d));
+    data->records.push_back(CsvRecord(cells, header, n, lines.Where()));
   }
-  if (header.empty()) throw ConfigError("data file", file, "a header line and data rows");
+  if (header.empty()) throw ConfigError("data file", lines.file(), "a header line and data rows");
+}
+
+}  // namespace
+
+DataSet ReadDataSet(const std::string& file) {
+  const DataFormat format = DataFormatFor(file, "data file");
+  DataLines lines(file);
+  DataSet data;
+  if (format == DataFormat::kJsonLines) {
+    ReadJsonLines(lines, &data);
+  } else {
+    ReadCsvLines(lines, &data);
+  }
   return data;
 }
 
