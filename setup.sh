@@ -48,7 +48,10 @@ if ((${#missing[@]})); then
 fi
 
 build_dir=${MERGEMU_BUILD_DIR:-build}
+# The function-size lint (clang-tidy-14, installed above) is a ctest test of the build
+# (lint.function_size); MERGEMU_CMAKE_ARGS=-DMERGEMU_LINT_FUNCTION_SIZE=OFF leaves it out.
 # shellcheck disable=SC2086  # MERGEMU_CMAKE_ARGS is a list of arguments.
-cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=Release ${MERGEMU_CMAKE_ARGS:-}
+cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=Release -DMERGEMU_LINT_FUNCTION_SIZE=ON \
+  ${MERGEMU_CMAKE_ARGS:-}
 cmake --build "$build_dir" -j "$(nproc)"
 echo "setup: built $build_dir/mergemu"

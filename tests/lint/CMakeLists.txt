@@ -8,13 +8,15 @@ set_tests_properties(lint.function_size_refuses_101_lines PROPERTIES LABELS unit
 add_test(NAME lint.function_size_accepts_100_lines
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/function_size.sh - ${CMAKE_CURRENT_SOURCE_DIR}/within.cpp)
 set_tests_properties(lint.function_size_accepts_100_lines PROPERTIES LABELS unit)
-# The whole tree (every source of daemon/ and net/, minutes on two cores). Off by default until
-# the last functions over 100 lines are split (MergeFigure in daemon/cli/src/report_plots.cpp,
-# WriteReport in report_document.cpp, FakeSimulation::Step); then on, and in CI.
-option(MERGEMU_LINT_FUNCTION_SIZE "register lint.function_size over the whole tree" OFF)
+# The tree (every source under the paths below, and their headers; minutes on two cores).
+# setup.sh configures with it on, so the README's test command and CI run it; a plain configure
+# leaves it off.
+option(MERGEMU_LINT_FUNCTION_SIZE "register lint.function_size over the tree" OFF)
+set(MERGEMU_LINT_FUNCTION_SIZE_PATHS daemon net)
 if(MERGEMU_LINT_FUNCTION_SIZE)
   add_test(NAME lint.function_size
-    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/function_size.sh ${PROJECT_BINARY_DIR})
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/function_size.sh ${PROJECT_BINARY_DIR}
+      ${MERGEMU_LINT_FUNCTION_SIZE_PATHS})
   set_tests_properties(lint.function_size PROPERTIES LABELS lint TIMEOUT 3600)
 endif()
 # Every row of docs/reliability.md's tables names a ctest test and every test it names exists
