@@ -105,7 +105,6 @@ struct Collected {
 };
 
 batch::Shard ShardOf(const json& comparison, const fs::path& dir, json* shard_text) {
-  batch::Shard shard;
   *shard_text = MetaOf(comparison, "shard").is_string() ? MetaOf(comparison, "shard") : json("1/1");
   std::string message;
   const auto parsed = batch::ParseShard(shard_text->get<std::string>(), &message);
@@ -298,6 +297,50 @@ std::vector<batch::PolicySpec> PoliciesOf(const json& comparison, const fs::path
   return *policies;
 }
 
+// The batch directories given, each with its comparison.json, checked to be of one batch.
+struct Batches {
+  std::vector<fs::path> dirs;
+  std::vector<json> comparisons;
+};
+
+Batches ReadBatches(const std::vector<std::string>& dirs_text) {
+  Batches b;
+  for (const std::string& d : dirs_text) {
+    b.dirs.emplace_back(d);
+    b.comparisons.push_back(ReadComparison(b.dirs.back()));
+    if (!fs::is_directory(b.dirs.back() / "runs"))
+      throw UsageError((b.dirs.back() / "runs").string() +
+                       ": missing: not a batch directory (a report's --out holds no runs)");
+    CheckSameBatch(b.comparisons.front(), b.dirs.front(), b.comparisons.back(), b.dirs.back());
+  }
+  return b;
+}
+
+// Every directory's runs, each (seed, policy) once (the same results where several hold it),
+// with the metadata of the whole.
+BatchOutputs MergedOutputs(const Batches& batches, const Args& args) {
+  const std::vector<batch::PolicySpec> policies =
+      PoliciesOf(batches.comparisons.front(), batches.dirs.front());
+  std::vector<std::string> labels;
+  for (const batch::PolicySpec& p : policies) labels.push_back(p.label);
+  Collected collected;
+  for (std::size_t k = 0; k < batches.dirs.size(); ++k)
+    CollectDir(batches.dirs[k], batches.comparisons[k], policies, collected);
+  std::string message;
+  const auto chosen = batch::Deduplicate(collected.results, collected.sources, labels, &message);
+  if (!chosen) throw UsageError(message);
+
+  BatchOutputs outputs;
+  outputs.policies = policies;
+  outputs.seeds.assign(collected.all_seeds.begin(), collected.all_seeds.end());
+  const std::size_t missing = MergeRuns(collected, *chosen, outputs);
+  outputs.partial_reason = PartialReason(missing, outputs.runs.size(), collected.partial_shards);
+  outputs.bootstrap = BootstrapOf(batches.comparisons.front(), args, batches.dirs.front());
+  outputs.plot_seed = PlotSeedOf(batches.comparisons.front(), args, collected.all_seeds);
+  outputs.meta = MergedMeta(batches.comparisons, collected, outputs, labels);
+  return outputs;
+}
+
 }  // namespace
 
 int RunReport(const std::vector<std::string>& argv, Io io) {
@@ -311,40 +354,13 @@ int RunReport(const std::vector<std::string>& argv, Io io) {
   const auto out = args.Get("out");
   if (!out) throw UsageError("--out is required");
 
-  std::vector<fs::path> dirs;
-  std::vector<json> comparisons;
-  for (const std::string& d : dirs_text) {
-    dirs.emplace_back(d);
-    comparisons.push_back(ReadComparison(dirs.back()));
-    if (!fs::is_directory(dirs.back() / "runs"))
-      throw UsageError((dirs.back() / "runs").string() +
-                       ": missing: not a batch directory (a report's --out holds no runs)");
-    CheckSameBatch(comparisons.front(), dirs.front(), comparisons.back(), dirs.back());
-  }
-  const std::vector<batch::PolicySpec> policies = PoliciesOf(comparisons.front(), dirs.front());
-  std::vector<std::string> labels;
-  for (const batch::PolicySpec& p : policies) labels.push_back(p.label);
-
-  Collected collected;
-  for (std::size_t k = 0; k < dirs.size(); ++k)
-    CollectDir(dirs[k], comparisons[k], policies, collected);
-  std::string message;
-  const auto chosen = batch::Deduplicate(collected.results, collected.sources, labels, &message);
-  if (!chosen) throw UsageError(message);
-
-  BatchOutputs outputs;
-  outputs.policies = policies;
-  outputs.seeds.assign(collected.all_seeds.begin(), collected.all_seeds.end());
-  const std::size_t missing = MergeRuns(collected, *chosen, outputs);
-  outputs.partial_reason = PartialReason(missing, outputs.runs.size(), collected.partial_shards);
-  outputs.bootstrap = BootstrapOf(comparisons.front(), args, dirs.front());
-  outputs.plot_seed = PlotSeedOf(comparisons.front(), args, collected.all_seeds);
-  outputs.meta = MergedMeta(comparisons, collected, outputs, labels);
-
+  const Batches batches = ReadBatches(dirs_text);
+  const BatchOutputs outputs = MergedOutputs(batches, args);
   const fs::path out_dir = *out;
   const OutputsWritten written = WriteBatchOutputs(outputs, out_dir, io.err);
-  io.out << "mergemu report: " << dirs.size() << " director" << (dirs.size() == 1 ? "y" : "ies")
-         << ", " << written.complete << " of " << outputs.runs.size() << " runs complete; "
+  const std::size_t dirs = batches.dirs.size();
+  io.out << "mergemu report: " << dirs << " director" << (dirs == 1 ? "y" : "ies") << ", "
+         << written.complete << " of " << outputs.runs.size() << " runs complete; "
          << (out_dir / "report.md").string() << ", " << (out_dir / "comparison.json").string()
          << "\n";
   if (written.not_complete > 0) {

@@ -506,6 +506,50 @@ int ExitCodeOf(const sumo::Status& status) {
   return status.code == sumo::StatusCode::kInvalidArgument ? kExitBadInput : kExitFailure;
 }
 
+// Signals and the endpoint, bound before SUMO starts so a taken port costs nothing. False (said
+// on `err`) when the endpoint cannot listen.
+bool StartService(const config::Config& cfg, runtime::SwitchableGainPolicy& policy,
+                  OutputWriter& writer, std::optional<RunService>& service, std::ostream& err) {
+  try {
+    service.emplace(cfg.endpoint, policy, writer);
+  } catch (const boost::system::system_error& e) {
+    err << "mergemu run: cannot listen on " << cfg.endpoint.params.host << ":"
+        << cfg.endpoint.params.port << ": " << e.code().message() << "\n";
+    return false;
+  }
+  if (cfg.endpoint.enabled) {
+    err << "mergemu run: listening on " << service->address() << "\n";
+    err.flush();
+  }
+  return true;
+}
+
+// SIGINT / SIGTERM / SIGHUP and the endpoint's requests: handled between steps on this thread
+// (the loop finishes its step, then stops in order), so nothing runs concurrently with the
+// simulation state. The progress line starts with the loop.
+runtime::SessionHooks HooksOf(RunService& service, std::optional<Progress>& progress,
+                              std::ostream& err, bool quiet) {
+  runtime::SessionHooks hooks;
+  hooks.on_start = [&service, &progress, &err, quiet](const runtime::ControlLoop& loop,
+                                                      const sumo::Simulation& sim,
+                                                      std::size_t steps) {
+    service.Attach(loop, sim);
+    progress.emplace(err, "run", steps, !quiet && StderrIsTerminal());
+  };
+  hooks.between_steps = [&service, &progress](std::size_t done) {
+    if ((done + 1) % 50 == 0) progress->Update(done + 1);
+    return service.BetweenSteps();
+  };
+  hooks.on_end = [&service, &progress] {
+    progress->Finish();
+    service.Shutdown();
+  };
+  // A signal ends the attach and its retries (the attach polls the service): exit 1, nothing
+  // written.
+  hooks.stop_requested = [&service] { return service.StopRequested(); };
+  return hooks;
+}
+
 }  // namespace
 
 int RunRun(const std::vector<std::string>& argv, Io io) {
@@ -532,43 +576,12 @@ int RunRun(const std::vector<std::string>& argv, Io io) {
   OutputWriter writer(outputs.set->staging(), cfg.run.write_trajectories);
   std::optional<config::AtomicFile> zones_file = OpenZonesFile(args);
   const std::vector<std::string> route_files = WriteRunRoutes(demand, *outputs.set);
-  // Signals and the endpoint, bound before SUMO starts so a taken port costs nothing.
   std::optional<RunService> service;
-  try {
-    service.emplace(cfg.endpoint, policy, writer);
-  } catch (const boost::system::system_error& e) {
-    io.err << "mergemu run: cannot listen on " << cfg.endpoint.params.host << ":"
-           << cfg.endpoint.params.port << ": " << e.code().message() << "\n";
-    return kExitFailure;
-  }
-  if (cfg.endpoint.enabled) {
-    io.err << "mergemu run: listening on " << service->address() << "\n";
-    io.err.flush();
-  }
-
-  // SIGINT / SIGTERM / SIGHUP and the endpoint's requests: handled between steps on this thread
-  // (the loop finishes its step, then stops in order), so nothing runs concurrently with the
-  // simulation state.
+  if (!StartService(cfg, policy, writer, service, io.err)) return kExitFailure;
   std::optional<Progress> progress;
-  runtime::SessionHooks hooks;
-  hooks.on_start = [&](const runtime::ControlLoop& loop, const sumo::Simulation& sim,
-                       std::size_t steps) {
-    service->Attach(loop, sim);
-    progress.emplace(io.err, "run", steps, !quiet && StderrIsTerminal());
-  };
-  hooks.between_steps = [&](std::size_t done) {
-    if ((done + 1) % 50 == 0) progress->Update(done + 1);
-    return service->BetweenSteps();
-  };
-  hooks.on_end = [&] {
-    progress->Finish();
-    service->Shutdown();
-  };
-  // A signal ends the attach and its retries (the attach polls the service): exit 1, nothing
-  // written.
-  hooks.stop_requested = [&] { return service->StopRequested(); };
-  const runtime::RunResult result = runtime::RunSession(
-      params, SessionOptionsOf(cfg, args.Has("gui"), route_files), policy, &*service, hooks);
+  const runtime::RunResult result =
+      runtime::RunSession(params, SessionOptionsOf(cfg, args.Has("gui"), route_files), policy,
+                          &*service, HooksOf(*service, progress, io.err, quiet));
   if (!result.started) {
     io.err << "mergemu run: " << NotStartedMessage(result.status, *service, cfg) << "\n";
     return ExitCodeOf(result.status);
