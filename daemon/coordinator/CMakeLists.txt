@@ -14,7 +14,8 @@ add_library(mergemu_coordinator
   src/forecast.cpp
   src/terminal_speed.cpp
   src/zone.cpp
-  src/gain_policy.cpp)
+  src/gain_policy.cpp
+  src/certificate.cpp)
 target_include_directories(mergemu_coordinator PUBLIC include)
 target_link_libraries(mergemu_coordinator
   PUBLIC mergemu_common mergemu_model Eigen3::Eigen Boost::headers

@@ -37,6 +37,21 @@ TEST(RunMetricsJson, MergedPeaksAreNumbersOnceAVehicleMerged) {
   EXPECT_EQ(j.at("merges").get<int>(), 2);
 }
 
+// Per decision kind: the count, and the mean and worst wall time in microseconds.
+TEST(RunMetricsJson, GainDecisionsAreCountedByKindWithTheirTimes) {
+  runtime::RunMetrics m;
+  m.steps = 10;
+  EXPECT_TRUE(ToJson(m).at("gain_decisions").empty());
+  m.gain_decisions["network"] = {3, 3e-4, 1.5e-4};
+  m.gain_decisions["optimiser"] = {1, 4e-3, 4e-3};
+  const nlohmann::json j = ToJson(m).at("gain_decisions");
+  EXPECT_EQ(j.at("network").at("count").get<int>(), 3);
+  EXPECT_NEAR(j.at("network").at("mean_us").get<double>(), 100.0, 1e-9);
+  EXPECT_NEAR(j.at("network").at("max_us").get<double>(), 150.0, 1e-9);
+  EXPECT_EQ(j.at("optimiser").at("count").get<int>(), 1);
+  EXPECT_FALSE(j.contains("refined"));
+}
+
 // The path of the ConfigError MergeRecordFromJson throws for `j`; empty when it reads.
 std::string MergeError(const nlohmann::json& j) {
   try {
@@ -61,6 +76,7 @@ runtime::MergeRecord AMerge() {
   r.leader = "main.4";
   r.policy = "learned";
   r.gain_status = "assigned";
+  r.gain_decision = "refined";
   r.assigned_vehicles = {"main.4", "ramp.2"};
   r.assigned_mu = {0.07, 0.07};
   r.policy_latency_s = 1.5e-5;
@@ -91,7 +107,7 @@ TEST(MergeRecordJson, KeysAreTheFieldNamesAndReadBackTheRecord) {
   const nlohmann::json j = ToJson(r);
   for (const char* key :
        {"actual_merge_time_s", "planned_merge_time_s", "plan_time_s", "planned_terminal_speed_mps",
-        "peak_abs_accel_after_mps2", "policy_latency_s"}) {
+        "peak_abs_accel_after_mps2", "policy_latency_s", "gain_decision"}) {
     EXPECT_TRUE(j.contains(key)) << key;
   }
   EXPECT_TRUE(j.at("gap_to_follower_s").is_null());  // None after it (yet).
@@ -107,6 +123,7 @@ TEST(MergeRecordJson, KeysAreTheFieldNamesAndReadBackTheRecord) {
   EXPECT_EQ(back.assigned_vehicles, r.assigned_vehicles);
   EXPECT_EQ(back.assigned_mu, r.assigned_mu);
   EXPECT_DOUBLE_EQ(back.policy_latency_s, r.policy_latency_s);
+  EXPECT_EQ(back.gain_decision, "refined");
   EXPECT_DOUBLE_EQ(back.peak_abs_accel_after_mps2, r.peak_abs_accel_after_mps2);
   EXPECT_DOUBLE_EQ(back.window_s, r.window_s);
   // A merge made without a plan has no plan time: null on the wire, NaN in the record.

@@ -7,5 +7,6 @@ mergemu_test(coordinator_tests
   policies_test.cpp
   ramp_scheduler_test.cpp
   hold_test.cpp
-  road_control_test.cpp)
+  road_control_test.cpp
+  certificate_test.cpp)
 target_link_libraries(coordinator_tests PRIVATE mergemu_coordinator)

@@ -167,7 +167,8 @@ TEST(Handler, PolicySwitchReturnsTheAction) {
   EXPECT_NEAR(integer.action->fixed_mu, 2.0, kTolerance);
 
   for (const auto& [name, kind] :
-       {std::pair{"learned", PolicyKind::kLearned}, std::pair{"optimal", PolicyKind::kOptimal}}) {
+       {std::pair{"learned", PolicyKind::kLearned}, std::pair{"optimal", PolicyKind::kOptimal},
+        std::pair{"learned-raw", PolicyKind::kLearnedRaw}}) {
     const HandlerResult r =
         Handle(Make("POST", "/policy", std::string(R"({"policy": ")") + name + "\"}"));
     ASSERT_EQ(r.response.status, 200) << name;
@@ -187,6 +188,10 @@ TEST(Handler, LearnedPolicyWithoutANetworkIs409WithTheReason) {
   EXPECT_EQ(r.response.status, 409);
   EXPECT_FALSE(r.action.has_value());
   EXPECT_NE(ErrorOf(r).find("no weights named"), std::string::npos) << ErrorOf(r);
+  const HandlerResult raw =
+      HandleRequest(Make("POST", "/policy", R"({"policy": "learned-raw"})"), s, HandlerOptions{});
+  EXPECT_EQ(raw.response.status, 409);
+  EXPECT_NE(ErrorOf(raw).find("learned-raw"), std::string::npos) << ErrorOf(raw);
   EXPECT_FALSE(json::parse(HandleRequest(Make("GET", "/status"), s, {}).response.body)
                    .at("learned_available")
                    .get<bool>());
@@ -342,6 +347,23 @@ TEST(Handler, MetricsExportTheStepLatencyAsAHistogram) {
   const std::string& body = r.response.body;
   EXPECT_LT(body.find("le=\"1e-06\""), body.find("le=\"2e-06\""));
   EXPECT_LT(body.find("le=\"4e-06\""), body.find("le=\"+Inf\""));
+}
+
+// How the merges' gains were decided: a counter and the summed wall time per decision kind.
+TEST(Handler, MetricsCountTheGainDecisionsByKind) {
+  DaemonState s;
+  s.gain_decisions = {{"network", 7}, {"optimiser", 2}};
+  s.gain_decision_seconds = {{"network", 0.0015}, {"optimiser", 0.008}};
+  const HandlerResult r = HandleRequest(Make("GET", "/metrics"), s, {});
+  std::map<std::string, std::string> types;
+  const auto samples = Samples(r.response.body, &types);
+  EXPECT_EQ(types.at("mergemu_gain_decisions_total"), "counter");
+  EXPECT_EQ(types.at("mergemu_gain_decision_seconds_total"), "counter");
+  EXPECT_EQ(samples.at("mergemu_gain_decisions_total{decision=\"network\"}"), "7");
+  EXPECT_EQ(samples.at("mergemu_gain_decisions_total{decision=\"optimiser\"}"), "2");
+  EXPECT_NEAR(std::stod(samples.at("mergemu_gain_decision_seconds_total{decision=\"optimiser\"}")),
+              0.008, kTolerance);
+  EXPECT_EQ(samples.count("mergemu_gain_decisions_total{decision=\"refined\"}"), 0u);
 }
 
 TEST(Handler, MetricsLabelValuesAreEscaped) {

@@ -126,3 +126,32 @@ TEST(SwitchableGainPolicy, AssignsWithThePolicyInUseAndRecordsEverySwitch) {
 
 }  // namespace
 }  // namespace mergemu::runtime
+
+namespace mergemu::runtime {
+namespace {
+
+constexpr double kRawMu = 1.75;
+
+TEST(SwitchableGainPolicy, LearnedRawIsTheUncertifiedNetworkAndIsRefusedWithoutIt) {
+  SwitchableGainPolicy without = Make(GainPolicyKind::kFixed, true);
+  const SwitchResult refused = without.Switch(GainPolicyKind::kLearnedRaw, 0.0, 3.0);
+  EXPECT_FALSE(refused.ok);
+  EXPECT_NE(refused.message.find("learned-raw"), std::string::npos) << refused.message;
+  EXPECT_EQ(without.label(), "fixed:0.5");
+  SwitchableGainPolicy p(GainPolicyKind::kLearnedRaw, 0.5, kMuMin, kMuMax,
+                         std::make_unique<ConstantPolicy>(kLearnedMu, "learned"), "",
+                         std::make_unique<ConstantPolicy>(kOptimalMu, "optimal"),
+                         std::make_unique<ConstantPolicy>(kRawMu, "learned"));
+  EXPECT_EQ(p.label(), "learned-raw");
+  EXPECT_STREQ(p.Name(), "learned-raw");
+  EXPECT_NEAR(FirstMu(p), kRawMu, kTolerance);
+  ASSERT_TRUE(p.Switch(GainPolicyKind::kLearned, 0.0, 4.0).ok);
+  EXPECT_STREQ(p.Name(), "learned");
+  EXPECT_NEAR(FirstMu(p), kLearnedMu, kTolerance);
+  ASSERT_EQ(p.switches().size(), 1u);
+  EXPECT_EQ(p.switches()[0].from, "learned-raw");
+  EXPECT_EQ(p.switches()[0].to, "learned");
+}
+
+}  // namespace
+}  // namespace mergemu::runtime

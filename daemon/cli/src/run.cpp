@@ -45,7 +45,8 @@ const std::vector<FlagSpec> kRunFlags = {
     {"backend", "NAME",
      "libtraci (a sumo process over TraCI), libsumo (in process) or traci-batched (a sumo "
      "process, one TraCI round trip a step)"},
-    {"policy", "NAME", "gain policy at each merge: fixed, learned or optimal"},
+    {"policy", "NAME",
+     "gain policy at each merge: fixed, learned (certified), learned-raw or optimal"},
     {"mu", "M", "the fixed policy's gain (implies --policy fixed unless --policy is given)"},
     {"seed", "S",
      "seed of SUMO, of the terminal-speed draws and of which vehicles are controlled; recorded "
@@ -78,7 +79,7 @@ const std::vector<FlagSpec> kFlags = [] {
 
 constexpr const char* kHelp =
     "usage: mergemu run [--config FILE] [--backend libtraci|libsumo|traci-batched]\n"
-    "                   [--policy fixed|learned|optimal] [--mu M] [--seed S]\n"
+    "                   [--policy fixed|learned|learned-raw|optimal] [--mu M] [--seed S]\n"
     "                   [--duration SECONDS] [--out DIR] [--weights FILE]\n"
     "                   [--main-flow VPS] [--ramp-flow VPS] [--listen HOST:PORT] [--gui] "
     "[--fcd-output FILE]\n"
@@ -140,7 +141,8 @@ coordinator::GainPolicyKind ParsePolicyFlag(const std::string& policy) {
   if (policy == "fixed") return coordinator::GainPolicyKind::kFixed;
   if (policy == "learned") return coordinator::GainPolicyKind::kLearned;
   if (policy == "optimal") return coordinator::GainPolicyKind::kOptimal;
-  throw UsageError("--policy = " + policy + ": expected fixed, learned or optimal");
+  if (policy == "learned-raw") return coordinator::GainPolicyKind::kLearnedRaw;
+  throw UsageError("--policy = " + policy + ": expected fixed, learned, learned-raw or optimal");
 }
 
 // A rate flag over the config's key; errors in the rate then name the flag.
@@ -205,6 +207,8 @@ runtime::RuntimeParams CheckRunConfig(config::Config& cfg,
   if (gain.policy == coordinator::GainPolicyKind::kFixed) {
     config::CheckMu(gain.fixed_mu, "coordinator.gain.fixed_mu", cfg.optimizer);
   }
+  config::CheckMu(gain.certificate.baseline_mu, "coordinator.gain.certificate.baseline_mu",
+                  cfg.optimizer);
   // A non-loopback address without a token names endpoint.token (exit 2).
   config::ThrowIfInvalid(cfg.endpoint.params.Validate(), "endpoint");
   return params;
@@ -242,10 +246,13 @@ struct RunPolicies {
 // with the reason, and the run goes on.
 RunPolicies LoadPolicies(config::Config& cfg, const std::optional<fs::path>& config_dir) {
   coordinator::GainPolicyParams& gain = cfg.coordinator.gain;
-  const bool learned_first = gain.policy == coordinator::GainPolicyKind::kLearned;
+  const bool learned_first = gain.policy == coordinator::GainPolicyKind::kLearned ||
+                             gain.policy == coordinator::GainPolicyKind::kLearnedRaw;
   RunPolicies out;
   std::unique_ptr<coordinator::GainPolicy> learned;
-  std::string learned_unavailable = "the network is loaded only for --policy learned or --listen";
+  std::unique_ptr<coordinator::GainPolicy> learned_raw;
+  std::string learned_unavailable =
+      "the network is loaded only for --policy learned, learned-raw or --listen";
   if (learned_first || cfg.endpoint.enabled) {
     gain.weights = ResolvePath(gain.weights, config_dir);
     try {
@@ -254,7 +261,11 @@ RunPolicies LoadPolicies(config::Config& cfg, const std::optional<fs::path>& con
                               cfg.acceleration_bounds, cfg.optimizer);
       out.weights_hash = file.content_hash;
       out.network = std::make_unique<net::MuNetwork>(file.weights);
-      learned = std::make_unique<runtime::NetworkGainPolicy>(*out.network);
+      learned = std::make_unique<coordinator::CertifiedGainPolicy>(
+          std::make_unique<runtime::NetworkGainPolicy>(*out.network),
+          coordinator::CertificateModel{cfg.controller, cfg.horizon, cfg.acceleration_bounds,
+                                        cfg.optimizer, gain.certificate});
+      learned_raw = std::make_unique<runtime::NetworkGainPolicy>(*out.network);
     } catch (const config::ConfigError& e) {
       if (learned_first) throw;
       learned_unavailable = e.what();
@@ -264,7 +275,8 @@ RunPolicies LoadPolicies(config::Config& cfg, const std::optional<fs::path>& con
       gain.policy, gain.fixed_mu, cfg.optimizer.mu_min, cfg.optimizer.mu_max, std::move(learned),
       learned_unavailable,
       std::make_unique<coordinator::OptimizerGainPolicy>(cfg.controller, cfg.horizon,
-                                                         cfg.acceleration_bounds, cfg.optimizer));
+                                                         cfg.acceleration_bounds, cfg.optimizer),
+      std::move(learned_raw));
   return out;
 }
 

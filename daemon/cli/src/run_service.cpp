@@ -88,6 +88,8 @@ coordinator::GainPolicyKind KindOf(endpoint::PolicyKind kind) {
       return coordinator::GainPolicyKind::kFixed;
     case endpoint::PolicyKind::kLearned:
       return coordinator::GainPolicyKind::kLearned;
+    case endpoint::PolicyKind::kLearnedRaw:
+      return coordinator::GainPolicyKind::kLearnedRaw;
     case endpoint::PolicyKind::kOptimal:
       break;
   }
@@ -253,6 +255,10 @@ endpoint::DaemonState RunService::State() const {
     s.merges = loop_->metrics().merges;
     s.mu_by_vehicle = loop_->CurrentGains();
     s.step_latency = StepLatencyBuckets(loop_->metrics().step_latency.histogram);
+    for (const auto& [kind, d] : loop_->metrics().gain_decisions) {
+      s.gain_decisions[kind] = d.count;
+      s.gain_decision_seconds[kind] = d.total_s;
+    }
   }
   s.vehicles_by_road = {{"main", main_rows_}, {"ramp", ramp_rows_}, {"other", 0}};
   if (simulation_) {

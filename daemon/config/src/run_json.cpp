@@ -40,6 +40,17 @@ void AddDemandMetrics(const RunDemand& d, double start_s, double span_s,
       ramp_due > 0.0 ? json(static_cast<double>(m.served.ramp_merged) / ramp_due) : json(nullptr);
 }
 
+// Per decision kind (MergeRecord::gain_decision): how many, and their mean and worst wall time.
+json GainDecisionsJson(const std::map<std::string, runtime::GainDecisionStats>& decisions) {
+  json out = json::object();
+  for (const auto& [kind, d] : decisions) {
+    out[kind] = {{"count", d.count},
+                 {"mean_us", d.count > 0 ? 1e6 * d.total_s / static_cast<double>(d.count) : 0.0},
+                 {"max_us", 1e6 * d.max_s}};
+  }
+  return out;
+}
+
 }  // namespace
 
 std::optional<common::FieldError> RunOptions::Validate() const {
@@ -109,6 +120,7 @@ json ToJson(const runtime::MergeRecord& r) {
           {"policy", r.policy},
           {"gain_status", r.gain_status},
           {"gain_message", r.gain_message},
+          {"gain_decision", r.gain_decision},
           {"assigned_vehicles", r.assigned_vehicles},
           {"assigned_mu", r.assigned_mu},
           {"policy_latency_s", r.policy_latency_s},
@@ -160,6 +172,7 @@ runtime::MergeRecord MergeRecordFromJson(const json& j, const std::string& path)
   r.Read("policy", m.policy);
   r.Read("gain_status", m.gain_status);
   r.Read("gain_message", m.gain_message);
+  r.Read("gain_decision", m.gain_decision);
   r.Read("assigned_vehicles", m.assigned_vehicles);
   if (const json* mu = r.Find("assigned_mu")) {
     if (!mu->is_array()) throw ConfigError(r.PathOf("assigned_mu"), Show(*mu), "an array");
@@ -189,6 +202,7 @@ json ToJson(const runtime::RunMetrics& m) {
           {"plans", m.plans},
           {"infeasible_plans", m.infeasible_plans},
           {"infeasible_reasons", m.infeasible_reasons},
+          {"gain_decisions", GainDecisionsJson(m.gain_decisions)},
           {"unplanned_merges", m.unplanned_merges},
           {"replans", m.replans},
           {"terminal_speed_fallbacks", m.terminal_speed_fallbacks},

@@ -1,6 +1,8 @@
 #include "mergemu/coordinator/gain_policy.hpp"
 
 #include <chrono>
+#include <limits>
+#include <stdexcept>
 
 #include "mergemu/model/optimizer.hpp"
 
@@ -32,6 +34,7 @@ GainDecision FixedGainPolicy::Assign(const model::PlatoonState& zone) const {
     return decision;
   }
   decision.status = GainStatus::kAssigned;
+  decision.source = GainSource::kFixed;
   decision.mu = Eigen::VectorXd::Constant(zone.position_m.size(), mu_);
   return decision;
 }
@@ -60,7 +63,44 @@ GainDecision OptimizerGainPolicy::Assign(const model::PlatoonState& zone) const 
       decision.status = GainStatus::kInvalidInput;
       return decision;
   }
+  decision.source = GainSource::kOptimiser;
   decision.mu = Eigen::VectorXd::Constant(zone.position_m.size(), r.best.mu);
+  return decision;
+}
+
+CertifiedGainPolicy::CertifiedGainPolicy(std::unique_ptr<GainPolicy> proposer,
+                                         const CertificateModel& model)
+    : proposer_(std::move(proposer)), model_(model) {
+  if (!proposer_) throw std::invalid_argument("CertifiedGainPolicy: no proposer");
+}
+
+CertifiedGain CertifiedGainPolicy::Certify(const model::PlatoonState& zone) const {
+  const GainDecision proposal = proposer_->Assign(zone);
+  const bool proposed = proposal.status == GainStatus::kAssigned && proposal.mu.size() > 0;
+  return CertifyGain(model_, zone,
+                     proposed ? proposal.mu(0) : std::numeric_limits<double>::quiet_NaN());
+}
+
+GainDecision CertifiedGainPolicy::Assign(const model::PlatoonState& zone) const {
+  const auto start = std::chrono::steady_clock::now();
+  const CertifiedGain c = Certify(zone);
+  GainDecision decision;
+  decision.message = c.message;
+  decision.source = c.source;
+  switch (c.status) {
+    case CertificateStatus::kCertified:
+      decision.status = GainStatus::kAssigned;
+      break;
+    case CertificateStatus::kLeastViolation:
+      decision.status = GainStatus::kLeastViolation;
+      break;
+    case CertificateStatus::kInvalidInput:
+      decision.status = GainStatus::kInvalidInput;
+      decision.compute_time_s = SecondsSince(start);
+      return decision;
+  }
+  decision.mu = Eigen::VectorXd::Constant(zone.position_m.size(), c.mu);
+  decision.compute_time_s = SecondsSince(start);
   return decision;
 }
 
@@ -75,6 +115,7 @@ std::unique_ptr<GainPolicy> MakeGainPolicy(const GainPolicyParams& params,
     case GainPolicyKind::kOptimal:
       return std::make_unique<OptimizerGainPolicy>(controller, horizon, bounds, options);
     case GainPolicyKind::kLearned:
+    case GainPolicyKind::kLearnedRaw:
       break;  // Needs the network's weights, which this layer does not read.
   }
   return nullptr;

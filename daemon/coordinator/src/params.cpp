@@ -70,10 +70,11 @@ std::optional<common::FieldError> GainPolicyParams::Validate() const {
   if (!Finite(fixed_mu) || fixed_mu <= 0.0) {
     return common::Invalid("fixed_mu", fixed_mu, "a finite value > 0");
   }
-  if (policy == GainPolicyKind::kLearned && weights.empty()) {
+  if ((policy == GainPolicyKind::kLearned || policy == GainPolicyKind::kLearnedRaw) &&
+      weights.empty()) {
     return common::Invalid("weights", weights, "the network's weights file (policy learned)");
   }
-  return std::nullopt;
+  return common::Within("certificate", certificate.Validate());
 }
 
 std::optional<common::FieldError> CoordinatorParams::Validate() const {

@@ -93,6 +93,20 @@ void Histogram(std::ostringstream& out, const char* name, const char* help,
   out << name << "_count " << h.count << '\n';
 }
 
+// How the merges' gains were decided, and the time it took, by decision kind.
+void GainDecisionFamilies(std::ostringstream& out, const DaemonState& s) {
+  Family(out, "mergemu_gain_decisions_total", "counter",
+         "Gain decisions of the merges written so far, by how they were made.");
+  for (const auto& [kind, count] : s.gain_decisions)
+    out << "mergemu_gain_decisions_total{decision=\"" << Label(kind) << "\"} " << count << '\n';
+  Family(out, "mergemu_gain_decision_seconds_total", "counter",
+         "Wall time spent on those gain decisions, by how they were made.");
+  for (const auto& [kind, seconds] : s.gain_decision_seconds) {
+    out << "mergemu_gain_decision_seconds_total{decision=\"" << Label(kind) << "\"} "
+        << Sample(seconds) << '\n';
+  }
+}
+
 std::string MetricsText(const DaemonState& s) {
   std::ostringstream out;
   Family(out, "mergemu_simulation_time_seconds", "gauge", "Simulation clock.");
@@ -115,6 +129,7 @@ std::string MetricsText(const DaemonState& s) {
   out << "mergemu_recent_errors " << s.last_errors.size() << '\n';
   Histogram(out, "mergemu_step_latency_seconds",
             "Wall time of each control step, Simulation::Step() included.", s.step_latency);
+  GainDecisionFamilies(out, s);
   return out.str();
 }
 
@@ -185,14 +200,18 @@ HandlerResult SetPolicy(const std::string& body, const DaemonState& state) {
     }
     action.policy = PolicyKind::kFixed;
     action.fixed_mu = mu->get<double>();
-  } else if (name == "learned" || name == "optimal") {
+  } else if (name == "learned" || name == "learned-raw" || name == "optimal") {
     if (mu != doc.end())
       return Error(422, "mu = " + Shown(*mu) + ": expected no mu with policy " + name);
-    action.policy = name == "learned" ? PolicyKind::kLearned : PolicyKind::kOptimal;
-    if (action.policy == PolicyKind::kLearned && !state.learned_unavailable.empty())
-      return Error(409, "policy = \"learned\": unavailable (" + state.learned_unavailable + ")");
+    action.policy = name == "learned"       ? PolicyKind::kLearned
+                    : name == "learned-raw" ? PolicyKind::kLearnedRaw
+                                            : PolicyKind::kOptimal;
+    if (action.policy != PolicyKind::kOptimal && !state.learned_unavailable.empty())
+      return Error(409,
+                   "policy = \"" + name + "\": unavailable (" + state.learned_unavailable + ")");
   } else {
-    return Error(422, "policy = " + Shown(*policy) + ": expected fixed, learned or optimal");
+    return Error(
+        422, "policy = " + Shown(*policy) + ": expected fixed, learned, learned-raw or optimal");
   }
   json reply{{"accepted", "policy"}, {"policy", name}};
   if (action.policy == PolicyKind::kFixed) reply["mu"] = action.fixed_mu;
@@ -231,6 +250,8 @@ const char* ToString(PolicyKind kind) {
       return "learned";
     case PolicyKind::kOptimal:
       return "optimal";
+    case PolicyKind::kLearnedRaw:
+      return "learned-raw";
   }
   return "unknown";
 }

@@ -144,6 +144,7 @@ void ControlLoop::ReassignGains(TrackedVehicle& merged) {
   r->gain_time_s = time_s_;
   r->gain_status = coordinator::ToString(d.status);
   r->gain_message = d.message;
+  r->gain_decision = coordinator::ToString(d.source);
   r->policy_latency_s = d.compute_time_s;
   if (d.mu.size() != static_cast<Eigen::Index>(zone.indices.size())) return;
   for (std::size_t k = 0; k < zone.indices.size(); ++k) {

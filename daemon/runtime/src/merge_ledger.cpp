@@ -73,6 +73,12 @@ void MergeLedger::Write(Open& o, double now_s) {
   metrics_.merged_peak_abs_accel_max_mps2 =
       std::max(metrics_.merged_peak_abs_accel_max_mps2, o.record.peak_abs_accel_after_mps2);
   merged_peak_sum_ += o.record.peak_abs_accel_after_mps2;
+  if (!o.record.gain_decision.empty()) {
+    GainDecisionStats& d = metrics_.gain_decisions[o.record.gain_decision];
+    ++d.count;
+    d.total_s += o.record.policy_latency_s;
+    d.max_s = std::max(d.max_s, o.record.policy_latency_s);
+  }
   ++written_;
   if (observer_) observer_->OnMerge(o.record);
 }

@@ -26,6 +26,7 @@ coordinator::GainDecision NetworkGainPolicy::Assign(const model::PlatoonState& z
     return d;
   }
   d.status = coordinator::GainStatus::kAssigned;
+  d.source = coordinator::GainSource::kNetwork;
   d.mu = Eigen::VectorXd::Constant(n, mu);
   return d;
 }

@@ -21,10 +21,12 @@ SwitchableGainPolicy::SwitchableGainPolicy(coordinator::GainPolicyKind initial, 
                                            double mu_min, double mu_max,
                                            std::unique_ptr<coordinator::GainPolicy> learned,
                                            std::string learned_unavailable,
-                                           std::unique_ptr<coordinator::GainPolicy> optimal)
+                                           std::unique_ptr<coordinator::GainPolicy> optimal,
+                                           std::unique_ptr<coordinator::GainPolicy> learned_raw)
     : mu_min_(mu_min),
       mu_max_(mu_max),
       learned_(std::move(learned)),
+      learned_raw_(std::move(learned_raw)),
       learned_unavailable_(learned_ ? "" : std::move(learned_unavailable)),
       optimal_(std::move(optimal)) {
   if (!optimal_) throw std::invalid_argument("SwitchableGainPolicy: no optimal policy");
@@ -38,7 +40,8 @@ coordinator::GainDecision SwitchableGainPolicy::Assign(const model::PlatoonState
   return current_->Assign(zone);
 }
 
-const char* SwitchableGainPolicy::Name() const { return current_->Name(); }
+// The kind's name, not the policy's: the uncertified network is "learned-raw".
+const char* SwitchableGainPolicy::Name() const { return coordinator::ToString(kind_); }
 
 SwitchResult SwitchableGainPolicy::Check(coordinator::GainPolicyKind kind, double fixed_mu) const {
   switch (kind) {
@@ -50,6 +53,14 @@ SwitchResult SwitchableGainPolicy::Check(coordinator::GainPolicyKind kind, doubl
       return {true, ""};
     case coordinator::GainPolicyKind::kLearned:
       if (!learned_) return {false, "policy = learned: unavailable (" + learned_unavailable_ + ")"};
+      return {true, ""};
+    case coordinator::GainPolicyKind::kLearnedRaw:
+      if (!learned_raw_) {
+        return {false, "policy = learned-raw: unavailable (" +
+                           (learned_ ? std::string("no uncertified network given")
+                                     : learned_unavailable_) +
+                           ")"};
+      }
       return {true, ""};
     case coordinator::GainPolicyKind::kOptimal:
       return {true, ""};
@@ -68,6 +79,10 @@ void SwitchableGainPolicy::Select(coordinator::GainPolicyKind kind, double fixed
     case coordinator::GainPolicyKind::kLearned:
       current_ = learned_.get();
       label_ = "learned";
+      return;
+    case coordinator::GainPolicyKind::kLearnedRaw:
+      current_ = learned_raw_.get();
+      label_ = "learned-raw";
       return;
     case coordinator::GainPolicyKind::kOptimal:
       current_ = optimal_.get();

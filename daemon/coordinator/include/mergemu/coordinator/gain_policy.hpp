@@ -8,6 +8,7 @@
 
 #include <Eigen/Core>
 
+#include "mergemu/coordinator/certificate.hpp"
 #include "mergemu/coordinator/params.hpp"
 #include "mergemu/model/closed_loop.hpp"
 #include "mergemu/model/params.hpp"
@@ -28,6 +29,7 @@ struct GainDecision {
   std::string message;
   Eigen::VectorXd mu;          // One gain per zone vehicle, in the zone's order.
   double compute_time_s{0.0};  // Wall time the policy took (a measurement, not deterministic).
+  GainSource source{GainSource::kNone};  // How mu was decided.
 };
 
 class GainPolicy {
@@ -66,8 +68,27 @@ class OptimizerGainPolicy final : public GainPolicy {
   model::OptimizerOptions options_;
 };
 
-// The fixed or the optimal policy the params name; null for kLearned, whose network the
-// caller loads (runtime::NetworkGainPolicy). The optimiser uses the model's own config sections.
+// The learned gain with its certificate at every merge (certificate.hpp): the proposer's mu (the
+// network's, runtime::NetworkGainPolicy) is checked against the baseline's and, where it fails,
+// replaced by the local search's, the optimiser's or the baseline's.
+class CertifiedGainPolicy final : public GainPolicy {
+ public:
+  // `proposer` must not be null; its first gain is the proposal.
+  CertifiedGainPolicy(std::unique_ptr<GainPolicy> proposer, const CertificateModel& model);
+  [[nodiscard]] GainDecision Assign(const model::PlatoonState& zone) const override;
+  [[nodiscard]] const char* Name() const override { return "learned"; }
+  // The proposal's certificate, as Assign decides it (mergemu predict --certified prints it).
+  // A proposer that gives no gain proposes NaN, so the search starts from the baseline.
+  [[nodiscard]] CertifiedGain Certify(const model::PlatoonState& zone) const;
+
+ private:
+  std::unique_ptr<GainPolicy> proposer_;
+  CertificateModel model_;
+};
+
+// The fixed or the optimal policy the params name; null for kLearned and kLearnedRaw, whose
+// network the caller loads (runtime::NetworkGainPolicy). The optimiser uses the model's own config
+// sections.
 [[nodiscard]] std::unique_ptr<GainPolicy> MakeGainPolicy(const GainPolicyParams& params,
                                                          const model::ControllerParams& controller,
                                                          const model::HorizonOptions& horizon,

@@ -11,6 +11,7 @@
 
 #include "mergemu/common/field_error.hpp"
 #include "mergemu/common/name_value.hpp"
+#include "mergemu/coordinator/certificate.hpp"
 #include "mergemu/coordinator/cooperation_params.hpp"
 #include "mergemu/model/params.hpp"
 
@@ -96,15 +97,18 @@ struct TerminalSpeedPolicy {
 };
 
 enum class GainPolicyKind {
-  kFixed,    // fixed_mu for every vehicle in the zone (Karafyllis et al. 2022: 0.5).
-  kLearned,  // The mu network of seed Section 3.2 (weights), built by the caller.
-  kOptimal,  // model::OptimizeMu on the zone's state (seed eq. 8), online.
+  kFixed,       // fixed_mu for every vehicle in the zone (Karafyllis et al. 2022: 0.5).
+  kLearned,     // The mu network of seed Section 3.2 (weights), built by the caller, with the
+                // certificate at every merge (certificate.hpp).
+  kOptimal,     // model::OptimizeMu on the zone's state (seed eq. 8), online.
+  kLearnedRaw,  // The network's mu as it is, uncertified.
 };
 
 inline constexpr common::EnumName<GainPolicyKind> kGainPolicyKindNames[] = {
     {GainPolicyKind::kFixed, "fixed"},
     {GainPolicyKind::kLearned, "learned"},
-    {GainPolicyKind::kOptimal, "optimal"}};
+    {GainPolicyKind::kOptimal, "optimal"},
+    {GainPolicyKind::kLearnedRaw, "learned-raw"}};
 constexpr std::span<const common::EnumName<GainPolicyKind>> EnumNames(GainPolicyKind) {
   return kGainPolicyKindNames;
 }
@@ -117,12 +121,15 @@ struct GainPolicyParams {
   // The network's weights file; a relative path is taken from the config file's directory
   // first, then the working directory.
   std::string weights{"net/weights/mu_net.json"};
+  // The learned policy's check of the network's mu at every merge.
+  CertificateParams certificate;
 
   template <class Archive>
   void Serialize(Archive* a) {
     a->Visit(MERGEMU_NVP(policy));
     a->Visit(MERGEMU_NVP(fixed_mu));
     a->Visit(MERGEMU_NVP(weights));
+    a->Visit(MERGEMU_NVP(certificate));
   }
   [[nodiscard]] std::optional<common::FieldError> Validate() const;
 };

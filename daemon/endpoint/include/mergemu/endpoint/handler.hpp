@@ -6,6 +6,7 @@
 //   GET  /status   JSON snapshot of DaemonState
 //   GET  /metrics  Prometheus text exposition format 0.0.4
 //   POST /policy   {"policy": "fixed", "mu": 0.5} | {"policy": "learned"} | {"policy": "optimal"}
+//                  | {"policy": "learned-raw"} (the network uncertified)
 //   POST /pause, POST /resume, POST /stop   (empty body, or any body: it is ignored)
 // Errors: 400 malformed target or JSON, 401 missing token, 403 wrong token, 404 unknown path,
 // 405 wrong method (with Allow), 409 a policy the daemon cannot offer now (the learned one
@@ -48,9 +49,13 @@ struct DaemonState {
   double fixed_mu_max{std::numeric_limits<double>::infinity()};
   std::string learned_unavailable;
   LatencyBuckets step_latency;  // Every control step, Simulation::Step() included.
+  // The gain decisions of the merges written so far, by how they were made ("network",
+  // "refined", "optimiser", "baseline", "fixed", "none"): how many and their summed wall time.
+  std::map<std::string, std::int64_t> gain_decisions;
+  std::map<std::string, double> gain_decision_seconds;
 };
 
-enum class PolicyKind { kFixed, kLearned, kOptimal };
+enum class PolicyKind { kFixed, kLearned, kOptimal, kLearnedRaw };
 
 enum class ActionKind { kSetPolicy, kPause, kResume, kStop };
 

@@ -59,6 +59,11 @@ struct MergeRecord {
   std::string policy;
   std::string gain_status;
   std::string gain_message;
+  // How the gain was decided (coordinator::GainSource): "network", "refined", "optimiser" or
+  // "baseline" under the certified learned policy; "network" (learned-raw), "fixed", "optimiser"
+  // (optimal) otherwise; "none" when no gain was decided; empty without a zone. Its wall time is
+  // policy_latency_s.
+  std::string gain_decision;
   std::vector<std::string> assigned_vehicles;  // The control zone, leader first.
   std::vector<double> assigned_mu;
   // The zone's state as the gain policy saw it, leader first (positions from the merge point,
@@ -85,6 +90,13 @@ struct VehicleMetrics {
   double integral_sq_accel{0.0};  // integral of a^2 dt, (m/s^2)^2 s.
 };
 
+// The gain decisions of one kind (MergeRecord::gain_decision) over the merges written so far.
+struct GainDecisionStats {
+  std::int64_t count{0};
+  double total_s{0.0};  // Sum of their policy_latency_s.
+  double max_s{0.0};
+};
+
 struct RunMetrics {
   std::int64_t steps{0};
   double simulated_s{0.0};
@@ -95,7 +107,8 @@ struct RunMetrics {
   std::int64_t merges{0};
   std::int64_t plans{0};
   std::int64_t infeasible_plans{0};
-  std::map<std::string, std::int64_t> infeasible_reasons;  // By coordinator::Infeasibility.
+  std::map<std::string, std::int64_t> infeasible_reasons;   // By coordinator::Infeasibility.
+  std::map<std::string, GainDecisionStats> gain_decisions;  // By MergeRecord::gain_decision.
   std::int64_t unplanned_merges{0};  // Crossed without a plan (should stay 0: they are held).
   std::int64_t replans{0};  // Plans dropped because a main-road vehicle entered in conflict.
   std::int64_t terminal_speed_fallbacks{0};  // Plans made with another than the drawn v_f.

@@ -1,0 +1,132 @@
+#include "mergemu/coordinator/certificate.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace mergemu::coordinator {
+
+const char* ToString(GainSource source) {
+  const char* name = common::NameOf(source);
+  return name != nullptr ? name : "unknown";
+}
+
+std::optional<common::FieldError> CertificateParams::Validate() const {
+  if (!std::isfinite(baseline_mu) || baseline_mu <= 0.0) {
+    return common::Invalid("baseline_mu", baseline_mu, "a finite value > 0");
+  }
+  if (!std::isfinite(refine_half_width) || refine_half_width <= 0.0) {
+    return common::Invalid("refine_half_width", refine_half_width, "a finite value > 0");
+  }
+  if (refine_iterations < 0 || refine_iterations > 100) {
+    return common::Invalid("refine_iterations", refine_iterations, "an integer in [0, 100]");
+  }
+  if (refine_bits < 4 || refine_bits > 53) {
+    return common::Invalid("refine_bits", refine_bits, "an integer in [4, 53]");
+  }
+  return std::nullopt;
+}
+
+namespace {
+
+// The search's own order (model/optimizer.cpp): feasible before infeasible, then J among
+// feasible evaluations, the violation (then J) among infeasible ones.
+bool Better(const model::CostEvaluation& a, const model::CostEvaluation& b) {
+  if (a.feasible != b.feasible) return a.feasible;
+  if (a.feasible) return a.cost < b.cost;
+  if (a.violation_mps2 != b.violation_mps2) return a.violation_mps2 < b.violation_mps2;
+  return a.cost < b.cost;
+}
+
+// A candidate is kept when it meets the bounds and costs no more than the baseline (or the
+// baseline breaks them). An infeasible candidate is never kept before the full search has said
+// that no mu meets the bounds.
+bool Certifies(const model::CostEvaluation& candidate, const model::CostEvaluation& baseline) {
+  return candidate.feasible && (!baseline.feasible || candidate.cost <= baseline.cost);
+}
+
+std::string InvalidModel(const CertificateModel& m) {
+  for (const auto& error : {m.controller.Validate(), m.horizon.Validate(), m.bounds.Validate(),
+                            m.options.Validate(), m.certificate.Validate()}) {
+    if (error) return error->Message();
+  }
+  const double mu0 = m.certificate.baseline_mu;
+  if (mu0 < m.options.mu_min || mu0 > m.options.mu_max) {
+    return common::Invalid("baseline_mu", mu0,
+                           "a gain in [mu_min, mu_max] = [" +
+                               common::FormatNumber(m.options.mu_min) + ", " +
+                               common::FormatNumber(m.options.mu_max) + "]")
+        .Message();
+  }
+  return "";
+}
+
+void Take(CertifiedGain& out, GainSource source, const model::CostEvaluation& e) {
+  out.source = source;
+  out.mu = e.mu;
+  out.at_mu = e;
+  out.status = e.feasible ? CertificateStatus::kCertified : CertificateStatus::kLeastViolation;
+}
+
+// The local search around the proposal, with the certificate's few Brent steps.
+model::MuSearchResult Refine(const CertificateModel& m, const model::PlatoonState& zone,
+                             double start) {
+  model::OptimizerOptions local = m.options;
+  local.brent_max_iterations = m.certificate.refine_iterations;
+  local.brent_bits = m.certificate.refine_bits;
+  return model::OptimizeMuNear(m.controller, m.horizon, m.bounds, local, zone, start,
+                               m.certificate.refine_half_width);
+}
+
+}  // namespace
+
+CertifiedGain CertifyGain(const CertificateModel& m, const model::PlatoonState& zone,
+                          double proposed_mu) {
+  CertifiedGain out;
+  out.proposed_mu = proposed_mu;
+  out.message = InvalidModel(m);
+  if (!out.message.empty()) return out;
+  if (const model::StateProblem problem = model::CheckState(m.controller, zone); !problem.Ok()) {
+    out.message = problem.field + ": expected " + problem.expected;
+    return out;
+  }
+  const double mu0 = m.certificate.baseline_mu;
+  out.at_baseline = model::EvaluateCost(m.controller, m.horizon, m.bounds, zone, mu0);
+  out.evaluations = 1;
+  const bool in_range = std::isfinite(proposed_mu) && proposed_mu >= m.options.mu_min &&
+                        proposed_mu <= m.options.mu_max;
+  if (in_range) {
+    const model::CostEvaluation at_net =
+        proposed_mu == mu0
+            ? out.at_baseline
+            : model::EvaluateCost(m.controller, m.horizon, m.bounds, zone, proposed_mu);
+    out.evaluations += proposed_mu == mu0 ? 0 : 1;
+    if (Certifies(at_net, out.at_baseline)) {
+      Take(out, GainSource::kNetwork, at_net);
+      return out;
+    }
+  }
+  const double start =
+      std::isnan(proposed_mu) ? mu0 : std::clamp(proposed_mu, m.options.mu_min, m.options.mu_max);
+  const model::MuSearchResult local = Refine(m, zone, start);
+  out.evaluations += local.evaluations;
+  if (local.status != model::MuStatus::kInvalidInput && Certifies(local.best, out.at_baseline)) {
+    Take(out, GainSource::kRefined, local.best);
+    return out;
+  }
+  const model::MuSearchResult full =
+      model::OptimizeMu(m.controller, m.horizon, m.bounds, m.options, zone);
+  out.evaluations += full.evaluations;
+  if (full.status != model::MuStatus::kInvalidInput && Better(full.best, out.at_baseline)) {
+    Take(out, GainSource::kOptimiser, full.best);
+  } else {
+    Take(out, GainSource::kBaseline, out.at_baseline);
+  }
+  if (out.status == CertificateStatus::kLeastViolation) {
+    out.message =
+        "no mu in [mu_min, mu_max] keeps every acceleration within the bounds; "
+        "mu minimises the violation";
+  }
+  return out;
+}
+
+}  // namespace mergemu::coordinator

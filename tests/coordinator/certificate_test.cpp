@@ -1,0 +1,192 @@
+#include "mergemu/coordinator/certificate.hpp"
+
+#include <cmath>
+#include <limits>
+#include <map>
+#include <memory>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "mergemu/coordinator/gain_policy.hpp"
+#include "mergemu/model/sampling.hpp"
+
+namespace mergemu::coordinator {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+CertificateModel DefaultModel() { return CertificateModel{}; }
+
+model::PlatoonState Section4Zone(std::uint64_t index) {
+  return model::SampleBox(model::BoxDistribution{}, 31, index);
+}
+
+model::CostEvaluation Evaluate(const CertificateModel& m, const model::PlatoonState& zone,
+                               double mu) {
+  return model::EvaluateCost(m.controller, m.horizon, m.bounds, zone, mu);
+}
+
+// The search's order: feasible first, then J; the violation among infeasible evaluations.
+bool Worse(const model::CostEvaluation& a, const model::CostEvaluation& b) {
+  if (a.feasible != b.feasible) return b.feasible;
+  if (a.feasible) return a.cost > b.cost;
+  return a.violation_mps2 > b.violation_mps2;
+}
+
+TEST(CertificateParams, NamesTheFieldTheValueAndWhatWasExpected) {
+  CertificateParams p;
+  p.refine_half_width = -0.1;
+  ASSERT_TRUE(p.Validate());
+  EXPECT_EQ(p.Validate()->Message(), "refine_half_width = -0.1: expected a finite value > 0");
+  p = CertificateParams{};
+  p.refine_iterations = 101;
+  EXPECT_EQ(p.Validate()->field, "refine_iterations");
+  p = CertificateParams{};
+  p.refine_bits = 3;
+  EXPECT_EQ(p.Validate()->field, "refine_bits");
+  p = CertificateParams{};
+  p.baseline_mu = kNaN;
+  EXPECT_EQ(p.Validate()->field, "baseline_mu");
+  EXPECT_FALSE(CertificateParams{}.Validate());
+}
+
+TEST(CertifyGain, RejectsAnEmptyZoneAndABaselineOutsideTheGainRange) {
+  const CertifiedGain empty = CertifyGain(DefaultModel(), model::PlatoonState{}, 0.5);
+  EXPECT_EQ(empty.status, CertificateStatus::kInvalidInput);
+  EXPECT_EQ(empty.source, GainSource::kNone);
+  EXPECT_FALSE(empty.message.empty());
+  CertificateModel m = DefaultModel();
+  m.certificate.baseline_mu = 2.5;
+  const CertifiedGain outside = CertifyGain(m, Section4Zone(0), 0.5);
+  EXPECT_EQ(outside.status, CertificateStatus::kInvalidInput);
+  EXPECT_EQ(outside.message, "baseline_mu = 2.5: expected a gain in [mu_min, mu_max] = [0.05, 2]");
+  EXPECT_EQ(outside.evaluations, 0);
+}
+
+TEST(CertifyGain, ZoneOutsideTheStateSpaceIsInvalidInput) {
+  model::PlatoonState zone = Section4Zone(0);
+  zone.speed_mps(2) = 40.0;  // Above v_max = 35 m/s.
+  const CertifiedGain c = CertifyGain(DefaultModel(), zone, 0.5);
+  EXPECT_EQ(c.status, CertificateStatus::kInvalidInput);
+  EXPECT_NE(c.message.find("speed"), std::string::npos) << c.message;
+}
+
+// The baseline proposed: one evaluation, kept as the network's answer.
+TEST(CertifyGain, TheBaselineItselfIsKeptAfterOneEvaluation) {
+  const CertificateModel m = DefaultModel();
+  for (std::uint64_t i = 0; i < 40; ++i) {
+    const model::PlatoonState zone = Section4Zone(i);
+    const model::CostEvaluation base = Evaluate(m, zone, 0.5);
+    if (!base.feasible) continue;
+    const CertifiedGain c = CertifyGain(m, zone, 0.5);
+    EXPECT_EQ(c.source, GainSource::kNetwork);
+    EXPECT_EQ(c.evaluations, 1);
+    EXPECT_EQ(c.mu, 0.5);
+    EXPECT_EQ(c.at_mu.cost, base.cost);
+    return;
+  }
+  FAIL() << "no zone where mu = 0.5 meets the bounds among the first 40";
+}
+
+// A proposal no better than the optimiser's answer needs only its two evaluations.
+TEST(CertifyGain, AFeasibleCheaperProposalIsKeptAfterTwoEvaluations) {
+  const CertificateModel m = DefaultModel();
+  for (std::uint64_t i = 0; i < 40; ++i) {
+    const model::PlatoonState zone = Section4Zone(i);
+    const model::MuSearchResult best =
+        model::OptimizeMu(m.controller, m.horizon, m.bounds, m.options, zone);
+    const model::CostEvaluation base = Evaluate(m, zone, 0.5);
+    if (!best.best.feasible || !base.feasible || best.best.cost > base.cost) continue;
+    const CertifiedGain c = CertifyGain(m, zone, best.best.mu);
+    EXPECT_EQ(c.status, CertificateStatus::kCertified);
+    EXPECT_EQ(c.source, GainSource::kNetwork);
+    EXPECT_EQ(c.evaluations, 2);
+    EXPECT_EQ(c.mu, best.best.mu);
+    EXPECT_EQ(c.at_baseline.cost, base.cost);
+    return;
+  }
+  FAIL() << "no zone with a feasible optimum among the first 40";
+}
+
+// Proposals that are not gains start the search from the baseline (NaN) or are clamped.
+TEST(CertifyGain, AProposalThatIsNotAGainIsNeverKept) {
+  const CertificateModel m = DefaultModel();
+  const model::PlatoonState zone = Section4Zone(3);
+  for (const double proposal : {kNaN, 5.0, -1.0, std::numeric_limits<double>::infinity()}) {
+    const CertifiedGain c = CertifyGain(m, zone, proposal);
+    ASSERT_NE(c.status, CertificateStatus::kInvalidInput) << c.message;
+    EXPECT_NE(c.source, GainSource::kNetwork) << proposal;
+    EXPECT_GE(c.mu, m.options.mu_min);
+    EXPECT_LE(c.mu, m.options.mu_max);
+    EXPECT_FALSE(Worse(c.at_mu, c.at_baseline)) << proposal;
+  }
+}
+
+// The properties the certificate exists for, on seeded section4 zones and proposals across the
+// gain range: never worse than the baseline, outside the bounds only where the full search finds
+// no mu meeting them, the figures those of an independent evaluation at the answer. Every kind of
+// decision must occur, so that none of the checks is vacuous.
+TEST(CertifyGain, NeverWorseThanTheBaselineAndFeasibleWhereAnyMuIs) {
+  const CertificateModel m = DefaultModel();
+  std::map<GainSource, int> sources;
+  model::SplitMix64 draws(77);
+  for (std::uint64_t i = 0; i < 60; ++i) {
+    const model::PlatoonState zone = Section4Zone(100 + i);
+    const model::CostEvaluation base = Evaluate(m, zone, 0.5);
+    const bool any_feasible =
+        model::OptimizeMu(m.controller, m.horizon, m.bounds, m.options, zone).best.feasible;
+    for (const double proposal : {m.options.mu_min, m.options.mu_max, draws.Uniform(0.05, 2.0)}) {
+      const CertifiedGain c = CertifyGain(m, zone, proposal);
+      ASSERT_NE(c.status, CertificateStatus::kInvalidInput) << c.message;
+      ++sources[c.source];
+      EXPECT_FALSE(Worse(c.at_mu, base)) << "zone " << i << " proposal " << proposal;
+      if (base.feasible) {
+        EXPECT_TRUE(c.at_mu.feasible);
+        EXPECT_LE(c.at_mu.cost, base.cost);
+      }
+      EXPECT_EQ(c.at_mu.feasible, any_feasible) << "zone " << i << " proposal " << proposal;
+      EXPECT_EQ(c.status == CertificateStatus::kCertified, c.at_mu.feasible);
+      if (c.source == GainSource::kNetwork) {
+        EXPECT_EQ(c.mu, proposal);
+      }
+      if (c.source == GainSource::kBaseline) {
+        EXPECT_EQ(c.mu, 0.5);
+      }
+      const model::CostEvaluation again = Evaluate(m, zone, c.mu);
+      EXPECT_EQ(again.cost, c.at_mu.cost);
+      EXPECT_EQ(again.feasible, c.at_mu.feasible);
+      EXPECT_EQ(c.at_baseline.cost, base.cost);
+    }
+  }
+  for (const GainSource s : {GainSource::kNetwork, GainSource::kRefined, GainSource::kOptimiser}) {
+    EXPECT_GT(sources[s], 0) << ToString(s);
+  }
+}
+
+TEST(CertifiedGainPolicy, AssignsTheCertifiedGainToEveryZoneVehicle) {
+  const CertificateModel m = DefaultModel();
+  const CertifiedGainPolicy policy(std::make_unique<FixedGainPolicy>(2.0), m);
+  const model::PlatoonState zone = Section4Zone(5);
+  const CertifiedGain c = policy.Certify(zone);
+  EXPECT_EQ(c.proposed_mu, 2.0);
+  const GainDecision d = policy.Assign(zone);
+  ASSERT_EQ(d.mu.size(), zone.position_m.size());
+  for (Eigen::Index k = 0; k < d.mu.size(); ++k) EXPECT_EQ(d.mu(k), c.mu);
+  EXPECT_EQ(d.source, c.source);
+  EXPECT_EQ(d.status == GainStatus::kAssigned, c.status == CertificateStatus::kCertified);
+  EXPECT_GT(d.compute_time_s, 0.0);
+  EXPECT_STREQ(policy.Name(), "learned");
+}
+
+TEST(CertifiedGainPolicy, AnEmptyZoneIsInvalidInputAndANullProposerIsRefused) {
+  const CertifiedGainPolicy policy(std::make_unique<FixedGainPolicy>(0.5), DefaultModel());
+  const GainDecision d = policy.Assign(model::PlatoonState{});
+  EXPECT_EQ(d.status, GainStatus::kInvalidInput);
+  EXPECT_EQ(d.mu.size(), 0);
+  EXPECT_EQ(d.source, GainSource::kNone);
+  EXPECT_THROW(CertifiedGainPolicy(nullptr, DefaultModel()), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace mergemu::coordinator
