@@ -12,6 +12,8 @@
 #include "cli_support.hpp"
 #include "mergemu/cli/cli.hpp"
 #include "mergemu/config/net_json.hpp"
+#include "mergemu/coordinator/gain_policy.hpp"
+#include "mergemu/runtime/network_policy.hpp"
 
 namespace mergemu::cli {
 namespace {
@@ -205,6 +207,54 @@ TEST(PredictCommand, LoadsTheShippedWeights) {
   const nlohmann::json j = nlohmann::json::parse(o.out);
   EXPECT_GE(j["mu"].get<double>(), 0.05);
   EXPECT_LE(j["mu"].get<double>(), 2.0);
+}
+
+// --certified through the daemon's code: the decision CertifiedGainPolicy makes for the zone.
+TEST(PredictCommand, CertifiedRefusesABaselineOutsideTheGainRange) {
+  const std::string shipped = std::string(MERGEMU_SOURCE_DIR) + "/net/weights/mu_net.json";
+  const std::string config = Temp("baseline.json");
+  std::ofstream(config) << R"({"coordinator": {"gain": {"certificate": {"baseline_mu": 3}}}})";
+  const Outcome o =
+      RunWith({"predict", "--certified", "--weights", shipped, "--config", config}, "");
+  EXPECT_EQ(o.code, kExitBadInput);
+  EXPECT_NE(o.err.find("coordinator.gain.certificate.baseline_mu = 3: expected a gain in"),
+            std::string::npos)
+      << o.err;
+}
+
+TEST(PredictCommand, CertifiedPrintsTheDaemonsDecisionPerZone) {
+  const std::string shipped = std::string(MERGEMU_SOURCE_DIR) + "/net/weights/mu_net.json";
+  const std::string input =
+      "{\"positions\": [0, -18, -36, -55, -75, -92, -110], "
+      "\"speeds\": [30, 31, 29, 28, 33, 30, 27]}\n"
+      "{\"positions\": [0, -17, -33, -50, -67, -84, -100], "
+      "\"speeds\": [34, 27, 34, 27, 34, 27, 34]}\n";
+  const Outcome o = RunWith({"predict", "--certified", "--weights", shipped}, input);
+  ASSERT_EQ(o.code, kExitOk) << o.err;
+  const net::MuNetwork network(config::LoadNetFile(shipped).weights);
+  const coordinator::CertifiedGainPolicy policy(
+      std::make_unique<runtime::NetworkGainPolicy>(network), coordinator::CertificateModel{});
+  std::istringstream lines(o.out), zones(input);
+  std::string line, zone_line;
+  int count = 0;
+  while (std::getline(lines, line) && std::getline(zones, zone_line)) {
+    const nlohmann::json j = nlohmann::json::parse(line);
+    const nlohmann::json z = nlohmann::json::parse(zone_line);
+    model::PlatoonState zone;
+    const auto x = z["positions"].get<std::vector<double>>();
+    const auto v = z["speeds"].get<std::vector<double>>();
+    zone.position_m = Eigen::Map<const Eigen::VectorXd>(x.data(), 7);
+    zone.speed_mps = Eigen::Map<const Eigen::VectorXd>(v.data(), 7);
+    const coordinator::CertifiedGain c = policy.Certify(zone);
+    EXPECT_EQ(j.size(), 5u) << line;
+    EXPECT_EQ(j["mu"].get<double>(), c.mu);
+    EXPECT_EQ(j["decision"].get<std::string>(), coordinator::ToString(c.source));
+    EXPECT_EQ(j["cost"].get<double>(), c.at_mu.cost);
+    EXPECT_EQ(j["cost_at_baseline"].get<double>(), c.at_baseline.cost);
+    EXPECT_GT(j["micros"].get<double>(), 0.0);
+    ++count;
+  }
+  EXPECT_EQ(count, 2);
 }
 
 TEST(EvalNetCommand, ReportsTheFiguresOnTheTestSplit) {
