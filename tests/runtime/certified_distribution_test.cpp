@@ -53,13 +53,13 @@ class CertifiedDistribution : public ::testing::Test {
         std::make_unique<NetworkGainPolicy>(*network_), model_);
   }
 
-  // Checks every zone of `name` drawn from `seed`; returns the tally for the report.
-  Tally Check(const std::string& name, std::uint64_t seed) {
+  // Checks every zone of `name` drawn from `seed`, tallying them for the report (void: the
+  // assertions return on a failure).
+  void Check(const std::string& name, std::uint64_t seed, Tally& t) {
     const net::ZoneDistribution d = config::LoadDistribution(
         std::string(MERGEMU_SOURCE_DIR) + "/config/distributions.json", name);
     model::OptimizerOptions fine = model_.options;
     fine.grid_points = kOracleGridFactor * model_.options.grid_points;
-    Tally t;
     for (std::uint64_t i = 0; i < MERGEMU_CERTIFIED_ZONES; ++i) {
       const model::PlatoonState zone = net::Sample(d, seed, i);
       const auto start = std::chrono::steady_clock::now();
@@ -83,7 +83,6 @@ class CertifiedDistribution : public ::testing::Test {
       ASSERT_EQ(oracle.status, model::MuStatus::kInfeasible)
           << name << ' ' << i << ": mu = " << oracle.best.mu << " meets the bounds";
     }
-    return t;
   }
 
   coordinator::CertificateModel model_;
@@ -92,7 +91,8 @@ class CertifiedDistribution : public ::testing::Test {
 };
 
 TEST_F(CertifiedDistribution, Section4NeverWorseThanTheBaselineAndFeasibleWhereAnyMuIs) {
-  Tally t = Check("section4", 201);
+  Tally t;
+  Check("section4", 201, t);
   if (HasFatalFailure()) return;
   Report("section4 seed 201", t);
   // The seed's box holds zones of every kind: the set exercises each path.
@@ -102,7 +102,8 @@ TEST_F(CertifiedDistribution, Section4NeverWorseThanTheBaselineAndFeasibleWhereA
 }
 
 TEST_F(CertifiedDistribution, PostMergeNeverWorseThanTheBaselineAndFeasibleWhereAnyMuIs) {
-  Tally t = Check("post_merge", 202);
+  Tally t;
+  Check("post_merge", 202, t);
   if (HasFatalFailure()) return;
   Report("post_merge seed 202", t);
   EXPECT_GT(t.by_source["network"], 0);

@@ -101,7 +101,8 @@ void CheckVehicleTypes(const std::string& sumocfg, double min_spacing_m, std::os
 // The learned policy's weights against the run's parameters (as `run` checks them).
 void CheckGain(config::Config& cfg, const std::optional<fs::path>& config_dir, std::ostream& out) {
   coordinator::GainPolicyParams& gain = cfg.coordinator.gain;
-  if (gain.policy != coordinator::GainPolicyKind::kLearned) {
+  const bool raw = gain.policy == coordinator::GainPolicyKind::kLearnedRaw;
+  if (gain.policy != coordinator::GainPolicyKind::kLearned && !raw) {
     out << "  gain      "
         << (gain.policy == coordinator::GainPolicyKind::kFixed
                 ? "fixed mu = " + Fixed(gain.fixed_mu, 3)
@@ -113,7 +114,8 @@ void CheckGain(config::Config& cfg, const std::optional<fs::path>& config_dir, s
   const config::NetFile file = config::LoadNetFile(gain.weights);
   config::CheckTrainedFor(file.trained_for, cfg.controller, cfg.horizon, cfg.acceleration_bounds,
                           cfg.optimizer);
-  out << "  gain      learned, " << gain.weights
+  out << "  gain      " << (raw ? "learned-raw (uncertified), " : "learned (certified), ")
+      << gain.weights
       << ": trained for v* = " << Fixed(file.trained_for.controller.desired_speed_mps, 2)
       << " m/s, L = " << Fixed(file.trained_for.controller.min_spacing_m, 2) << " m, bounds ["
       << Fixed(file.trained_for.acceleration_bounds.min_mps2, 2) << ", "
