@@ -87,6 +87,9 @@ std::optional<common::FieldError> Architecture::Validate() const {
       return common::Invalid("merge_widths[" + std::to_string(i) + "]", merge_widths[i], width);
     }
   }
+  if (!std::isfinite(spacing_offset_m) || spacing_offset_m < 0.0) {
+    return common::Invalid("spacing_offset_m", spacing_offset_m, "a finite value >= 0");
+  }
   return std::nullopt;
 }
 
@@ -181,6 +184,27 @@ InputVector ZoneInput(const model::PlatoonState& zone, const ZoneRule& rule, int
   return u;
 }
 
+InputVector EncodeInput(const InputVector& raw, const Architecture& architecture) {
+  if (architecture.position_input == PositionInput::kRelative) return raw;
+  InputVector u = raw;
+  u(kZoneVehicles) = 0.0;
+  for (int i = 1; i < kZoneVehicles; ++i) {
+    const double gap = raw(kZoneVehicles + i - 1) - raw(kZoneVehicles + i);
+    u(kZoneVehicles + i) = std::log(std::max(gap - architecture.spacing_offset_m, kMinLogGapM));
+  }
+  return u;
+}
+
+double EncodeGain(double mu, const Normalisation& n, GainTarget target) {
+  if (target == GainTarget::kLinear) return (mu - n.mu_min) / (n.mu_max - n.mu_min);
+  return std::log(mu / n.mu_min) / std::log(n.mu_max / n.mu_min);
+}
+
+double DecodeGain(double y, const Normalisation& n, GainTarget target) {
+  if (target == GainTarget::kLinear) return n.mu_min + y * (n.mu_max - n.mu_min);
+  return n.mu_min * std::exp(y * std::log(n.mu_max / n.mu_min));
+}
+
 model::PlatoonState ZoneState(const model::PlatoonState& zone, const ZoneRule& rule, int focus) {
   const InputVector u = ZoneInput(zone, rule, focus);
   model::PlatoonState s;
@@ -193,9 +217,9 @@ MuNetwork::MuNetwork(MuNetworkWeights weights) : weights_(std::move(weights)) {
   if (const auto error = weights_.Validate()) throw std::invalid_argument(error->Message());
 }
 
-double MuNetwork::PredictNormalised(const InputVector& raw_input) const {
+double MuNetwork::PredictNormalised(const InputVector& encoded_input) const {
   const Normalisation& n = weights_.normalisation;
-  const InputVector z = (raw_input - n.input_mean).cwiseQuotient(n.input_scale);
+  const InputVector z = (encoded_input - n.input_mean).cwiseQuotient(n.input_scale);
   Buffer speed, position;
   ApplyStack(weights_.speed_branch, z.head<kZoneVehicles>(), false, speed);
   ApplyStack(weights_.position_branch, z.tail<kZoneVehicles>(), false, position);
@@ -208,8 +232,9 @@ double MuNetwork::PredictNormalised(const InputVector& raw_input) const {
 
 double MuNetwork::PredictMu(const model::PlatoonState& zone, int focus) const {
   const Normalisation& n = weights_.normalisation;
-  const double y = PredictNormalised(ZoneInput(zone, weights_.zone_rule, focus));
-  return std::clamp(n.mu_min + y * (n.mu_max - n.mu_min), n.mu_min, n.mu_max);
+  const Architecture& a = weights_.architecture;
+  const double y = PredictNormalised(EncodeInput(ZoneInput(zone, weights_.zone_rule, focus), a));
+  return std::clamp(DecodeGain(y, n, a.gain_target), n.mu_min, n.mu_max);
 }
 
 }  // namespace mergemu::net

@@ -5,6 +5,7 @@
 #include <limits>
 #include <numbers>
 #include <sstream>
+#include <type_traits>
 
 #include "mergemu/model/sampling.hpp"
 
@@ -115,6 +116,12 @@ std::optional<common::FieldError> TrainingOptions::Validate() const {
     return common::Invalid("validation_fraction", validation_fraction,
                            "a value > 0 with train_fraction + validation_fraction < 1");
   }
+  if (!std::isfinite(weight_decay) || weight_decay < 0.0 || weight_decay >= 1.0) {
+    return common::Invalid("weight_decay", weight_decay, "a value in [0, 1)");
+  }
+  if (patience_epochs < 0 || patience_epochs > 1000000) {
+    return common::Invalid("patience_epochs", patience_epochs, "an integer in [0, 1000000]");
+  }
   return std::nullopt;
 }
 
@@ -208,12 +215,17 @@ TrainingResult Train(const Architecture& architecture, const ZoneRule& zone_rule
 
   MuNetworkWeights w = ShapedWeights(architecture);
   w.zone_rule = zone_rule;
-  w.normalisation = FitNormalisation(inputs, split.train, mu_min, mu_max);
+  Eigen::MatrixXd encoded(inputs.rows(), inputs.cols());
+  for (Eigen::Index c = 0; c < inputs.cols(); ++c) {
+    encoded.col(c) = EncodeInput(inputs.col(c), architecture);
+  }
+  w.normalisation = FitNormalisation(encoded, split.train, mu_min, mu_max);
   InitialiseWeights(w, options.seed);
 
-  const Eigen::MatrixXd z = (inputs.colwise() - w.normalisation.input_mean).array().colwise() /
+  const Eigen::MatrixXd z = (encoded.colwise() - w.normalisation.input_mean).array().colwise() /
                             w.normalisation.input_scale.array();
-  const Eigen::VectorXd y = (mu.array() - mu_min) / (mu_max - mu_min);
+  const Eigen::VectorXd y = mu.unaryExpr(
+      [&](double m) { return EncodeGain(m, w.normalisation, architecture.gain_target); });
   const Eigen::MatrixXd z_train = Columns(z, split.train);
   const Eigen::VectorXd y_train = Elements(y, split.train);
   const Eigen::MatrixXd z_validation = Columns(z, split.validation);
@@ -244,8 +256,12 @@ TrainingResult Train(const Architecture& architecture, const ZoneRule& zone_rule
       ForEachParameter(w, gradient, m, v, [&](auto& param, const auto& g, auto& m1, auto& m2) {
         m1 = options.adam_beta1 * m1 + (1.0 - options.adam_beta1) * g;
         m2 = options.adam_beta2 * m2 + (1.0 - options.adam_beta2) * g.cwiseProduct(g);
+        // Decoupled decay shrinks weight matrices only, not biases.
+        constexpr bool kMatrix = std::is_same_v<std::decay_t<decltype(param)>, Eigen::MatrixXd>;
+        const double decay = kMatrix ? options.learning_rate * options.weight_decay : 0.0;
         param.array() -= options.learning_rate * (m1.array() / c1) /
-                         ((m2.array() / c2).sqrt() + options.adam_epsilon);
+                             ((m2.array() / c2).sqrt() + options.adam_epsilon) +
+                         decay * param.array();
       });
     }
     EpochRecord record;
@@ -261,6 +277,7 @@ TrainingResult Train(const Architecture& architecture, const ZoneRule& zone_rule
     }
     result.curve.push_back(record);
     if (on_epoch) on_epoch(record);
+    if (options.patience_epochs > 0 && epoch - result.best_epoch >= options.patience_epochs) break;
   }
   result.test_mse = split.test.empty() ? 0.0
                                        : LossAndGradient(result.best, Columns(z, split.test),

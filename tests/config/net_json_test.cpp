@@ -136,6 +136,36 @@ TEST(NetFile, RoundTripsEveryNumberAndPredictsTheSame) {
   EXPECT_EQ(a.PredictMu(s), b.PredictMu(s));
 }
 
+// The encodings round-trip by name; a file written before they existed (no such keys) reads as
+// the seed's; an unknown name is refused with the names it may take.
+TEST(NetFile, ReadsTheEncodingsByNameAndDefaultsThemWhenAbsent) {
+  NetFile f = SampleNetFile();
+  f.weights.architecture.position_input = net::PositionInput::kLogSpacing;
+  f.weights.architecture.gain_target = net::GainTarget::kLog;
+  f.weights.architecture.spacing_offset_m = 4.5;
+  const json j = ToJson(f);
+  EXPECT_EQ(j["architecture"]["position_input"], "log_spacing");
+  const NetFile g = NetFileFromJson(j);
+  EXPECT_EQ(g.weights.architecture.position_input, net::PositionInput::kLogSpacing);
+  EXPECT_EQ(g.weights.architecture.gain_target, net::GainTarget::kLog);
+  EXPECT_EQ(g.weights.architecture.spacing_offset_m, 4.5);
+
+  json old = ToJson(SampleNetFile());
+  for (const char* key : {"position_input", "gain_target", "spacing_offset_m"}) {
+    old["architecture"].erase(key);
+  }
+  const NetFile h = NetFileFromJson(Rehashed(old));
+  EXPECT_EQ(h.weights.architecture.position_input, net::PositionInput::kRelative);
+  EXPECT_EQ(h.weights.architecture.gain_target, net::GainTarget::kLinear);
+
+  json bad = j;
+  bad["architecture"]["gain_target"] = "cubic";
+  const std::string e = ErrorOf([&] { static_cast<void>(NetFileFromJson(Rehashed(bad))); });
+  EXPECT_NE(e.find("architecture.gain_target = \"cubic\": expected one of \"linear\", \"log\""),
+            std::string::npos)
+      << e;
+}
+
 TEST(CheckTrainedFor, NamesTheFirstDifferingParameter) {
   const NetTrainedFor t;
   model::ControllerParams c;

@@ -172,6 +172,61 @@ TEST(MuNetwork, PredictsWithoutAllocating) {
   EXPECT_TRUE(std::isfinite(sink));
 }
 
+TEST(Architecture, RejectsANegativeOrNonFiniteSpacingOffset) {
+  Architecture a;
+  a.spacing_offset_m = -1.0;
+  ASSERT_TRUE(a.Validate().has_value());
+  EXPECT_EQ(a.Validate()->field, "spacing_offset_m");
+  a.spacing_offset_m = std::nan("");
+  EXPECT_TRUE(a.Validate().has_value());
+}
+
+// relative is the seed's input unchanged; log_spacing is ln(s_i - L) per follower, floored.
+TEST(EncodeInput, LogSpacingIsTheLogOfEachGapAboveTheOffset) {
+  InputVector raw;
+  raw << 30, 31, 29, 28, 30, 33, 27,  // Speeds, unchanged by either encoding.
+      0, -20, -30, -35.0005, -60, -120, -180;
+  Architecture a;
+  EXPECT_EQ(EncodeInput(raw, a), raw);
+  a.position_input = PositionInput::kLogSpacing;
+  a.spacing_offset_m = 5.0;
+  const InputVector u = EncodeInput(raw, a);
+  EXPECT_EQ(u.head<kZoneVehicles>(), raw.head<kZoneVehicles>());
+  EXPECT_EQ(u(kZoneVehicles), 0.0);
+  EXPECT_NEAR(u(kZoneVehicles + 1), std::log(15.0), kTolerance);
+  EXPECT_NEAR(u(kZoneVehicles + 2), std::log(5.0), kTolerance);
+  EXPECT_NEAR(u(kZoneVehicles + 3), std::log(kMinLogGapM), kTolerance);  // 5.0005 - 5 < floor.
+  EXPECT_NEAR(u(kZoneVehicles + 6), std::log(55.0), kTolerance);
+}
+
+// Both scales map [mu_min, mu_max] onto [0, 1] and decode what they encode; log is uniform in
+// ln mu (its midpoint is the geometric mean).
+TEST(EncodeGain, BothScalesMapTheRangeOntoTheUnitIntervalAndInvert) {
+  const Normalisation n;  // [0.05, 2].
+  for (GainTarget t : {GainTarget::kLinear, GainTarget::kLog}) {
+    EXPECT_NEAR(EncodeGain(n.mu_min, n, t), 0.0, kTolerance);
+    EXPECT_NEAR(EncodeGain(n.mu_max, n, t), 1.0, kTolerance);
+    for (double mu : {0.05, 0.1, 0.5, 1.3, 2.0}) {
+      EXPECT_NEAR(DecodeGain(EncodeGain(mu, n, t), n, t), mu, kTolerance);
+    }
+  }
+  EXPECT_NEAR(DecodeGain(0.5, n, GainTarget::kLog), std::sqrt(0.05 * 2.0), kTolerance);
+  EXPECT_NEAR(DecodeGain(0.5, n, GainTarget::kLinear), 1.025, kTolerance);
+}
+
+// PredictMu is the output decoded on the weights' own scale and clamped into the range.
+TEST(MuNetwork, DecodesOnItsGainScale) {
+  Architecture a;
+  a.position_input = PositionInput::kLogSpacing;
+  a.gain_target = GainTarget::kLog;
+  MuNetworkWeights w = RandomWeights(11, a);
+  const MuNetwork net(w);
+  const model::PlatoonState zone = Platoon(7, 4);
+  const double y = net.PredictNormalised(EncodeInput(ZoneInput(zone, w.zone_rule), a));
+  EXPECT_NEAR(net.PredictMu(zone),
+              std::clamp(DecodeGain(y, w.normalisation, GainTarget::kLog), 0.05, 2.0), kTolerance);
+}
+
 TEST(ZoneRule, PadsSmallZonesBehindWithNeutralVehicles) {
   const ZoneRule rule;
   const model::PlatoonState zone = Platoon(4, 10);

@@ -176,5 +176,72 @@ TEST(Train, IsDeterministicForASeed) {
   EXPECT_NE(a.best.merge[0].weight, c.best.merge[0].weight);
 }
 
+TEST(TrainingOptions, RejectsBadRegularisers) {
+  TrainingOptions o;
+  o.weight_decay = -1e-3;
+  ASSERT_TRUE(o.Validate().has_value());
+  EXPECT_EQ(o.Validate()->field, "weight_decay");
+  o = TrainingOptions{};
+  o.patience_epochs = -1;
+  ASSERT_TRUE(o.Validate().has_value());
+  EXPECT_EQ(o.Validate()->field, "patience_epochs");
+}
+
+// Early stopping ends the run patience_epochs after the best validation epoch; without it every
+// epoch runs.
+TEST(Train, StopsPatienceEpochsAfterTheBestValidationEpoch) {
+  const Eigen::MatrixXd x = RandomInputs(200, 41);
+  const Eigen::VectorXd mu = (0.05 + 1.95 * Target(x).array()).matrix();
+  TrainingOptions o;
+  o.epochs = 300;
+  o.learning_rate = 3e-2;  // Fast and noisy: the validation minimum comes early.
+  o.patience_epochs = 5;
+  const TrainingResult r = Train(Small(), ZoneRule{}, x, mu, 0.05, 2.0, o);
+  ASSERT_LT(r.curve.size(), 300u);
+  EXPECT_EQ(static_cast<int>(r.curve.size()), r.best_epoch + o.patience_epochs);
+}
+
+// Decoupled decay pulls the weight matrices towards 0 (and leaves the biases to the loss).
+TEST(Train, WeightDecayShrinksTheWeights) {
+  const Eigen::MatrixXd x = RandomInputs(200, 51);
+  const Eigen::VectorXd mu = (0.05 + 1.95 * Target(x).array()).matrix();
+  TrainingOptions o;
+  o.epochs = 20;
+  const TrainingResult plain = Train(Small(), ZoneRule{}, x, mu, 0.05, 2.0, o);
+  o.weight_decay = 0.5;
+  const TrainingResult decayed = Train(Small(), ZoneRule{}, x, mu, 0.05, 2.0, o);
+  EXPECT_LT(decayed.best.speed_branch[0].weight.norm(), plain.best.speed_branch[0].weight.norm());
+}
+
+// With the log target and log spacings the same data is learned, and the kept weights carry the
+// encodings so that PredictMu decodes on the scale it was trained on.
+TEST(Train, LearnsThroughTheLogEncodings) {
+  // Zones as ZoneInput gives them: positions from the leader down, gaps of 6 to 40 m.
+  Eigen::MatrixXd x = RandomInputs(400, 61);
+  model::SplitMix64 rng(62);
+  for (Eigen::Index c = 0; c < x.cols(); ++c) {
+    x(kZoneVehicles, c) = 0.0;
+    for (int i = 1; i < kZoneVehicles; ++i) {
+      x(kZoneVehicles + i, c) = x(kZoneVehicles + i - 1, c) - rng.Uniform(6.0, 40.0);
+    }
+  }
+  Eigen::VectorXd y(x.cols());  // A smooth map of speeds and one gap onto [0, 1].
+  for (Eigen::Index c = 0; c < x.cols(); ++c) {
+    const double gap = x(kZoneVehicles + 1, c) - x(kZoneVehicles + 2, c);
+    y(c) = 0.5 + 0.3 * std::tanh(0.5 * x(0, c) - 0.05 * (gap - 23.0));
+  }
+  const Eigen::VectorXd mu = y.unaryExpr([](double v) { return 0.05 * std::pow(40.0, v); });
+  Architecture a = Small();
+  a.position_input = PositionInput::kLogSpacing;
+  a.gain_target = GainTarget::kLog;
+  TrainingOptions o;
+  o.epochs = 60;
+  o.learning_rate = 3e-3;
+  const TrainingResult r = Train(a, ZoneRule{}, x, mu, 0.05, 2.0, o);
+  EXPECT_EQ(r.best.architecture.gain_target, GainTarget::kLog);
+  const double variance = (y.array() - y.mean()).square().mean();
+  EXPECT_LT(r.test_mse, 0.5 * variance);  // y is the encoded target: mu = 0.05 * 40^y.
+}
+
 }  // namespace
 }  // namespace mergemu::net

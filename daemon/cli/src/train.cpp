@@ -11,6 +11,7 @@
 #include "commands.hpp"
 #include "lines.hpp"
 #include "mergemu/config/atomic_file.hpp"
+#include "mergemu/config/json_archive.hpp"
 #include "mergemu/config/json_reader.hpp"
 #include "mergemu/config/net_json.hpp"
 #include "mergemu/net/training.hpp"
@@ -31,6 +32,10 @@ const std::vector<FlagSpec> kFlags = {
     {"merge-widths", "LIST", "hidden merge layer widths, comma-separated (default 32,16)"},
     {"seed", "S", "seed of the split, shuffles and initial weights (default 1)"},
     {"feasible-only", "", "drop the samples where no mu meets the bounds"},
+    {"position-input", "NAME", "relative (the seed's, default) or log_spacing (docs/network.md)"},
+    {"gain-target", "NAME", "linear (the seed's, default) or log"},
+    {"weight-decay", "D", "decoupled weight decay per step, relative to the rate (default 0)"},
+    {"patience", "N", "stop when validation MSE has not improved for N epochs (default 0: never)"},
     {"config", "FILE", "JSON config the data sets were made with (default: the defaults)"},
 };
 
@@ -131,11 +136,26 @@ net::TrainingOptions TrainingOptionsOf(const Args& args) {
   options.batch_size =
       static_cast<int>(args.GetLong("batch-size", 1, 1000000).value_or(options.batch_size));
   options.seed = static_cast<std::uint64_t>(args.GetLong("seed", 0, 1L << 62).value_or(1));
+  options.weight_decay = args.GetDouble("weight-decay", 0.0, 0.999999).value_or(0.0);
+  options.patience_epochs =
+      static_cast<int>(args.GetLong("patience", 0, 1000000).value_or(options.patience_epochs));
   return options;
 }
 
-net::Architecture ArchitectureOf(const Args& args) {
+template <typename E>
+E EnumFlag(const Args& args, const char* flag, E fallback) {
+  const auto text = args.Get(flag);
+  if (!text) return fallback;
+  if (const std::optional<E> e = common::ValueNamed<E>(*text)) return *e;
+  throw UsageError(std::string("--") + flag + " = " + *text + ": expected " +
+                   config::ExpectedNames<E>());
+}
+
+net::Architecture ArchitectureOf(const Args& args, const config::Config& cfg) {
   net::Architecture architecture;
+  architecture.position_input = EnumFlag(args, "position-input", net::PositionInput::kRelative);
+  architecture.gain_target = EnumFlag(args, "gain-target", net::GainTarget::kLinear);
+  architecture.spacing_offset_m = cfg.controller.min_spacing_m;
   if (args.Has("width")) {
     const int h = static_cast<int>(*args.GetLong("width", 1, net::kMaxWidth));
     architecture.branch_widths = {h, h};
@@ -152,16 +172,7 @@ nlohmann::json TrainingRecord(const NetData& data, bool feasible_only,
   return {{"data", data.sources},
           {"feasible_only", feasible_only},
           {"samples", data.records.size()},
-          {"options",
-           {{"epochs", options.epochs},
-            {"learning_rate", options.learning_rate},
-            {"batch_size", options.batch_size},
-            {"adam_beta1", options.adam_beta1},
-            {"adam_beta2", options.adam_beta2},
-            {"adam_epsilon", options.adam_epsilon},
-            {"train_fraction", options.train_fraction},
-            {"validation_fraction", options.validation_fraction},
-            {"seed", options.seed}}},
+          {"options", config::ToJson(options)},
           {"split",
            {{"train", result.split.train.size()},
             {"validation", result.split.validation.size()},
@@ -189,7 +200,7 @@ int RunTrain(const std::vector<std::string>& argv, Io io) {
   const std::string plot_file = args.Get("plot").value_or(Replacing(*out_file, ".curve.png"));
 
   const net::TrainingOptions options = TrainingOptionsOf(args);
-  const net::Architecture architecture = ArchitectureOf(args);
+  const net::Architecture architecture = ArchitectureOf(args, cfg);
   const bool feasible_only = args.Has("feasible-only");
 
   net::ZoneRule zone_rule;
@@ -214,6 +225,10 @@ int RunTrain(const std::vector<std::string>& argv, Io io) {
          << options.batch_size << ", branches " << architecture.branch_widths[0] << "-"
          << architecture.branch_widths[1] << ", merge";
   for (int w : architecture.merge_widths) io.out << " " << w;
+  io.out << ", positions " << common::NameOf(architecture.position_input) << ", gain "
+         << common::NameOf(architecture.gain_target);
+  if (options.weight_decay > 0.0) io.out << ", weight decay " << options.weight_decay;
+  if (options.patience_epochs > 0) io.out << ", patience " << options.patience_epochs;
   io.out << "\n\n  epoch   train MSE   validation MSE\n";
 
   const net::TrainingResult result = net::Train(

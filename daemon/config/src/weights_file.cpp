@@ -5,6 +5,7 @@
 #include "mergemu/common/number.hpp"
 #include "mergemu/config/atomic_file.hpp"
 #include "mergemu/config/bounded_file.hpp"
+#include "mergemu/config/json_archive.hpp"
 #include "mergemu/config/json_reader.hpp"
 #include "mergemu/config/model_json.hpp"
 
@@ -101,12 +102,21 @@ json ToJson(const NetFile& f) {
   json j;
   j["format"] = kNetFormat;
   j["version"] = kNetVersion;
-  j["architecture"] = {{"vehicles", net::kZoneVehicles},
-                       {"inputs", "speeds (m/s) then positions relative to the leader (m)"},
-                       {"activation", "relu"},
-                       {"output", "linear, mu = mu_min + y (mu_max - mu_min), clamped"},
-                       {"branch_widths", w.architecture.branch_widths},
-                       {"merge_widths", w.architecture.merge_widths}};
+  const net::Architecture& a = w.architecture;
+  const bool log_spacing = a.position_input == net::PositionInput::kLogSpacing;
+  const bool log_gain = a.gain_target == net::GainTarget::kLog;
+  j["architecture"] = {
+      {"vehicles", net::kZoneVehicles},
+      {"inputs", log_spacing ? "speeds (m/s) then 0 and ln(max(s_i - spacing_offset_m, 1e-3 m))"
+                             : "speeds (m/s) then positions relative to the leader (m)"},
+      {"activation", "relu"},
+      {"output", log_gain ? "linear, mu = mu_min (mu_max / mu_min)^y, clamped"
+                          : "linear, mu = mu_min + y (mu_max - mu_min), clamped"},
+      {"branch_widths", a.branch_widths},
+      {"merge_widths", a.merge_widths},
+      {"position_input", common::NameOf(a.position_input)},
+      {"gain_target", common::NameOf(a.gain_target)},
+      {"spacing_offset_m", a.spacing_offset_m}};
   j["normalisation"] = {{"input_mean", VectorJson(w.normalisation.input_mean)},
                         {"input_scale", VectorJson(w.normalisation.input_scale)},
                         {"mu_min", w.normalisation.mu_min},
@@ -144,6 +154,16 @@ std::string CheckHeader(ObjectReader& r, const json& j) {
   return computed;
 }
 
+template <NamedEnum E>
+void ReadName(ObjectReader& r, const char* key, E& out) {
+  const json* v = r.Find(key);
+  if (v == nullptr) return;
+  const std::optional<E> parsed =
+      v->is_string() ? common::ValueNamed<E>(v->get<std::string>()) : std::nullopt;
+  if (!parsed) throw ConfigError(r.PathOf(key), Show(*v), ExpectedNames<E>());
+  out = *parsed;
+}
+
 net::Architecture ReadArchitecture(const json& v) {
   ObjectReader a(v, "architecture");
   const json& vehicles = Required(a, "vehicles", "an integer");
@@ -164,6 +184,12 @@ net::Architecture ReadArchitecture(const json& v) {
       ReadWidths(Required(a, "branch_widths", "an array of widths"), "architecture.branch_widths");
   architecture.merge_widths =
       ReadWidths(Required(a, "merge_widths", "an array of widths"), "architecture.merge_widths");
+  // Absent in files written before the encodings existed: the seed's (relative, linear).
+  ReadName(a, "position_input", architecture.position_input);
+  ReadName(a, "gain_target", architecture.gain_target);
+  if (const json* offset = a.Find("spacing_offset_m")) {
+    architecture.spacing_offset_m = ReadFinite(*offset, "architecture.spacing_offset_m");
+  }
   a.Finish();
   ThrowIfInvalid(architecture.Validate(), "architecture");
   return architecture;

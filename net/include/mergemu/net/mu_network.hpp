@@ -11,6 +11,15 @@
 // prediction is clamped into [mu_min, mu_max] so the coordinator never receives a gain the
 // optimiser could not have returned (an unclamped y may leave [0, 1] slightly).
 //
+// Encodings (Architecture; docs/network.md measures each): the seed's inputs are the positions
+// relative to the leader and its target the gain on a linear scale. Two alternatives:
+// - position_input = log_spacing: the position branch sees 0 for the leader and
+//   log(max(s_i - offset, kMinLogGapM)) for each follower, s_i = x_{i-1} - x_i, offset = L:
+//   one-to-one with the positions, but spread where the interaction V'(s) ~ (s - L)^-2 is steep
+//   and compressed beyond lambda, where it is 0;
+// - gain_target = log: y = (ln mu - ln mu_min) / (ln mu_max - ln mu_min), so an error in y is a
+//   relative error in mu (mu* spans 0.05 to 2 and sits at mu_min in much of the post-merge data).
+//
 // Zones with other than 7 vehicles (seed: "not limited to this number"):
 // - fewer than 7: neutral padding. Virtual followers are appended behind the last vehicle at
 //   padding_spacing_m each (>= lambda, so V' = 0 between them) and at padding_speed_mps (v*),
@@ -23,6 +32,7 @@
 #pragma once
 
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -42,6 +52,26 @@ inline constexpr int kMaxWidth = 256;
 
 using InputVector = Eigen::Matrix<double, kInputs, 1>;
 
+// What the position branch sees (header comment). Config spelling: "relative", "log_spacing".
+enum class PositionInput { kRelative, kLogSpacing };
+inline constexpr common::EnumName<PositionInput> kPositionInputNames[] = {
+    {PositionInput::kRelative, "relative"}, {PositionInput::kLogSpacing, "log_spacing"}};
+constexpr std::span<const common::EnumName<PositionInput>> EnumNames(PositionInput) {
+  return kPositionInputNames;
+}
+
+// The scale of the output y over [mu_min, mu_max]. Config spelling: "linear", "log".
+enum class GainTarget { kLinear, kLog };
+inline constexpr common::EnumName<GainTarget> kGainTargetNames[] = {{GainTarget::kLinear, "linear"},
+                                                                    {GainTarget::kLog, "log"}};
+constexpr std::span<const common::EnumName<GainTarget>> EnumNames(GainTarget) {
+  return kGainTargetNames;
+}
+
+// log_spacing's floor on s - offset (m): a zone at or below L is outside the model's state space,
+// and the network still answers for it.
+inline constexpr double kMinLogGapM = 1e-3;
+
 // y = W x + b, W of shape outputs x inputs.
 struct DenseLayer {
   Eigen::MatrixXd weight;
@@ -51,13 +81,20 @@ struct DenseLayer {
 struct Architecture {
   std::vector<int> branch_widths{32, 32};  // Two layers per branch (the seed's "first and second").
   std::vector<int> merge_widths{32, 16};   // Hidden merge layers; the 1-wide output follows.
+  PositionInput position_input{PositionInput::kRelative};
+  GainTarget gain_target{GainTarget::kLinear};
+  double spacing_offset_m{5.0};  // log_spacing's offset: the controller's L.
 
   template <class Archive>
   void Serialize(Archive* a) {
     a->Visit(MERGEMU_NVP(branch_widths));
     a->Visit(MERGEMU_NVP(merge_widths));
+    a->Visit(MERGEMU_NVP(position_input));
+    a->Visit(MERGEMU_NVP(gain_target));
+    a->Visit(MERGEMU_NVP(spacing_offset_m));
   }
-  // Two branch layers, at least one merge layer, every width in [1, kMaxWidth].
+  // Two branch layers, at least one merge layer, every width in [1, kMaxWidth], a finite
+  // spacing_offset_m >= 0.
   [[nodiscard]] std::optional<common::FieldError> Validate() const;
 };
 
@@ -105,6 +142,14 @@ struct MuNetworkWeights {
 [[nodiscard]] InputVector ZoneInput(const model::PlatoonState& zone, const ZoneRule& rule,
                                     int focus = -1);
 
+// The input the network's first layers see for a raw ZoneInput, by the architecture's
+// position_input (speeds unchanged).
+[[nodiscard]] InputVector EncodeInput(const InputVector& raw, const Architecture& architecture);
+
+// The training target y of a gain, and the gain of an output y (not clamped), by gain_target.
+[[nodiscard]] double EncodeGain(double mu, const Normalisation& n, GainTarget target);
+[[nodiscard]] double DecodeGain(double y, const Normalisation& n, GainTarget target);
+
 // The 7-vehicle state the network sees (for tests and for evaluating the zone rule).
 [[nodiscard]] model::PlatoonState ZoneState(const model::PlatoonState& zone, const ZoneRule& rule,
                                             int focus = -1);
@@ -118,8 +163,9 @@ class MuNetwork {
   // shared by threads. The zone must hold >= 1 vehicle with positions leader first.
   [[nodiscard]] double PredictMu(const model::PlatoonState& zone, int focus = -1) const;
 
-  // The network's output y before denormalisation and clamping, from a raw input vector.
-  [[nodiscard]] double PredictNormalised(const InputVector& raw_input) const;
+  // The network's output y before decoding and clamping, from an encoded input vector
+  // (EncodeInput of a ZoneInput).
+  [[nodiscard]] double PredictNormalised(const InputVector& encoded_input) const;
 
   [[nodiscard]] const MuNetworkWeights& weights() const { return weights_; }
 

@@ -1,7 +1,10 @@
-// Training of the mu network (seed Section 3.2): mean squared error on the normalised gain,
-// Adam (Kingma & Ba 2015) with learning rate 0.00075, 400 epochs over mini-batches, an
-// 85 / 7.5 / 7.5 % split drawn from a recorded seed, and the weights of the best validation
-// epoch kept. Plain Eigen, small on purpose.
+// Training of the mu network (seed Section 3.2): mean squared error on the encoded gain
+// (EncodeGain), Adam (Kingma & Ba 2015) with learning rate 0.00075, 400 epochs over
+// mini-batches, an 85 / 7.5 / 7.5 % split drawn from a recorded seed, and the weights of the best
+// validation epoch kept. Two regularisers, off by default (the seed's recipe): decoupled weight
+// decay (AdamW, Loshchilov & Hutter 2019: w <- w - lr * weight_decay * w after each Adam step,
+// weight matrices only, not biases) and early stopping (stop once the validation MSE has not
+// improved for patience_epochs). Plain Eigen, small on purpose.
 #pragma once
 
 #include <cstdint>
@@ -25,6 +28,8 @@ struct TrainingOptions {
   double train_fraction{0.85};
   double validation_fraction{0.075};  // The rest is the test set.
   std::uint64_t seed{1};              // Split, shuffles and initial weights.
+  double weight_decay{0.0};           // Per step, relative to the learning rate; 0: none.
+  int patience_epochs{0};             // Early stopping; 0: every epoch is run.
 
   template <class Archive>
   void Serialize(Archive* a) {
@@ -37,6 +42,8 @@ struct TrainingOptions {
     a->Visit(MERGEMU_NVP(train_fraction));
     a->Visit(MERGEMU_NVP(validation_fraction));
     a->Visit(MERGEMU_NVP(seed));
+    a->Visit(MERGEMU_NVP(weight_decay));
+    a->Visit(MERGEMU_NVP(patience_epochs));
   }
   [[nodiscard]] std::optional<common::FieldError> Validate() const;
 };
@@ -81,8 +88,9 @@ struct TrainingResult {
   Split split;
 };
 
-// Trains on raw inputs (kInputs x count, as ZoneInput gives) and gains mu (count) within
-// [mu_min, mu_max]. `on_epoch` is called after every epoch (for printing the curve).
+// Trains on raw inputs (kInputs x count, as ZoneInput gives; encoded here by the architecture)
+// and gains mu (count) within [mu_min, mu_max]. `on_epoch` is called after every epoch (for
+// printing the curve).
 [[nodiscard]] TrainingResult Train(const Architecture& architecture, const ZoneRule& zone_rule,
                                    const Eigen::MatrixXd& inputs, const Eigen::VectorXd& mu,
                                    double mu_min, double mu_max, const TrainingOptions& options,
