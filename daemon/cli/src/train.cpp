@@ -165,10 +165,29 @@ net::Architecture ArchitectureOf(const Args& args, const config::Config& cfg) {
   return architecture;
 }
 
+// RMSE of the kept network's gain (decoded and clamped, as PredictMu gives it) against mu on the
+// test split, in mu: on the linear scale it is the encoded RMSE times the range, on the log
+// scale it is not.
+double TestRmseOfMu(const net::TrainingResult& result, const Eigen::MatrixXd& inputs,
+                    const Eigen::VectorXd& mu) {
+  if (result.split.test.empty()) return 0.0;
+  const net::MuNetwork network(result.best);
+  const net::Normalisation& n = result.best.normalisation;
+  const net::Architecture& a = result.best.architecture;
+  double sum = 0.0;
+  for (int c : result.split.test) {
+    const double y = network.PredictNormalised(net::EncodeInput(inputs.col(c), a));
+    const double error =
+        std::clamp(net::DecodeGain(y, n, a.gain_target), n.mu_min, n.mu_max) - mu(c);
+    sum += error * error;
+  }
+  return std::sqrt(sum / static_cast<double>(result.split.test.size()));
+}
+
 // What the weights file records of its training: the data, the options, the split, the result.
 nlohmann::json TrainingRecord(const NetData& data, bool feasible_only,
                               const net::TrainingOptions& options,
-                              const net::TrainingResult& result, double range) {
+                              const net::TrainingResult& result, double test_rmse_mu) {
   return {{"data", data.sources},
           {"feasible_only", feasible_only},
           {"samples", data.records.size()},
@@ -180,7 +199,7 @@ nlohmann::json TrainingRecord(const NetData& data, bool feasible_only,
           {"best_epoch", result.best_epoch},
           {"best_validation_mse", result.best_validation_mse},
           {"test_mse", result.test_mse},
-          {"test_rmse_mu", std::sqrt(result.test_mse) * range}};
+          {"test_rmse_mu", test_rmse_mu}};
 }
 
 }  // namespace
@@ -241,17 +260,17 @@ int RunTrain(const std::vector<std::string>& argv, Io io) {
         }
       });
 
-  const double range = cfg.optimizer.mu_max - cfg.optimizer.mu_min;
   const double test_rmse = std::sqrt(result.test_mse);
+  const double test_rmse_mu = TestRmseOfMu(result, inputs, mu);
   io.out << "\nbest validation MSE " << result.best_validation_mse << " at epoch "
          << result.best_epoch << "\ntest set (" << result.split.test.size() << " samples): MSE "
-         << result.test_mse << " normalised (RMSE " << test_rmse << "); in mu: MSE "
-         << result.test_mse * range * range << ", RMSE " << test_rmse * range << "\n";
+         << result.test_mse << " encoded (RMSE " << test_rmse << "); in mu: MSE "
+         << test_rmse_mu * test_rmse_mu << ", RMSE " << test_rmse_mu << "\n";
 
   config::NetFile file;
   file.weights = result.best;
   file.trained_for = {cfg.controller, cfg.horizon, cfg.acceleration_bounds, cfg.optimizer};
-  file.training = TrainingRecord(data, feasible_only, options, result, range);
+  file.training = TrainingRecord(data, feasible_only, options, result, test_rmse_mu);
   weights_out.stream() << config::ToJson(file).dump(1) << "\n";
   weights_out.Commit();
   curve.stream() << "epoch,train_mse,validation_mse\n" << std::setprecision(10);
