@@ -163,11 +163,14 @@ TEST(MuNetwork, SeesOnlyPositionsRelativeToTheLeader) {
 }
 
 TEST(MuNetwork, PredictsWithoutAllocating) {
-  const MuNetwork net(RandomWeights(7));
+  Architecture logs;  // The shipped encodings take the same allocation-free path.
+  logs.position_input = PositionInput::kLogSpacing;
+  logs.gain_target = GainTarget::kLog;
+  const MuNetwork seed(RandomWeights(7)), shipped(RandomWeights(8, logs));
   const model::PlatoonState zones[] = {Platoon(7, 7), Platoon(4, 8), Platoon(11, 9)};
   double sink = 0.0;
   const long before = g_allocations.load();
-  for (const model::PlatoonState& z : zones) sink += net.PredictMu(z);
+  for (const model::PlatoonState& z : zones) sink += seed.PredictMu(z) + shipped.PredictMu(z);
   EXPECT_EQ(g_allocations.load() - before, 0);
   EXPECT_TRUE(std::isfinite(sink));
 }
