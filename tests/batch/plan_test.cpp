@@ -25,9 +25,13 @@ TEST(ParseSeeds, RangesAndSingles) {
 
 TEST(ParsePolicies, RejectsUnknownBadGainAndDuplicates) {
   std::string message;
-  for (const char* bad : {"", "best", "fixed", "fixed:", "fixed:-1", "fixed:x", "learned,learned"})
+  for (const char* bad : {"", "best", "fixed", "fixed:", "fixed:-1", "fixed:x", "learned_raw",
+                          "learned-raw:0.5", "learned,learned"})
     EXPECT_FALSE(ParsePolicies(bad, &message)) << bad;
   EXPECT_NE(message.find("given twice"), std::string::npos) << message;
+  EXPECT_FALSE(ParsePolicies("fixed:0.5,raw", &message));
+  EXPECT_NE(message.find("expected fixed:M, learned, learned-raw or optimal"), std::string::npos)
+      << message;
 }
 
 TEST(ParsePolicies, FixedLearnedOptimal) {
@@ -41,6 +45,18 @@ TEST(ParsePolicies, FixedLearnedOptimal) {
   EXPECT_EQ((*p)[1].kind, "learned");
   EXPECT_FALSE((*p)[1].fixed_mu);
   EXPECT_EQ((*p)[2].label, "optimal");
+}
+
+TEST(ParsePolicies, LearnedRawBesideLearned) {
+  std::string message;
+  const auto p = ParsePolicies("fixed:0.1,learned-raw,learned", &message);
+  ASSERT_TRUE(p) << message;
+  ASSERT_EQ(p->size(), 3u);
+  EXPECT_EQ((*p)[1].kind, "learned-raw");
+  EXPECT_EQ((*p)[1].label, "learned-raw");
+  EXPECT_FALSE((*p)[1].fixed_mu);
+  EXPECT_EQ((*p)[1].dir_name(), "learned-raw");
+  EXPECT_EQ((*p)[2].kind, "learned");
 }
 
 TEST(ParseShard, RejectsOutOfRange) {

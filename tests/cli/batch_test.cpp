@@ -211,6 +211,46 @@ TEST_F(BatchTest, RunsPairsWritesOutputsAndResumesOnlyWhatIsMissing) {
   EXPECT_EQ(again["metrics"]["min_spacing_m"], c["metrics"]["min_spacing_m"]);
 }
 
+// The merges.jsonl records of one run, parsed line by line.
+std::vector<nlohmann::json> MergeLines(const fs::path& file) {
+  std::vector<nlohmann::json> lines;
+  std::ifstream in(file);
+  for (std::string line; std::getline(in, line);) lines.push_back(nlohmann::json::parse(line));
+  return lines;
+}
+
+TEST_F(BatchTest, LearnedRawRunsBesideLearnedAndIsComparedToTheBaseline) {
+  // The uncertified network (learned-raw) beside the certified one, against fixed 0.5: each run
+  // ran its own policy (its summary and its merges say so), and the comparison pairs both with
+  // the baseline.
+  const Outcome o = RunWith(Batch("1", "fixed:0.5,learned-raw,learned", "60"));
+  ASSERT_EQ(o.code, kExitOk) << o.out << o.err;
+  const std::vector<config::RunsRow> rows = ReadRunsCsv((dir_ / "runs.csv").string()).rows;
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[1].policy, "learned-raw");
+  EXPECT_EQ(rows[1].status, "ok");
+  const fs::path raw = dir_ / "runs" / "learned-raw-1";
+  EXPECT_EQ(ReadSummary(raw / "summary.json")["meta"]["policy"], "learned-raw");
+  EXPECT_EQ(ReadSummary(dir_ / "runs" / "learned-1" / "summary.json")["meta"]["policy"], "learned");
+  const std::vector<nlohmann::json> merges = MergeLines(raw / "merges.jsonl");
+  ASSERT_FALSE(merges.empty()) << "seed 1 merges within 60 s";
+  for (const nlohmann::json& m : merges) {
+    EXPECT_EQ(m["policy"], "learned-raw");
+    // The raw network's mu is used as it is: never refined, replaced or taken from the baseline.
+    EXPECT_TRUE(m["gain_decision"] == "network" || m["gain_decision"] == "none") << m.dump();
+  }
+  const nlohmann::json c = Comparison();
+  EXPECT_EQ(c["policies"], nlohmann::json({"fixed:0.5", "learned-raw", "learned"}));
+  for (const char* policy : {"learned-raw", "learned"}) {
+    const nlohmann::json& d = c["metrics"]["merged_peak_abs_accel_mean"]["vs_baseline"][policy];
+    EXPECT_EQ(d["pairs"], 1) << policy;
+    EXPECT_EQ(c["metrics"]["merges"]["per_policy"][policy]["count"], 1) << policy;
+  }
+  std::stringstream report;
+  report << std::ifstream(dir_ / "report.md").rdbuf();
+  EXPECT_NE(report.str().find("learned-raw"), std::string::npos);
+}
+
 TEST_F(BatchTest, FailingRunIsRecordedAndTheBatchGoesOn) {
   std::vector<std::string> args = Batch("1", "fixed:0.5,fixed:99");
   const Outcome o = RunWith(args);

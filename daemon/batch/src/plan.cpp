@@ -63,7 +63,7 @@ std::optional<std::vector<PolicySpec>> ParsePolicies(const std::string& text,
   for (const std::string& part : Split(text, ',')) {
     PolicySpec spec;
     spec.label = part;
-    if (part == "learned" || part == "optimal") {
+    if (part == "learned" || part == "learned-raw" || part == "optimal") {
       spec.kind = part;
     } else if (part.rfind("fixed:", 0) == 0) {
       const std::string number = part.substr(6);
@@ -77,7 +77,8 @@ std::optional<std::vector<PolicySpec>> ParsePolicies(const std::string& text,
       spec.kind = "fixed";
       spec.fixed_mu = mu;
     } else {
-      *message = "--policies = " + text + ": '" + part + "' expected fixed:M, learned or optimal";
+      *message = "--policies = " + text + ": '" + part +
+                 "' expected fixed:M, learned, learned-raw or optimal";
       return std::nullopt;
     }
     for (const PolicySpec& other : policies) {

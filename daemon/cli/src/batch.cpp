@@ -40,7 +40,8 @@ using nlohmann::json;
 const std::vector<FlagSpec> kFlags = {
     {"config", "FILE", "the daemon config every run uses (required)"},
     {"seeds", "LIST", "seeds to run, ascending: 1-50 or 1,3,10-12 (required)"},
-    {"policies", "LIST", "fixed:M, learned, optimal, comma-separated; the first is the baseline"},
+    {"policies", "LIST",
+     "fixed:M, learned, learned-raw, optimal, comma-separated; the first is the baseline"},
     {"jobs", "N", "runs at once (default: the core count)"},
     {"out", "DIR", "output directory (default: batch)"},
     {"duration", "SECONDS", "simulated time of each run (default: the config's)"},
@@ -53,7 +54,8 @@ const std::vector<FlagSpec> kFlags = {
 };
 
 constexpr const char* kHelp =
-    "usage: mergemu batch --config FILE --seeds 1-50 --policies fixed:0.5,learned[,optimal]\n"
+    "usage: mergemu batch --config FILE --seeds 1-50\n"
+    "                     --policies fixed:0.5,learned[,learned-raw][,optimal]\n"
     "                     [--jobs N] [--out DIR] [--duration SECONDS] [--shard i/N]\n"
     "                     [--main-flow VPS] [--ramp-flow VPS]\n"
     "                     [--plot-seed S] [--resamples N] [--bootstrap-seed S]\n\n"

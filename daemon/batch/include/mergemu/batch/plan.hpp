@@ -17,11 +17,12 @@ namespace mergemu::batch {
 [[nodiscard]] std::optional<std::vector<std::uint64_t>> ParseSeeds(const std::string& text,
                                                                    std::string* message);
 
-// A policy of the batch: "fixed:M" (mu = M > 0), "learned" or "optimal". `label` is the text
-// as given, used in outputs; `dir_name` is the label with ':' replaced by '-'.
+// A policy of the batch: "fixed:M" (mu = M > 0), "learned" (the network's mu, certified),
+// "learned-raw" (the network's mu unchecked) or "optimal", as `mergemu run --policy` takes them.
+// `label` is the text as given, used in outputs; `dir_name` is the label with ':' replaced by '-'.
 struct PolicySpec {
   std::string label;
-  std::string kind;  // fixed, learned or optimal.
+  std::string kind;  // fixed, learned, learned-raw or optimal (run's --policy).
   std::optional<double> fixed_mu;
 
   [[nodiscard]] std::string dir_name() const;
