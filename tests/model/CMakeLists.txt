@@ -7,6 +7,8 @@ mergemu_test(model_tests
   statistics_test.cpp)
 # mergemu_net for the post-merge distribution the accuracy tests draw from.
 target_link_libraries(model_tests PRIVATE mergemu_model mergemu_net)
+# The integrator's own header (the screen's cut-off) is private to the library.
+target_include_directories(model_tests PRIVATE ${PROJECT_SOURCE_DIR}/daemon/model/src)
 
 # The optimiser against its reference on 2,000 fresh zones: minutes, so labelled apart.
 add_executable(model_reference_tests optimizer_reference_test.cpp)

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include "dopri5.hpp"
 #include "mergemu/model/controller.hpp"
 #include "mergemu/model/force_terms.hpp"
 #include "mergemu/model/optimizer.hpp"
@@ -151,6 +152,48 @@ TEST(Dopri5, RecordsTheReferenceGrid) {
     EXPECT_NEAR(c.summary.cost, b.summary.cost, 1e-12 * b.summary.cost);
     EXPECT_NEAR(c.summary.max_accel_mps2, b.summary.max_accel_mps2, 1e-9);
   }
+}
+
+// The grid screen's cut-off: a run stops once its violation of the bounds exceeds the limit, with
+// the figures so far (a lower bound of the finished run's violation, never below the limit);
+// without a limit it is the plain run.
+TEST(Dopri5Cutoff, StopsOnceTheViolationExceedsTheLimitAndKeepsTheFiguresSoFar) {
+  const ControllerParams p;
+  const AccelBounds bounds;
+  const HorizonOptions h;
+  auto violation = [&](const RunSummary& s) {
+    return std::max(0.0, s.max_accel_mps2 - bounds.max_mps2) +
+           std::max(0.0, bounds.min_mps2 - s.min_accel_mps2);
+  };
+  int stopped = 0;
+  for (std::uint64_t i = 0; i < 40; ++i) {
+    const PlatoonState s = SampleBox({}, 1403, i);
+    const Eigen::VectorXd mu = Gains(7, 0.05);
+    RunResult full, plain, cut;
+    detail::SimulateDopri5(p, h, s, mu, false, full, detail::kScreenTolerance);
+    detail::SimulateDopri5(p, h, s, mu, false, plain, detail::kScreenTolerance,
+                           {bounds.max_mps2, bounds.min_mps2});
+    EXPECT_EQ(plain.summary.cost, full.summary.cost);
+    EXPECT_EQ(plain.summary.steps, full.summary.steps);
+    ASSERT_TRUE(full.Completed());
+    const double limit = 0.05;  // m/s^2
+    detail::SimulateDopri5(p, h, s, mu, false, cut, detail::kScreenTolerance,
+                           {bounds.max_mps2, bounds.min_mps2, limit});
+    ASSERT_TRUE(cut.Completed()) << "zone " << i;
+    if (violation(full.summary) <= limit) {
+      EXPECT_EQ(cut.summary.cost, full.summary.cost) << "zone " << i;
+      EXPECT_EQ(cut.summary.reached_time_s, h.horizon_s);
+      continue;
+    }
+    ++stopped;
+    EXPECT_LT(cut.summary.reached_time_s, h.horizon_s) << "zone " << i;
+    EXPECT_LT(cut.summary.steps, full.summary.steps);
+    EXPECT_GT(violation(cut.summary), limit);
+    EXPECT_LE(violation(cut.summary), violation(full.summary));
+    EXPECT_LE(cut.summary.cost, full.summary.cost);
+  }
+  // The seed's box at the smallest gain breaks the bounds in most zones.
+  EXPECT_GT(stopped, 10);
 }
 
 // The accuracy the optimiser relies on, on fresh zones of both data-set distributions (the

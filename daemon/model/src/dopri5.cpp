@@ -62,7 +62,7 @@ class Dopri5 {
  public:
   Dopri5(const ControllerParams& p, const HorizonOptions& horizon, const PlatoonState& initial,
          const Eigen::VectorXd& mu, bool record, RunResult& result,
-         const Dopri5Tolerance& tolerance)
+         const Dopri5Tolerance& tolerance, const Dopri5Cutoff& cutoff)
       : p_(p),
         terms_(p),
         horizon_(horizon),
@@ -70,7 +70,8 @@ class Dopri5 {
         record_(record),
         result_(result),
         per_position_(1.0 / tolerance.position_m),
-        per_speed_(1.0 / tolerance.speed_mps) {
+        per_speed_(1.0 / tolerance.speed_mps),
+        cutoff_(cutoff) {
     n_ = static_cast<int>(initial.position_m.size());
     m_ = 2 * n_;
     buffer_.assign(static_cast<std::size_t>(m_) * 11 + static_cast<std::size_t>(n_) * 2, 0.0);
@@ -122,6 +123,7 @@ class Dopri5 {
   void RecordUpTo(double t0, double h);
   void RecordRow(double time_s, const double* y, const double* a);
   bool TrySettle(double t);
+  [[nodiscard]] bool PastCutoff() const;
   void Finish(double t);
 
   const ControllerParams& p_;
@@ -131,6 +133,7 @@ class Dopri5 {
   bool record_;
   RunResult& result_;
   double per_position_, per_speed_;  // 1 / tolerance.
+  Dopri5Cutoff cutoff_;
   int n_{0}, m_{0};
   std::vector<double> buffer_;
   double *y_{}, *ynew_{}, *ytmp_{}, *dense_{}, *peak_a_{};
@@ -269,7 +272,7 @@ void Dopri5::Run() {
   double t = 0.0;
   double h = std::min(horizon_.time_step_s, T);
   double grow = kGrowLimit;
-  while (!TrySettle(t)) {
+  while (!PastCutoff() && !TrySettle(t)) {
     // A step that would leave less than 1 % of itself before T is stretched to end there.
     const bool last = t + 1.01 * h >= T;
     const double step = last ? T - t : h;
@@ -470,6 +473,13 @@ bool Dopri5::TrySettle(double t) {
   return true;
 }
 
+bool Dopri5::PastCutoff() const {
+  if (!(cutoff_.violation_mps2 < std::numeric_limits<double>::infinity())) return false;
+  const double violation =
+      std::max(0.0, max_a_ - cutoff_.max_mps2) + std::max(0.0, cutoff_.min_mps2 - min_a_);
+  return violation > cutoff_.violation_mps2;
+}
+
 void Dopri5::Finish(double t) {
   RunSummary& s = result_.summary;
   const bool settled = settled_at_ >= 0.0;
@@ -495,8 +505,9 @@ void Dopri5::Finish(double t) {
 
 void SimulateDopri5(const ControllerParams& p, const HorizonOptions& horizon,
                     const PlatoonState& initial, const Eigen::VectorXd& mu, bool record_trajectory,
-                    RunResult& result, const Dopri5Tolerance& tolerance) {
-  Dopri5 run(p, horizon, initial, mu, record_trajectory, result, tolerance);
+                    RunResult& result, const Dopri5Tolerance& tolerance,
+                    const Dopri5Cutoff& cutoff) {
+  Dopri5 run(p, horizon, initial, mu, record_trajectory, result, tolerance, cutoff);
   run.Run();
 }
 

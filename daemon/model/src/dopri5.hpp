@@ -2,6 +2,8 @@
 // called by SimulateClosedLoop once the inputs are checked.
 #pragma once
 
+#include <limits>
+
 #include <Eigen/Core>
 
 #include "mergemu/model/closed_loop.hpp"
@@ -24,9 +26,21 @@ struct Dopri5Tolerance {
 // docs/model.md.
 inline constexpr Dopri5Tolerance kScreenTolerance{1e-4, 1e-4};
 
+// A run of the grid screen may stop early once its violation of the acceleration bounds,
+// max(0, max F - max_mps2) + max(0, min_mps2 - min F) over the grid points so far, exceeds
+// violation_mps2: the violation only grows, so such a run is known to be worse than that.
+// It then reports RunStatus::kCompleted with reached_time_s < T and the figures so far
+// (J up to then, the extremes so far). +inf: never stop.
+struct Dopri5Cutoff {
+  double max_mps2{0.0};
+  double min_mps2{0.0};
+  double violation_mps2{std::numeric_limits<double>::infinity()};
+};
+
 // `initial` and `mu` already checked (SimulateClosedLoop's checks).
 void SimulateDopri5(const ControllerParams& p, const HorizonOptions& horizon,
                     const PlatoonState& initial, const Eigen::VectorXd& mu, bool record_trajectory,
-                    RunResult& result, const Dopri5Tolerance& tolerance = {});
+                    RunResult& result, const Dopri5Tolerance& tolerance = {},
+                    const Dopri5Cutoff& cutoff = {});
 
 }  // namespace mergemu::model::detail

@@ -32,12 +32,15 @@ CostEvaluation FromRun(const RunResult& run, const AccelBounds& bounds, double m
   return e;
 }
 
-// dopri5 at the screen tolerance; the caller has checked the state.
+// dopri5 at the screen tolerance, stopped once its violation exceeds stop_violation_mps2
+// (Dopri5Cutoff); the caller has checked the state.
 CostEvaluation ScreenCost(const ControllerParams& p, const HorizonOptions& horizon,
-                          const AccelBounds& bounds, const PlatoonState& initial, double mu) {
+                          const AccelBounds& bounds, const PlatoonState& initial, double mu,
+                          double stop_violation_mps2) {
   const Eigen::VectorXd gains = Eigen::VectorXd::Constant(initial.position_m.size(), mu);
   RunResult run;
-  detail::SimulateDopri5(p, horizon, initial, gains, false, run, detail::kScreenTolerance);
+  detail::SimulateDopri5(p, horizon, initial, gains, false, run, detail::kScreenTolerance,
+                         {bounds.max_mps2, bounds.min_mps2, stop_violation_mps2});
   return FromRun(run, bounds, mu);
 }
 
@@ -85,9 +88,9 @@ struct Search {
     ++result.evaluations;
     return EvaluateCost(p, horizon, bounds, initial, mu);
   }
-  CostEvaluation Screen(double mu) const {
+  CostEvaluation Screen(double mu, double stop_violation_mps2) const {
     ++result.evaluations;
-    return ScreenCost(p, horizon, bounds, initial, mu);
+    return ScreenCost(p, horizon, bounds, initial, mu, stop_violation_mps2);
   }
 };
 
@@ -116,6 +119,13 @@ constexpr double kScreenCostMargin = 4e-3;
 // kScreenPeakMargin_mps2 of a bound (feasibility), runs that did not complete, and the points
 // that compete with the best (J within kScreenCostMargin relative, or violation within the peak
 // margin). So the feasibility flags and the bracket are those of full-accuracy runs.
+//
+// A screen run stops as soon as it is out of the running (its violation only grows): once some
+// point is feasible by more than the margin, when its violation exceeds the margin (it is then
+// infeasible at the full tolerance too, and infeasible points do not compete); before that, when
+// its violation exceeds the least so far by more than the margin (it can neither be the least nor
+// come within the margin of it). A stopped run keeps its partial figures, a lower bound of its
+// violation, so it is confirmed wherever a finished one would be.
 std::vector<CostEvaluation> ScanGrid(const Search& s) {
   const OptimizerOptions& o = s.options;
   const int m = o.grid_points;
@@ -123,10 +133,19 @@ std::vector<CostEvaluation> ScanGrid(const Search& s) {
   const bool screen = s.horizon.integrator == IntegratorKind::kDopri5;
   std::vector<CostEvaluation> grid;
   grid.reserve(static_cast<std::size_t>(m));
+  double least_violation = std::numeric_limits<double>::infinity();
+  bool surely_feasible = false;
   for (int i = 0; i < m; ++i) {
     // The last point is mu_max exactly, not mu_min + (m - 1) * step with rounding.
     const double mu = i + 1 == m ? o.mu_max : o.mu_min + i * step;
-    grid.push_back(screen ? s.Screen(mu) : s.Evaluate(mu));
+    const double stop =
+        surely_feasible ? kScreenPeakMargin_mps2 : least_violation + kScreenPeakMargin_mps2;
+    const CostEvaluation& e = grid.emplace_back(screen ? s.Screen(mu, stop) : s.Evaluate(mu));
+    if (!e.completed) continue;
+    least_violation = std::min(least_violation, e.violation_mps2);
+    surely_feasible =
+        surely_feasible || (e.max_accel_mps2 <= s.bounds.max_mps2 - kScreenPeakMargin_mps2 &&
+                            e.min_accel_mps2 >= s.bounds.min_mps2 + kScreenPeakMargin_mps2);
   }
   if (!screen) return grid;
   std::vector<bool> accurate(grid.size(), false);
