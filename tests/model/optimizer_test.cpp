@@ -103,6 +103,32 @@ TEST(OptimizeMu, FindsAFeasibleMuWheneverAGridPointIsFeasible) {
   EXPECT_LT(feasible_cases, 40);
 }
 
+// Brent, started from the grid's best point and its neighbours, ends at a minimum of J: where the
+// answer is feasible and lies inside [mu_min, mu_max] with feasible gains on both sides, J a step
+// of 1e-3 to either side is no lower (to 1e-6 relative, well under the 1e-4 of dopri5's own
+// error in J, which varies smoothly over such a step).
+TEST(OptimizeMu, EndsAtALocalMinimumOfJ) {
+  const AccelBounds b;
+  const OptimizerOptions o;
+  constexpr double kStep = 1e-3;
+  constexpr double kRelative = 1e-6;
+  int checked = 0;
+  for (std::uint64_t i = 0; i < 40; ++i) {
+    const PlatoonState s = SampleBox({}, 1501, i);
+    const MuSearchResult r = OptimizeMu({}, {}, b, o, s);
+    if (r.status != MuStatus::kOptimal) continue;
+    const double mu = r.best.mu;
+    if (mu - kStep < o.mu_min || mu + kStep > o.mu_max) continue;
+    const CostEvaluation below = EvaluateCost({}, {}, b, s, mu - kStep);
+    const CostEvaluation above = EvaluateCost({}, {}, b, s, mu + kStep);
+    if (!below.feasible || !above.feasible) continue;  // At the feasible set's edge.
+    ++checked;
+    EXPECT_LE(r.best.cost, below.cost * (1.0 + kRelative)) << "zone " << i << " mu " << mu;
+    EXPECT_LE(r.best.cost, above.cost * (1.0 + kRelative)) << "zone " << i << " mu " << mu;
+  }
+  EXPECT_GE(checked, 5);
+}
+
 TEST(EvaluateCost, ViolationIsZeroExactlyWhenWithinBounds) {
   AccelBounds b;
   const CostEvaluation e = EvaluateCost({}, {}, b, Sparse(29.0), 0.5);
