@@ -58,6 +58,21 @@ std::optional<common::FieldError> CooperationParams::Validate() const {
   if (!Finite(candidate_step_s) || candidate_step_s <= 0.0) {
     return common::Invalid("candidate_step_s", candidate_step_s, "a finite value > 0");
   }
+  if (!Finite(guard_rate_per_s) || guard_rate_per_s < 0.0 || guard_rate_per_s > 10.0) {
+    return common::Invalid("guard_rate_per_s", guard_rate_per_s, "a value in [0, 10] 1/s");
+  }
+  if (!Finite(yield_decel_mps2) || yield_decel_mps2 < 0.0) {
+    return common::Invalid("yield_decel_mps2", yield_decel_mps2, "a finite value >= 0");
+  }
+  if (!Finite(safety_decel_mps2) || safety_decel_mps2 < 0.0) {
+    return common::Invalid("safety_decel_mps2", safety_decel_mps2, "a finite value >= 0");
+  }
+  if (!Finite(safety_margin_m) || safety_margin_m < 0.0) {
+    return common::Invalid("safety_margin_m", safety_margin_m, "a finite value >= 0");
+  }
+  if (!Finite(safety_rate_per_s) || safety_rate_per_s <= 0.0 || safety_rate_per_s > 10.0) {
+    return common::Invalid("safety_rate_per_s", safety_rate_per_s, "a value in (0, 10] 1/s");
+  }
   if (max_candidates < 1 || max_candidates > 1000) {
     return common::Invalid("max_candidates", max_candidates, "an integer in [1, 1000]");
   }
@@ -89,7 +104,14 @@ VirtualState StateAt(const CooperationParams& p, const VirtualVehicle& v, double
   VirtualState s;
   s.slot = v.slot;
   s.weight = p.ramp_in_s > 0.0 ? SmoothStep((t_s - v.start_time_s) / p.ramp_in_s) : 1.0;
+  s.time_s = t_s;
+  s.plan = &v.plan;
+  s.on_road = v.on_road;
   const double tf = v.plan.end_time_s();
+  if (v.on_road) {
+    s.merged = true;
+    return s;
+  }
   if (t_s < tf) {
     s.position_m = v.plan.Position(t_s);
     s.time_to_merge_s = tf - t_s;
@@ -104,6 +126,38 @@ VirtualState StateAt(const CooperationParams& p, const VirtualVehicle& v, double
     s.merged = true;
   }
   return s;
+}
+
+double GuardAcceleration(const CooperationParams& p, double delay_s, const VirtualState& s,
+                         double x_m, double v_mps) {
+  const double k = p.guard_rate_per_s;
+  if (s.plan == nullptr || k <= 0.0 || p.yield_decel_mps2 <= 0.0 || x_m >= 0.0) return kInf;
+  const double tf = s.plan->end_time_s();
+  if (s.time_s > tf + delay_s) return kInf;
+  // The point that crosses at t_f + h at v_f: a follower behind it arrives at least h after the
+  // ramp vehicle. Not the ramp vehicle's own path: one held at its hold line would hold the
+  // follower there too; what matters is the arrival.
+  const double v_f = s.plan->Speed(tf);
+  const double x_p = v_f * (s.time_s - delay_s - tf);
+  const double track = 2.0 * k * (v_f - v_mps) + k * k * (x_p - x_m);
+  constexpr double kFullYieldSpeedMps = 5.0;
+  const double floor =
+      -p.yield_decel_mps2 * std::min(1.0, std::max(v_mps, 0.0) / kFullYieldSpeedMps);
+  return std::max(track, floor);
+}
+
+double BrakingGuardAcceleration(const model::ControllerParams& controller,
+                                const CooperationParams& p, double spacing_m, double v_mps,
+                                double leader_v_mps, double leader_a_mps2) {
+  const double d = p.safety_decel_mps2;
+  if (!(d > 0.0) || !Finite(spacing_m)) return kInf;
+  const double margin = spacing_m - controller.min_spacing_m - p.safety_margin_m -
+                        (v_mps * v_mps - leader_v_mps * leader_v_mps) / (2.0 * d);
+  constexpr double kSlowestMps = 1.0;  // Below it the cap is that of 1 m/s (no division by 0).
+  const double v = std::max(v_mps, kSlowestMps);
+  return (d * (leader_v_mps - v_mps) + leader_v_mps * leader_a_mps2 +
+          d * p.safety_rate_per_s * margin) /
+         v;
 }
 
 void CooperativeAccelerations(const model::ControllerParams& controller, const CooperationParams& p,
@@ -123,13 +177,16 @@ void CooperativeAccelerations(const model::ControllerParams& controller, const C
     // and the first of slot i + 1 (just behind i). Merged ones are neighbours through V'.
     const VirtualState* lead = nullptr;
     const VirtualState* follow = nullptr;
+    const VirtualState* guard = nullptr;  // Slot i's latest t_f.
     for (const VirtualState& s : virtuals) {
       if (s.slot == i) {
+        if (s.plan && (!guard || s.plan->end_time_s() > guard->plan->end_time_s())) guard = &s;
+        if (s.on_road) continue;
         if (s.merged)
           ahead = std::min(ahead, s.position_m - xi);
         else
           lead = &s;
-      } else if (s.slot == i + 1) {
+      } else if (s.slot == i + 1 && !s.on_road) {
         if (s.merged)
           behind = std::min(behind, xi - s.position_m);
         else if (follow == nullptr)
@@ -154,15 +211,22 @@ void CooperativeAccelerations(const model::ControllerParams& controller, const C
     }
     const double v_capped = std::min(speed_mps(i), controller.max_speed_mps);
     const double with = model::ForceFromInteraction(controller, v_capped, mu(i), x);
-    if (x == seed_x) {
-      accel_mps2(i) = with;
-      continue;
+    double a = with;
+    if (x != seed_x) {
+      // The cooperative part may not take F_i outside the bounds the seed's F_i keeps: between
+      // the two forces, both of which keep v in [0, v_max] (F < 0 at v_max, F > 0 at 0).
+      const double seed = model::ForceFromInteraction(controller, v_capped, mu(i), seed_x);
+      a = std::clamp(with, std::min(seed, planner.min_accel_mps2),
+                     std::max(seed, planner.max_accel_mps2));
     }
-    // The cooperative part may not take F_i outside the bounds the seed's F_i keeps: between
-    // the two forces, both of which keep v in [0, v_max] (F < 0 at v_max, F > 0 at 0).
-    const double seed = model::ForceFromInteraction(controller, v_capped, mu(i), seed_x);
-    accel_mps2(i) = std::clamp(with, std::min(seed, planner.min_accel_mps2),
-                               std::max(seed, planner.max_accel_mps2));
+    if (p.enabled && guard != nullptr) {
+      a = std::min(a, GuardAcceleration(p, horizon, *guard, xi, speed_mps(i)));
+    }
+    if (p.enabled && i > 0) {  // Leader first: its acceleration of this instant is known.
+      a = std::min(a, BrakingGuardAcceleration(controller, p, position_m(i - 1) - xi,
+                                               speed_mps(i), speed_mps(i - 1), accel_mps2(i - 1)));
+    }
+    accel_mps2(i) = a;
   }
 }
 

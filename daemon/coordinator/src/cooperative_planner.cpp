@@ -138,7 +138,9 @@ std::vector<Candidate> GridCandidates(const PlannerParams& planner, const Cooper
   return out;
 }
 
-// The natural plan, then the slots' times, then the grid (each earliest first).
+// The natural plan, the slots' times and the grid, earliest first (the natural plan first among
+// equal times): a late natural gap is no better than an earlier one the main road opens, which
+// the guards make hold.
 std::vector<Candidate> Candidates(const PlannerParams& planner, const CooperationParams& p,
                                   const model::ControllerParams& controller,
                                   const CooperativeRequest& r, const CooperativePrediction& base,
@@ -148,12 +150,12 @@ std::vector<Candidate> Candidates(const PlannerParams& planner, const Cooperatio
     const double tf = natural.merge_time_s();
     out.push_back({tf, natural_speed_mps, SlotFor(r.road, base.arrival_time_s, tf)});
   }
-  std::vector<Candidate> slots = SlotCandidates(planner, p, controller, r, base, t0_s);
-  std::stable_sort(slots.begin(), slots.end(),
-                   [](const Candidate& a, const Candidate& b) { return a.tf_s < b.tf_s; });
+  const std::vector<Candidate> slots = SlotCandidates(planner, p, controller, r, base, t0_s);
   out.insert(out.end(), slots.begin(), slots.end());
   const std::vector<Candidate> grid = GridCandidates(planner, p, r, base, t0_s);
   out.insert(out.end(), grid.begin(), grid.end());
+  std::stable_sort(out.begin(), out.end(),
+                   [](const Candidate& a, const Candidate& b) { return a.tf_s < b.tf_s; });
   return out;
 }
 

@@ -99,8 +99,8 @@ bool PlanCooperatively(const CoordinatorParams& params, const CooperativeRoad& r
   cr.terminal_speeds_mps.assign(candidates.begin() + 1, candidates.end());
   cr.road = *road.state;
   cr.mu = *road.mu;
-  cr.scheduled =
-      VirtualVehicles(*road.controller, ramp, road.keys, road.state->position_m, request.time_s);
+  cr.scheduled = VirtualVehicles(*road.controller, ramp, road.keys, road.state->position_m,
+                                 request.time_s, road.main_plans);
   cr.base = *road.base;
   const CooperativePlan cp = PlanCooperativeMerge(params.planner, params.cooperation,
                                                   *road.controller, params.prediction, cr);
@@ -182,7 +182,8 @@ std::vector<VirtualVehicle> VirtualVehicles(const model::ControllerParams& contr
                                             std::span<const RampVehicle> ramp,
                                             std::span<const std::uint64_t> keys,
                                             const Eigen::Ref<const Eigen::VectorXd>& position_m,
-                                            double now_s) {
+                                            double now_s,
+                                            std::span<const RampPlanState* const> main_plans) {
   std::vector<VirtualVehicle> out;
   int crossed = 0;  // Vehicles at or past the merge point: leader first, so a prefix.
   while (crossed < position_m.size() && position_m(crossed) >= 0.0) ++crossed;
@@ -195,6 +196,19 @@ std::vector<VirtualVehicle> VirtualVehicles(const model::ControllerParams& contr
       if (it != keys.end()) slot = std::max(slot, static_cast<int>(it - keys.begin()) + 1);
     }
     out.push_back(MakeVirtualVehicle(controller, *s.plan, slot, s.cooperation_start_s));
+  }
+  const auto n = static_cast<int>(std::min<std::size_t>(main_plans.size(), position_m.size()));
+  for (int j = 0; j + 1 < n; ++j) {  // A merged one guards the vehicle behind it.
+    const RampPlanState* s = main_plans[static_cast<std::size_t>(j)];
+    // A guard acts until t_f + t_min + margin at most; kOnRoadGuardS bounds that generously.
+    constexpr double kOnRoadGuardS = 30.0;
+    if (s == nullptr || !s->plan || position_m(j + 1) >= 0.0 ||
+        now_s > s->plan->end_time_s() + kOnRoadGuardS) {
+      continue;
+    }
+    VirtualVehicle v = MakeVirtualVehicle(controller, *s->plan, j + 1, s->cooperation_start_s);
+    v.on_road = true;
+    out.push_back(v);
   }
   std::stable_sort(out.begin(), out.end(), [](const VirtualVehicle& a, const VirtualVehicle& b) {
     return a.slot < b.slot;

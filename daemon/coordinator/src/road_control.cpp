@@ -9,9 +9,11 @@ void MainRoadAccelerations(const CoordinatorParams& params,
                            std::vector<VirtualState>& scratch, Eigen::VectorXd& accel_mps2) {
   const model::PlatoonState& road = *in.road;
   scratch.clear();
+  std::vector<VirtualVehicle> virtuals;  // The states' plans point into it.
   if (params.cooperation.enabled && road.position_m.size() > 0) {
-    for (const VirtualVehicle& w :
-         VirtualVehicles(controller, in.ramp, in.keys, road.position_m, in.now_s)) {
+    virtuals =
+        VirtualVehicles(controller, in.ramp, in.keys, road.position_m, in.now_s, in.main_plans);
+    for (const VirtualVehicle& w : virtuals) {
       scratch.push_back(StateAt(params.cooperation, w, in.now_s));
     }
   }

@@ -34,7 +34,7 @@ bool MainRoadPredictor::PredictWithRamp(const StepView& view, const Eigen::Vecto
                                         std::vector<double>& arrivals, RunMetrics& metrics) {
   const std::vector<coordinator::VirtualVehicle> virtuals =
       coordinator::VirtualVehicles(params_.controller, view.ramp_vehicles, view.main_keys,
-                                   view.main_road.position_m, view.time_s);
+                                   view.main_road.position_m, view.time_s, view.main_plans);
   const coordinator::CoordinatorParams& c = params_.coordinator;
   cooperative_ = coordinator::PredictCooperativeArrivals(
       params_.controller, c.cooperation, c.planner, c.prediction, view.model_road, mu, virtuals,
@@ -47,7 +47,8 @@ bool MainRoadPredictor::PredictWithRamp(const StepView& view, const Eigen::Vecto
 
 coordinator::CooperativeRoad MainRoadPredictor::CooperativeRoad(
     const StepView& view, const Eigen::VectorXd& mu, std::span<const double> recent_s) const {
-  return {&params_.controller, &view.model_road, &mu, view.main_keys, &cooperative_, recent_s};
+  return {&params_.controller, &view.model_road, &mu, view.main_keys,
+          &cooperative_,       recent_s,          view.main_plans};
 }
 
 }  // namespace mergemu::runtime

@@ -16,11 +16,14 @@ void CompleteView(StepView& view, double max_speed_mps) {
   view.main_road.position_m.resize(n);
   view.main_road.speed_mps.resize(n);
   view.main_keys.clear();
+  view.main_plans.clear();
   for (Eigen::Index i = 0; i < n; ++i) {
     const RoadSlot& s = view.main[static_cast<std::size_t>(i)];
     view.main_road.position_m(i) = s.position_m;
     view.main_road.speed_mps(i) = s.speed_mps;
     view.main_keys.push_back(s.vehicle->ordinal);
+    const coordinator::RampPlanState& plan = s.vehicle->schedule;
+    view.main_plans.push_back(s.vehicle->controlled && plan.plan ? &plan : nullptr);
   }
   view.model_road.position_m = view.main_road.position_m;
   view.model_road.speed_mps = view.main_road.speed_mps.cwiseMin(max_speed_mps);

@@ -15,7 +15,20 @@
 //   D_i = (t_min + margin) v_i + w   (full push once the time gap is below t_min + margin),
 //
 // and beta = S((t - t_plan) / ramp_in) so that the term grows smoothly from the plan on. W' is
-// C^1, non-positive and bounded by a_c. The real-real terms are kept unchanged, so spacing
+// C^1, non-positive and bounded by a_c.
+//
+// Guard. W' makes room early and smoothly but is soft: how much room it opens is the model's
+// prediction. The follower of a slot also keeps a hard time gap to the ramp vehicle's own plan:
+// with h = t_min + margin and P(t) = X_r(t - h) the ramp vehicle's cubic delayed by h (extended
+// back at its plan's initial speed before the plan), the follower keeps x_i <= P, so that it is at
+// the merge point no earlier than t_f + h. As an exponential control barrier (a double pole at
+// -k on e = P - x_i) its acceleration is capped:
+//
+//   F_i <= max(A_P + 2 k (V_P - v_i) + k^2 (P - x_i), -u_y min(1, v_i / 5 m/s)),
+//
+// active from the plan until t_f + h while x_i < 0, also after the ramp vehicle merged (then it
+// is the follower's real leader). The cap binds only where the follower would otherwise be too
+// early; u_y (yield_decel_mps2) bounds what it asks, and the speed factor keeps v_i >= 0. The real-real terms are kept unchanged, so spacing
 // between real vehicles stays above L as in the seed; x_i enters through g, so speeds stay in
 // [0, v_max]; where the seed's own F_i is within the planner's acceleration bounds the
 // cooperative F_i is cut to them. After its t_f a virtual vehicle is on the main road: it settles
@@ -53,6 +66,9 @@ struct VirtualVehicle {
   // v = v* + (v_f - v*) exp(-k (t - t_f)) with k = mu + g(0) (SettleRate).
   double desired_speed_mps{30.0};
   double settle_rate_per_s{0.5};
+  // A ramp vehicle that already merged and is on the main road as a real vehicle (the loop's
+  // view): only its guard acts, on the real vehicle behind it (slot = its index + 1).
+  bool on_road{false};
 };
 
 // k above for a vehicle of gain mu (1/s).
@@ -72,7 +88,22 @@ struct VirtualState {
   int slot{0};
   double weight{1.0};  // beta.
   bool merged{false};  // Past its t_f: a neighbour through V', not W'.
+  bool on_road{false};  // VirtualVehicle::on_road: neither V' nor W', the guard only.
+  double time_s{0.0};
+  const CubicTrajectory* plan{nullptr};  // The guard's path (null: no guard).
 };
+
+// The braking guard's cap (above) on a vehicle at v_mps spacing_m behind a leader at
+// leader_v_mps accelerating at leader_a_mps2; +inf when turned off.
+[[nodiscard]] double BrakingGuardAcceleration(const model::ControllerParams& controller,
+                                              const CooperationParams& p, double spacing_m,
+                                              double v_mps, double leader_v_mps,
+                                              double leader_a_mps2);
+
+// The guard's cap on the acceleration of a follower at (x_m, v_mps) behind virtual vehicle s
+// (above); +inf when it does not act (no plan, past t_f + h, follower past the merge point).
+[[nodiscard]] double GuardAcceleration(const CooperationParams& p, double delay_s,
+                                       const VirtualState& s, double x_m, double v_mps);
 
 // Where the virtual vehicle is at time t: its cubic up to t_f, then the free-road response from
 // x = 0 at v_f.

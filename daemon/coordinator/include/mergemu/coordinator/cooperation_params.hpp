@@ -28,6 +28,18 @@ struct CooperationParams {
   // RK4 step of a candidate's prediction (s): the forces are smooth away from L, and the step
   // is split where they are not, so 0.05 s keeps crossing times to about 1e-5 s.
   double time_step_s{0.05};
+  // The follower's guard (cooperation.hpp, "Guard"): the rate k of its critically damped
+  // tracking of the ramp vehicle's path delayed by t_min + time_margin_s (1/s), and the largest
+  // deceleration it asks for (m/s^2). 0 for either turns the guard off.
+  double guard_rate_per_s{0.6};
+  double yield_decel_mps2{2.0};
+  // The main road's braking guard (cooperation.hpp, "Braking guard"): a vehicle keeps the
+  // spacing it needs to stop behind its leader braking at safety_decel_mps2 with
+  // safety_margin_m to spare beyond L, approached at rate safety_rate_per_s (1/s). 0 for the
+  // deceleration turns it off.
+  double safety_decel_mps2{3.0};
+  double safety_margin_m{2.0};
+  double safety_rate_per_s{1.0};
 
   template <class Archive>
   void Serialize(Archive* a) {
@@ -41,6 +53,11 @@ struct CooperationParams {
     a->Visit(MERGEMU_NVP(candidate_step_s));
     a->Visit(MERGEMU_NVP(max_candidates));
     a->Visit(MERGEMU_NVP(time_step_s));
+    a->Visit(MERGEMU_NVP(guard_rate_per_s));
+    a->Visit(MERGEMU_NVP(yield_decel_mps2));
+    a->Visit(MERGEMU_NVP(safety_decel_mps2));
+    a->Visit(MERGEMU_NVP(safety_margin_m));
+    a->Visit(MERGEMU_NVP(safety_rate_per_s));
   }
   [[nodiscard]] std::optional<common::FieldError> Validate() const;
 };

@@ -99,17 +99,20 @@ struct CooperativeRoad {
   std::span<const std::uint64_t> keys;
   const CooperativePrediction* base{nullptr};
   std::span<const double> recent_crossings_s;
+  std::span<const RampPlanState* const> main_plans;  // As VirtualVehicles takes them.
 };
 
 // The planned vehicles of `ramp` (most downstream first) as virtual vehicles on the main road
 // whose keys are `keys` and positions `position_m` (leader first), ordered by slot, then first
 // in, first out. The slot is behind its leader and, before its t_f, behind every vehicle at or
 // past the merge point (those crossed before it); a leader no longer on the main road counts as
-// none.
+// none. `main_plans` (one per main-road vehicle, leader first; null for one that never had a
+// plan) adds the merged ramp vehicles still on the main road, as on-road virtual vehicles whose
+// guard acts on the vehicle behind them.
 [[nodiscard]] std::vector<VirtualVehicle> VirtualVehicles(
     const model::ControllerParams& controller, std::span<const RampVehicle> ramp,
     std::span<const std::uint64_t> keys, const Eigen::Ref<const Eigen::VectorXd>& position_m,
-    double now_s);
+    double now_s, std::span<const RampPlanState* const> main_plans = {});
 
 struct ScheduleResult {
   int plans{0};                     // PlanMerge searches run (one per vehicle tried).

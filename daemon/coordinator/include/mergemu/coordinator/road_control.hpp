@@ -33,6 +33,7 @@ struct MainRoadInput {
   std::span<const std::uint64_t> keys;       // Stable per vehicle (the virtual slots' keys).
   std::span<const RampVehicle> ramp;         // Most downstream first (virtual vehicles).
   double now_s{0.0};
+  std::span<const RampPlanState* const> main_plans;  // Per main-road vehicle (VirtualVehicles).
 };
 
 // accel_mps2(i) = F_i above (resized to the road). With cooperation off, or no planned ramp

@@ -53,6 +53,9 @@ struct StepView {
   model::PlatoonState model_road;        // The same with speeds capped at v_max (the model's).
   std::vector<std::uint64_t> main_keys;  // `main`'s ordinals, leader first.
   std::vector<coordinator::RampVehicle> ramp_vehicles;  // `ramp` for the scheduler.
+  // `main`'s schedules (null for a controlled vehicle that never had a plan and for SUMO's):
+  // the merged ramp vehicles' plans, whose guards act on the vehicles behind them.
+  std::vector<const coordinator::RampPlanState*> main_plans;
 };
 
 // Orders the roads (leader first: decreasing position, ties by id) and fills main_road,
