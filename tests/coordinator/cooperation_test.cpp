@@ -1,6 +1,7 @@
 #include "mergemu/coordinator/cooperation.hpp"
 
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -69,6 +70,30 @@ TEST(CooperationParams, NamesTheBadField) {
   p.max_push_mps2 = std::nan("");
   ASSERT_TRUE(p.Validate().has_value());
   EXPECT_EQ(p.Validate()->field, "max_push_mps2");
+  p = {};
+  p.guard_rate_per_s = -1.0;
+  ASSERT_TRUE(p.Validate().has_value());
+  EXPECT_EQ(p.Validate()->Message(), "guard_rate_per_s = -1: expected a value in [0, 10] 1/s");
+  p = {};
+  p.yield_decel_mps2 = std::nan("");
+  ASSERT_TRUE(p.Validate().has_value());
+  EXPECT_EQ(p.Validate()->field, "yield_decel_mps2");
+  p = {};
+  p.yield_min_speed_mps = -1.0;
+  ASSERT_TRUE(p.Validate().has_value());
+  EXPECT_EQ(p.Validate()->field, "yield_min_speed_mps");
+  p = {};
+  p.safety_decel_mps2 = -3.0;
+  ASSERT_TRUE(p.Validate().has_value());
+  EXPECT_EQ(p.Validate()->field, "safety_decel_mps2");
+  p = {};
+  p.safety_margin_m = std::nan("");
+  ASSERT_TRUE(p.Validate().has_value());
+  EXPECT_EQ(p.Validate()->field, "safety_margin_m");
+  p = {};
+  p.safety_rate_per_s = 0.0;
+  ASSERT_TRUE(p.Validate().has_value());
+  EXPECT_EQ(p.Validate()->Message(), "safety_rate_per_s = 0: expected a value in (0, 10] 1/s");
   CoordinatorParams c;
   c.cooperation.time_step_s = 2.0;
   ASSERT_TRUE(c.Validate().has_value());
@@ -116,9 +141,9 @@ TEST(CooperativeSlope, ZeroBeyondTheRangeSaturatedBelowItAndMonotone) {
       0.0, 1e-4);
 }
 
-TEST(CooperativeAccelerations, WithoutVirtualVehiclesIsTheSeedController) {
+TEST(CooperativeAccelerations, DisabledWithoutVirtualVehiclesIsTheSeedController) {
   const model::ControllerParams c;
-  const CooperationParams p = On();
+  CooperationParams p;  // Off: no guard, no cut at u_max.
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> gap(5.5, 60.0), speed(0.0, 35.0), mu(0.05, 2.0);
   for (int trial = 0; trial < 200; ++trial) {
@@ -261,6 +286,150 @@ TEST(PlanCooperativeMerge, RandomScenesKeepTheInvariants) {
     ExpectGapOpened(planner, p, c, r, plan);
   }
   EXPECT_GE(planned, 30);  // Cooperation finds a slot in most dense scenes.
+}
+
+// A virtual state of `plan` at t_s, as StateAt gives it.
+VirtualState At(const CooperationParams& p, const VirtualVehicle& v, double t_s) {
+  return StateAt(p, v, t_s);
+}
+
+TEST(GuardAcceleration, ActsOnlyWithAPlanBeforeTfPlusHAndBeforeTheMergePoint) {
+  const CooperationParams p = On();
+  const VirtualVehicle v =
+      MakeVirtualVehicle(model::ControllerParams{},
+                         CubicTrajectory::Through(0.0, -200.0, 25.0, 8.0, 0.0, 25.0), 1, 0.0);
+  const double h = 2.3;
+  VirtualState none = At(p, v, 1.0);
+  none.plan = nullptr;
+  EXPECT_TRUE(std::isinf(GuardAcceleration(p, h, none, -100.0, 30.0)));
+  EXPECT_TRUE(std::isinf(GuardAcceleration(p, h, At(p, v, 8.0 + h + 0.01), -5.0, 30.0)));
+  EXPECT_TRUE(std::isinf(GuardAcceleration(p, h, At(p, v, 1.0), 1.0, 30.0)));  // Past x = 0.
+  CooperationParams off = p;
+  off.guard_rate_per_s = 0.0;
+  EXPECT_TRUE(std::isinf(GuardAcceleration(off, h, At(p, v, 1.0), -100.0, 30.0)));
+}
+
+TEST(GuardAcceleration, ClosedFormOnTheTrackAndTheYieldFloorFarAheadOfIt) {
+  const CooperationParams p = On();
+  const double h = 2.3, tf = 8.0, v_f = 25.0;
+  const VirtualVehicle v = MakeVirtualVehicle(
+      model::ControllerParams{}, CubicTrajectory::Through(0.0, -200.0, 25.0, tf, 0.0, v_f), 1, 0.0);
+  const double t = 3.0;
+  const double on_track = v_f * (t - h - tf);  // P(t): crosses at t_f + h at v_f.
+  // On the track at v_f: nothing to correct.
+  EXPECT_NEAR(GuardAcceleration(p, h, At(p, v, t), on_track, v_f), 0.0, kExact);
+  // 10 m behind it and 2 m/s slower: 2 k (2) + k^2 (10).
+  const double k = p.guard_rate_per_s;
+  EXPECT_NEAR(GuardAcceleration(p, h, At(p, v, t), on_track - 10.0, v_f - 2.0),
+              2.0 * k * 2.0 + k * k * 10.0, kExact);
+  // Far ahead of it: the yield floor, and none at standstill.
+  EXPECT_NEAR(GuardAcceleration(p, h, At(p, v, t), on_track + 100.0, 30.0), -p.yield_decel_mps2,
+              kExact);
+  EXPECT_NEAR(GuardAcceleration(p, h, At(p, v, t), on_track + 100.0, 0.0), 0.0, kExact);
+}
+
+// The follower alone on the main road under the seed's law and the guard
+// (CooperativeAccelerations), integrated at 5 ms from x0 at 30 m/s; its crossing time.
+double FollowerCrossing(const CooperationParams& p, const VirtualVehicle& v, double x0,
+                        double* min_accel) {
+  const model::ControllerParams c;
+  const PlannerParams planner;
+  Eigen::VectorXd x(1), s(1), mu(1), a(1);
+  x << x0;
+  s << 30.0;
+  mu << 0.5;
+  constexpr double kDt = 0.005;
+  *min_accel = 0.0;
+  for (double t = 0.0; t < 40.0; t += kDt) {
+    CooperativeAccelerations(c, p, planner, x, s, mu, {StateAt(p, v, t)}, a);
+    *min_accel = std::min(*min_accel, a(0));
+    const double before = x(0);
+    x(0) += s(0) * kDt + 0.5 * a(0) * kDt * kDt;
+    s(0) += a(0) * kDt;
+    if (before < 0.0 && x(0) >= 0.0) return t + kDt * (-before) / (x(0) - before);
+  }
+  return -1.0;
+}
+
+TEST(GuardAcceleration, AFollowerStartingOnTheSafeSideArrivesTminAfterTheRampVehicle) {
+  // The barrier's invariant: from e(0) >= 0 with e'(0) + k e(0) >= 0 the follower keeps e >= 0
+  // while the yield floor does not bind, so it reaches the merge point no earlier than
+  // t_f + h. Here it starts 10 m behind P(0), 5 m/s faster than v_f: at its own speed it would
+  // cross 1.7 s too early.
+  const PlannerParams planner;
+  CooperationParams p = On();
+  p.max_push_mps2 = 0.0;  // The guard alone.
+  const double tf = 10.0, v_f = 25.0, h = planner.min_time_gap_s + p.time_margin_s;
+  const VirtualVehicle v = MakeVirtualVehicle(
+      model::ControllerParams{}, CubicTrajectory::Through(0.0, -250.0, 22.0, tf, 0.0, v_f), 0, 0.0);
+  const double x0 = v_f * (-h - tf) - 10.0;
+  ASSERT_GE((v_f - 30.0) + p.guard_rate_per_s * 10.0, 0.0);  // e'(0) + k e(0) >= 0.
+  double min_accel = 0.0;
+  CooperationParams off = p;
+  off.guard_rate_per_s = 0.0;
+  const double unguarded = FollowerCrossing(off, v, x0, &min_accel);
+  EXPECT_LT(unguarded, tf + planner.min_time_gap_s);  // The case needs the guard.
+  const double crossed = FollowerCrossing(p, v, x0, &min_accel);
+  ASSERT_GT(crossed, 0.0);
+  constexpr double kStepTolerance = 0.02;  // s: the 5 ms explicit step.
+  EXPECT_GE(crossed, tf + h - kStepTolerance);
+  EXPECT_LT(min_accel, 0.0);                           // It acted,
+  EXPECT_GE(min_accel, -p.yield_decel_mps2 - kExact);  // asking no more than u_y.
+}
+
+TEST(BrakingGuardAcceleration, OffInSteadyTrafficClosedFormOtherwise) {
+  const model::ControllerParams c;
+  const CooperationParams p = On();
+  CooperationParams off = p;
+  off.safety_decel_mps2 = 0.0;
+  EXPECT_TRUE(std::isinf(BrakingGuardAcceleration(c, off, 10.0, 30.0, 20.0, -3.0)));
+  // Equal speeds, leader steady: d k b / v > 0 above L + m.
+  const double s = 20.0, v = 30.0;
+  const double b = s - c.min_spacing_m - p.safety_margin_m;
+  EXPECT_NEAR(BrakingGuardAcceleration(c, p, s, v, v, 0.0),
+              p.safety_decel_mps2 * p.safety_rate_per_s * b / v, kExact);
+  EXPECT_GT(BrakingGuardAcceleration(c, p, s, v, v, 0.0), 0.0);
+  // Closing at 10 m/s, 40 m behind: b = 40 - 7 - (900 - 400) / 6 < 0, so it brakes.
+  const double d = p.safety_decel_mps2, k = p.safety_rate_per_s;
+  const double b2 = 40.0 - c.min_spacing_m - p.safety_margin_m - (900.0 - 400.0) / (2.0 * d);
+  EXPECT_NEAR(BrakingGuardAcceleration(c, p, 40.0, 30.0, 20.0, -1.0),
+              (d * (20.0 - 30.0) + 20.0 * -1.0 + d * k * b2) / 30.0, kExact);
+  EXPECT_LT(BrakingGuardAcceleration(c, p, 40.0, 30.0, 20.0, -1.0), -1.0);
+}
+
+TEST(BrakingGuardAcceleration, BehindALeaderBrakingToAStopSpacingStaysAboveL) {
+  // The leader brakes at 2 m/s^2 from 30 m/s to a stop; the follower, 25 m behind at 30 m/s
+  // (inside lambda only late), under the seed's F_i capped by the braking guard.
+  const model::ControllerParams c;
+  const CooperationParams p = On();
+  double x_l = 0.0, v_l = 30.0, x = -25.0, v = 30.0;
+  constexpr double kDt = 0.005, kInf = std::numeric_limits<double>::infinity();
+  double min_spacing = 1e9;
+  for (double t = 0.0; t < 25.0; t += kDt) {
+    const double a_l = v_l > 0.0 ? -2.0 : 0.0;
+    const double seed = model::CruiseAcceleration(c, v, 0.5, x_l - x, kInf);
+    const double a = std::min(seed, BrakingGuardAcceleration(c, p, x_l - x, v, v_l, a_l));
+    x_l += v_l * kDt;
+    v_l = std::max(0.0, v_l + a_l * kDt);
+    x += v * kDt;
+    v = std::max(0.0, v + a * kDt);
+    min_spacing = std::min(min_spacing, x_l - x);
+  }
+  EXPECT_GT(min_spacing, c.min_spacing_m);
+  EXPECT_LT(v, 0.5);  // It stopped behind the leader.
+}
+
+TEST(CooperativeAccelerations, EnabledCutsCommandsAtTheUpperBound) {
+  const model::ControllerParams c;
+  const PlannerParams planner;
+  // Far below v* with a high gain: the seed's law asks 2 (30 - 5) = 50 m/s^2.
+  const Eigen::Vector2d x(0.0, -200.0), v(5.0, 5.0), mu(2.0, 2.0);
+  Eigen::VectorXd a(2);
+  CooperativeAccelerations(c, CooperationParams{}, planner, x, v, mu, {}, a);
+  EXPECT_GT(a(0), planner.max_accel_mps2);
+  CooperativeAccelerations(c, On(), planner, x, v, mu, {}, a);
+  EXPECT_NEAR(a(0), planner.max_accel_mps2, kExact);
+  EXPECT_NEAR(a(1), planner.max_accel_mps2, kExact);
 }
 
 }  // namespace

@@ -190,7 +190,7 @@ TEST(ScheduleRamp, WithTheRoadPlansOneVehicleCooperativelyPerCall) {
   alone.Add(-250.0, 22.0);
   const ScheduleResult none = ScheduleRamp(p, Rules(), alone.vehicles, arrivals, false, kNow);
   ASSERT_TRUE(none.infeasible);
-  const CooperativeRoad with{&controller, &road, &mu, keys, &base, {}};
+  const CooperativeRoad with{&controller, &road, &mu, keys, &base, {}, {}};
   Ramp two;
   two.Add(-200.0, 22.0);
   two.Add(-250.0, 22.0);

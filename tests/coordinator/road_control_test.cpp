@@ -33,7 +33,7 @@ TEST(MainRoadAccelerations, AnEmptyRoadGivesNoAccelerations) {
   const Eigen::VectorXd mu(0);
   std::vector<VirtualState> scratch;
   Eigen::VectorXd accel = Eigen::VectorXd::Ones(3);
-  MainRoadAccelerations(params, controller, {&road, &mu, {}, {}, 0.0}, scratch, accel);
+  MainRoadAccelerations(params, controller, {&road, &mu, {}, {}, 0.0, {}}, scratch, accel);
   EXPECT_EQ(accel.size(), 0);
 }
 
@@ -44,7 +44,7 @@ TEST(MainRoadAccelerations, OverlappingVehiclesGiveANonFiniteForceForTheCallerTo
   const Eigen::VectorXd mu = Eigen::VectorXd::Constant(2, 0.5);
   std::vector<VirtualState> scratch;
   Eigen::VectorXd accel;
-  MainRoadAccelerations(params, controller, {&road, &mu, {}, {}, 0.0}, scratch, accel);
+  MainRoadAccelerations(params, controller, {&road, &mu, {}, {}, 0.0, {}}, scratch, accel);
   EXPECT_FALSE(std::isfinite(accel(0)) && std::isfinite(accel(1)));
 }
 
@@ -59,7 +59,7 @@ TEST(MainRoadAccelerations, WithoutCooperationIsTheSeedLawWithEachVehiclesOwnGai
   mu << 0.5, 0.1, 1.2, 0.05;
   std::vector<VirtualState> scratch;
   Eigen::VectorXd accel;
-  MainRoadAccelerations(params, controller, {&road, &mu, {}, {}, 0.0}, scratch, accel);
+  MainRoadAccelerations(params, controller, {&road, &mu, {}, {}, 0.0, {}}, scratch, accel);
   ASSERT_EQ(accel.size(), 4);
   const double n = model::kNoNeighbour;
   const double v_max = controller.max_speed_mps;
@@ -84,7 +84,7 @@ TEST(MainRoadAccelerations, WithCooperationTheFollowerOfThePlannedSlotMakesRoom)
   state.slot_leader = 7;            // Behind the leader, ahead of the follower.
   state.cooperation_start_s = -10;  // Long ramped in: beta = 1.
   const std::vector<RampVehicle> ramp{{3, -50.0, 25.0, &state}};
-  const MainRoadInput in{&road, &mu, keys, ramp, 0.0};
+  const MainRoadInput in{&road, &mu, keys, ramp, 0.0, {}};
   std::vector<VirtualState> scratch;
   Eigen::VectorXd alone;
   MainRoadAccelerations(params, controller, in, scratch, alone);
@@ -97,6 +97,32 @@ TEST(MainRoadAccelerations, WithCooperationTheFollowerOfThePlannedSlotMakesRoom)
   EXPECT_GE(with(1), params.planner.min_accel_mps2);
   EXPECT_GE(with(0), alone(0));  // The leader never brakes for one behind it.
   EXPECT_LE(with(0), params.planner.max_accel_mps2);
+}
+
+// A ramp vehicle that merged 0.5 s ago is on the main road as a real vehicle; its plan still
+// guards the vehicle behind it until that one is t_min + margin behind it at the merge point.
+TEST(MainRoadAccelerations, AMergedRampVehicleGuardsTheVehicleBehindIt) {
+  CoordinatorParams params;
+  params.cooperation.enabled = true;
+  const model::ControllerParams controller;
+  // The merged one 12.5 m past the merge point, its follower 30 m before it at 30 m/s: it would
+  // cross 1.0 s after the merge (t_min = 2 s).
+  const model::PlatoonState road = Road({12.5, -30.0}, {25.0, 30.0});
+  const Eigen::VectorXd mu = Eigen::VectorXd::Constant(2, 0.5);
+  const std::vector<std::uint64_t> keys{3, 8};
+  RampPlanState merged;
+  merged.plan = CubicTrajectory::Through(-5.0, -125.0, 25.0, -0.5, 0.0, 25.0);
+  const std::vector<const RampPlanState*> plans{&merged, nullptr};
+  std::vector<VirtualState> scratch;
+  Eigen::VectorXd unguarded, guarded;
+  MainRoadAccelerations(params, controller, {&road, &mu, keys, {}, 0.0, {}}, scratch, unguarded);
+  MainRoadAccelerations(params, controller, {&road, &mu, keys, {}, 0.0, plans}, scratch, guarded);
+  ASSERT_EQ(scratch.size(), 1U);
+  EXPECT_TRUE(scratch[0].on_road);
+  EXPECT_EQ(scratch[0].slot, 1);
+  EXPECT_NEAR(guarded(0), unguarded(0), kExact);  // The merged one itself is not held.
+  EXPECT_LT(guarded(1), unguarded(1));            // Its follower yields,
+  EXPECT_GE(guarded(1), -params.cooperation.yield_decel_mps2 - kExact);  // at most u_y.
 }
 
 TEST(RampAcceleration, BeforeTheZoneWithoutAPlanSumoDrivesIt) {

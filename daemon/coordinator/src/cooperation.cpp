@@ -64,6 +64,9 @@ std::optional<common::FieldError> CooperationParams::Validate() const {
   if (!Finite(yield_decel_mps2) || yield_decel_mps2 < 0.0) {
     return common::Invalid("yield_decel_mps2", yield_decel_mps2, "a finite value >= 0");
   }
+  if (!Finite(yield_min_speed_mps) || yield_min_speed_mps < 0.0) {
+    return common::Invalid("yield_min_speed_mps", yield_min_speed_mps, "a finite value >= 0");
+  }
   if (!Finite(safety_decel_mps2) || safety_decel_mps2 < 0.0) {
     return common::Invalid("safety_decel_mps2", safety_decel_mps2, "a finite value >= 0");
   }
@@ -140,9 +143,12 @@ double GuardAcceleration(const CooperationParams& p, double delay_s, const Virtu
   const double v_f = s.plan->Speed(tf);
   const double x_p = v_f * (s.time_s - delay_s - tf);
   const double track = 2.0 * k * (v_f - v_mps) + k * k * (x_p - x_m);
-  constexpr double kFullYieldSpeedMps = 5.0;
+  // The yield fades out over kFadeMps above yield_min_speed_mps: a follower is not stopped for a
+  // merge it cannot make room for (one that entered the road after the plan, a plan far ahead);
+  // the recheck then finds the conflict and plans the ramp vehicle again.
+  constexpr double kFadeMps = 5.0;
   const double floor =
-      -p.yield_decel_mps2 * std::min(1.0, std::max(v_mps, 0.0) / kFullYieldSpeedMps);
+      -p.yield_decel_mps2 * std::clamp((v_mps - p.yield_min_speed_mps) / kFadeMps, 0.0, 1.0);
   return std::max(track, floor);
 }
 
@@ -155,9 +161,11 @@ double BrakingGuardAcceleration(const model::ControllerParams& controller,
                         (v_mps * v_mps - leader_v_mps * leader_v_mps) / (2.0 * d);
   constexpr double kSlowestMps = 1.0;  // Below it the cap is that of 1 m/s (no division by 0).
   const double v = std::max(v_mps, kSlowestMps);
-  return (d * (leader_v_mps - v_mps) + leader_v_mps * leader_a_mps2 +
-          d * p.safety_rate_per_s * margin) /
-         v;
+  const double cap = (d * (leader_v_mps - v_mps) + leader_v_mps * leader_a_mps2 +
+                     d * p.safety_rate_per_s * margin) /
+                    v;
+  // A standing vehicle is never asked to reverse (the state space keeps v >= 0).
+  return v_mps > 0.0 ? cap : std::max(cap, 0.0);
 }
 
 void CooperativeAccelerations(const model::ControllerParams& controller, const CooperationParams& p,
@@ -223,9 +231,13 @@ void CooperativeAccelerations(const model::ControllerParams& controller, const C
       a = std::min(a, GuardAcceleration(p, horizon, *guard, xi, speed_mps(i)));
     }
     if (p.enabled && i > 0) {  // Leader first: its acceleration of this instant is known.
-      a = std::min(a, BrakingGuardAcceleration(controller, p, position_m(i - 1) - xi,
-                                               speed_mps(i), speed_mps(i - 1), accel_mps2(i - 1)));
+      a = std::min(a, BrakingGuardAcceleration(controller, p, position_m(i - 1) - xi, speed_mps(i),
+                                               speed_mps(i - 1), accel_mps2(i - 1)));
     }
+    // With cooperation the main road is held back and released often; the seed's return to v*,
+    // k (v* - v), is unbounded in the deficit. Accelerating less than asked never closes a gap
+    // to the leader (the vehicle behind has its own guards), so the command is cut at u_max.
+    if (p.enabled) a = std::min(a, planner.max_accel_mps2);
     accel_mps2(i) = a;
   }
 }

@@ -214,7 +214,7 @@ void ControlLoop::Control() {
 
 // F_i for every controlled main-road vehicle (coordinator/road_control.hpp).
 void ControlLoop::MainRoadControl() {
-  const coordinator::MainRoadInput in{&view_.main_road,     &gains_, view_.main_keys,
+  const coordinator::MainRoadInput in{&view_.main_road,    &gains_, view_.main_keys,
                                       view_.ramp_vehicles, time_s_, view_.main_plans};
   coordinator::MainRoadAccelerations(params_.coordinator, params_.controller, in, virtual_states_,
                                      accel_);

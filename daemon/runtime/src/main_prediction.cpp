@@ -47,8 +47,8 @@ bool MainRoadPredictor::PredictWithRamp(const StepView& view, const Eigen::Vecto
 
 coordinator::CooperativeRoad MainRoadPredictor::CooperativeRoad(
     const StepView& view, const Eigen::VectorXd& mu, std::span<const double> recent_s) const {
-  return {&params_.controller, &view.model_road, &mu, view.main_keys,
-          &cooperative_,       recent_s,          view.main_plans};
+  return {&params_.controller, &view.model_road, &mu, view.main_keys, &cooperative_, recent_s,
+          view.main_plans};
 }
 
 }  // namespace mergemu::runtime

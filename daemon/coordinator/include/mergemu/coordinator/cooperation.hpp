@@ -18,17 +18,32 @@
 // C^1, non-positive and bounded by a_c.
 //
 // Guard. W' makes room early and smoothly but is soft: how much room it opens is the model's
-// prediction. The follower of a slot also keeps a hard time gap to the ramp vehicle's own plan:
-// with h = t_min + margin and P(t) = X_r(t - h) the ramp vehicle's cubic delayed by h (extended
-// back at its plan's initial speed before the plan), the follower keeps x_i <= P, so that it is at
-// the merge point no earlier than t_f + h. As an exponential control barrier (a double pole at
-// -k on e = P - x_i) its acceleration is capped:
+// prediction. The follower of a slot also keeps a hard time gap to the ramp vehicle's plan: with
+// h = t_min + margin and P(t) = v_f (t - h - t_f) the point that crosses the merge point h after
+// the ramp vehicle at its terminal speed, the follower keeps x_i <= P, so that it is at the merge
+// point no earlier than t_f + h. As an exponential control barrier (a double pole at -k on
+// e = P - x_i) its acceleration is capped:
 //
-//   F_i <= max(A_P + 2 k (V_P - v_i) + k^2 (P - x_i), -u_y min(1, v_i / 5 m/s)),
+//   F_i <= max(2 k (v_f - v_i) + k^2 (P - x_i), -u_y clamp((v_i - v_y) / 5 m/s, 0, 1)),
 //
 // active from the plan until t_f + h while x_i < 0, also after the ramp vehicle merged (then it
 // is the follower's real leader). The cap binds only where the follower would otherwise be too
-// early; u_y (yield_decel_mps2) bounds what it asks, and the speed factor keeps v_i >= 0. The real-real terms are kept unchanged, so spacing
+// early; u_y (yield_decel_mps2) bounds what it asks, and it fades out above v_y
+// (yield_min_speed_mps): a follower is not stopped for a merge (the recheck replans the ramp
+// vehicle behind it instead).
+//
+// Braking guard. Holding followers back makes the vehicles behind them close in, which the
+// seed's V' (range lambda) sees late, near L, where it is unbounded. Every main-road vehicle
+// therefore also keeps the spacing it needs to stop behind its leader should both brake at d
+// (safety_decel_mps2), with m (safety_margin_m) beyond L to spare:
+//
+//   b = s - L - m - (v_i^2 - v_l^2) / (2 d),   F_i <= (d (v_l - v_i) + v_l a_l + d k_b b) / v_i,
+//
+// the first-order barrier b' >= -k_b b (k_b = safety_rate_per_s), with a_l the leader's command
+// of the same instant (leader first). In steady traffic (v_i = v_l, a_l = 0) it binds only
+// below s = L + m. Both guards are caps: accelerating less never closes a gap to the leader.
+// Commands are also cut at the planner's u_max (the seed's return to v* from far below is not
+// bounded). The real-real terms are kept unchanged, so spacing
 // between real vehicles stays above L as in the seed; x_i enters through g, so speeds stay in
 // [0, v_max]; where the seed's own F_i is within the planner's acceleration bounds the
 // cooperative F_i is cut to them. After its t_f a virtual vehicle is on the main road: it settles
@@ -86,8 +101,8 @@ struct VirtualState {
   double speed_mps{0.0};
   double time_to_merge_s{0.0};  // t_f - t before its t_f.
   int slot{0};
-  double weight{1.0};  // beta.
-  bool merged{false};  // Past its t_f: a neighbour through V', not W'.
+  double weight{1.0};   // beta.
+  bool merged{false};   // Past its t_f: a neighbour through V', not W'.
   bool on_road{false};  // VirtualVehicle::on_road: neither V' nor W', the guard only.
   double time_s{0.0};
   const CubicTrajectory* plan{nullptr};  // The guard's path (null: no guard).

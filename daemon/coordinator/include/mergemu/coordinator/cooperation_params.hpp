@@ -10,8 +10,8 @@
 namespace mergemu::coordinator {
 
 struct CooperationParams {
-  // Off by default: measured in docs/results.md ("Demand"), it serves more of the ramp at peak
-  // demand but does not yet keep every merge t_min from its neighbours.
+  // Off by default: measured in docs/results.md ("Demand"), with it the ramp is served at peak
+  // demand, but at sparse demand it costs the merged vehicles' smoothness for little delay.
   bool enabled{false};
   double max_push_mps2{2.5};  // a_c: the largest cooperative term.
   double width_m{25.0};       // w: the term rises from 0 to a_c over this much gap.
@@ -33,6 +33,7 @@ struct CooperationParams {
   // deceleration it asks for (m/s^2). 0 for either turns the guard off.
   double guard_rate_per_s{0.6};
   double yield_decel_mps2{2.0};
+  double yield_min_speed_mps{0.0};  // The guard slows no follower below this (m/s).
   // The main road's braking guard (cooperation.hpp, "Braking guard"): a vehicle keeps the
   // spacing it needs to stop behind its leader braking at safety_decel_mps2 with
   // safety_margin_m to spare beyond L, approached at rate safety_rate_per_s (1/s). 0 for the
@@ -55,6 +56,7 @@ struct CooperationParams {
     a->Visit(MERGEMU_NVP(time_step_s));
     a->Visit(MERGEMU_NVP(guard_rate_per_s));
     a->Visit(MERGEMU_NVP(yield_decel_mps2));
+    a->Visit(MERGEMU_NVP(yield_min_speed_mps));
     a->Visit(MERGEMU_NVP(safety_decel_mps2));
     a->Visit(MERGEMU_NVP(safety_margin_m));
     a->Visit(MERGEMU_NVP(safety_rate_per_s));
