@@ -157,5 +157,33 @@ TEST_F(DemandRunTest, BatchesAtTwoDemandLevelsMergeIntoTheDemandFigure) {
   EXPECT_GT(fs::file_size(dir_ / "sweep" / "plots" / "demand.png"), 0u);
 }
 
+// The shipped peak preset (config/bronx_river_parkway_peak.json: 0.4 main-road vehicles per
+// second, cooperation on) against the same demand with the seed's coordinator alone, same seed:
+// the main road makes room, so more of the ramp merges and sooner, with no collision, every merge
+// t_min from its neighbours and spacing above L.
+TEST_F(DemandRunTest, PeakPresetServesMoreOfTheRampSoonerWithoutACollision) {
+  const std::string common = std::string(MERGEMU_SOURCE_DIR) + "/config/";
+  const auto run = [&](const std::string& config, const std::string& out) {
+    return RunWith({"run", "--config", common + config, "--policy", "fixed", "--duration", "240",
+                    "--seed", "3", "--main-flow", "0.4", "--ramp-flow", "0.08", "--out",
+                    (dir_ / out).string(), "--quiet", "--no-trajectories"});
+  };
+  const Outcome with = run("bronx_river_parkway_peak.json", "with");
+  ASSERT_EQ(with.code, kExitOk) << with.err;
+  const Outcome alone = run("bronx_river_parkway.json", "alone");
+  ASSERT_EQ(alone.code, kExitOk) << alone.err;
+  const json a = Summary("with")["metrics"];
+  const json b = Summary("alone")["metrics"];
+  EXPECT_EQ(Summary("with")["meta"]["config"]["demand"]["main_flow_vps"], kMainRate);
+  EXPECT_GT(a["cooperative_plans"].get<int>(), 0);
+  EXPECT_EQ(b["cooperative_plans"].get<int>(), 0);
+  EXPECT_GT(a["ramp_merged"].get<int>(), b["ramp_merged"].get<int>());
+  EXPECT_LT(a["ramp_delay_median_s"].get<double>(), b["ramp_delay_median_s"].get<double>());
+  EXPECT_EQ(a["collisions"].get<int>(), 0);
+  constexpr double kGapTolerance = 1e-3;  // s: crossings are interpolated within a 0.1 s step.
+  EXPECT_GE(a["min_merge_time_gap_s"].get<double>(), 2.0 - kGapTolerance);
+  EXPECT_GT(a["min_spacing_m"].get<double>(), 5.0);  // L.
+}
+
 }  // namespace
 }  // namespace mergemu::cli
