@@ -12,6 +12,7 @@ add_library(mergemu_runtime
   src/latency_histogram.cpp
   src/merge_ledger.cpp
   src/served_demand.cpp
+  src/trip_metrics.cpp
   src/step_clock.cpp
   src/step_view.cpp
   src/network_policy.cpp

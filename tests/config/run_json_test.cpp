@@ -37,6 +37,51 @@ TEST(RunMetricsJson, MergedPeaksAreNumbersOnceAVehicleMerged) {
   EXPECT_EQ(j.at("merges").get<int>(), 2);
 }
 
+TEST(RunMetricsJson, TripFiguresAreNullWithoutSettledMergesOrArrivals) {
+  runtime::RunMetrics m;
+  m.trips.unsettled_left = 2;
+  const nlohmann::json j = ToJson(m);
+  EXPECT_EQ(j.at("settled_merges").get<int>(), 0);
+  EXPECT_EQ(j.at("unsettled_left").get<int>(), 2);
+  EXPECT_EQ(j.at("unsettled_at_end").get<int>(), 0);
+  EXPECT_TRUE(j.at("settle_time_median_s").is_null());
+  EXPECT_TRUE(j.at("settle_time_max_s").is_null());
+  EXPECT_EQ(j.at("time_loss_vehicles").get<int>(), 0);
+  EXPECT_TRUE(j.at("time_loss_mean_s").is_null());
+  m.trips = runtime::SummariseTrips({});
+  m.trips.settle_time_median_s = 4.5;
+  m.trips.settle_time_max_s = 9.0;
+  m.trips.time_loss_mean_s = -1.25;
+  const nlohmann::json k = ToJson(m);
+  EXPECT_EQ(k.at("settle_time_median_s").get<double>(), 4.5);
+  EXPECT_EQ(k.at("settle_time_max_s").get<double>(), 9.0);
+  EXPECT_EQ(k.at("time_loss_mean_s").get<double>(), -1.25);
+}
+
+TEST(VehicleMetricsJson, AMergedVehicleSaysHowItSettled) {
+  runtime::VehicleMetrics v;
+  v.id = "ramp.0";
+  EXPECT_FALSE(ToJson(v).contains("settle"));  // Never merged.
+  EXPECT_TRUE(ToJson(v).at("time_loss_s").is_null());
+  v.merged = true;
+  runtime::StartSettling(v.settle, 10.0);
+  runtime::AddSettleReading(v.settle, 30.0, 10.1, 25.0);
+  v.left = true;
+  v.arrived = true;
+  v.time_loss_s = 0.5;
+  nlohmann::json j = ToJson(v);
+  EXPECT_EQ(j.at("settle"), "left_unsettled");
+  EXPECT_TRUE(j.at("settle_time_s").is_null());
+  EXPECT_EQ(j.at("merge_time_s").get<double>(), 10.0);
+  EXPECT_EQ(j.at("time_loss_s").get<double>(), 0.5);
+  EXPECT_TRUE(j.at("arrived").get<bool>());
+  runtime::AddSettleReading(v.settle, 30.0, 10.2, 30.0);
+  j = ToJson(v);
+  EXPECT_EQ(j.at("settle"), "settled");
+  EXPECT_GT(j.at("settle_time_s").get<double>(), 0.0);
+  EXPECT_LT(j.at("settle_time_s").get<double>(), 0.2);
+}
+
 // Per decision kind: the count, and the mean and worst wall time in microseconds.
 TEST(RunMetricsJson, GainDecisionsAreCountedByKindWithTheirTimes) {
   runtime::RunMetrics m;

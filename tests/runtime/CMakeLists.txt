@@ -8,7 +8,8 @@ mergemu_test(runtime_tests
   latency_histogram_test.cpp
   switchable_policy_test.cpp
   network_policy_test.cpp
-  merge_ledger_test.cpp)
+  merge_ledger_test.cpp
+  trip_metrics_test.cpp)
 target_link_libraries(runtime_tests PRIVATE mergemu_runtime mergemu_sumo_testing)
 
 # The certified learned gain on fresh zones of both distributions, with the shipped network: a

@@ -118,6 +118,12 @@ std::vector<MainMetric> MainMetrics(const batch::Comparison& comparison) {
       {"ramp_delay_median_s", "the median ramp delay", "s"},
       {"ramp_delay_p95_s", "the 95th percentile of the ramp delay", "s"},
       {"throughput_vph", "the throughput through the merge", "veh/h"},
+      // Trips (docs/daemon.md, "Trips").
+      {"settle_time_median_s", "the merged vehicles' median time to settle within 1 m/s of v*",
+       "s"},
+      {"settle_time_max_s", "the merged vehicles' longest time to settle within 1 m/s of v*", "s"},
+      {"unsettled_left", "the merged vehicles that left the road before settling", "1"},
+      {"time_loss_mean_s", "SUMO's mean time loss per vehicle", "s"},
   };
   std::vector<MainMetric> found;
   for (const MainMetric& m : wanted) {

@@ -225,6 +225,14 @@ json ToJson(const runtime::RunMetrics& m) {
           {"main_delay_p95_s", Finite(m.served.main_delay_p95_s)},
           {"merge_crossings", m.served.crossings},
           {"throughput_vph", m.served.throughput_vph},
+          // Trips (docs/daemon.md, "Trips"): settling at v* after a merge, SUMO's time loss.
+          {"settled_merges", m.trips.settled_merges},
+          {"unsettled_left", m.trips.unsettled_left},
+          {"unsettled_at_end", m.trips.unsettled_at_end},
+          {"settle_time_median_s", Finite(m.trips.settle_time_median_s)},
+          {"settle_time_max_s", Finite(m.trips.settle_time_max_s)},
+          {"time_loss_vehicles", m.trips.time_loss_vehicles},
+          {"time_loss_mean_s", Finite(m.trips.time_loss_mean_s)},
           {"collisions", m.collision_reports},
           {"teleports", m.teleports},
           {"vanished", m.vanished},
@@ -256,13 +264,21 @@ json ToJson(const runtime::RunMetrics& m) {
 }
 
 json ToJson(const runtime::VehicleMetrics& v) {
-  return {{"id", v.id},
-          {"first_road", runtime::ToString(v.first_road)},
-          {"merged", v.merged},
-          {"entered", v.entered_s},
-          {"last_seen", v.last_seen_s},
-          {"peak_abs_accel", v.peak_abs_accel_mps2},
-          {"integral_sq_accel", v.integral_sq_accel}};
+  json out = {{"id", v.id},
+              {"first_road", runtime::ToString(v.first_road)},
+              {"merged", v.merged},
+              {"arrived", v.arrived},
+              {"entered", v.entered_s},
+              {"last_seen", v.last_seen_s},
+              {"peak_abs_accel", v.peak_abs_accel_mps2},
+              {"integral_sq_accel", v.integral_sq_accel},
+              {"time_loss_s", Finite(v.time_loss_s)}};
+  if (v.merged) {
+    out["merge_time_s"] = Finite(v.settle.merge_time_s);
+    out["settle"] = runtime::ToString(runtime::OutcomeOf(v.settle, v.left));
+    out["settle_time_s"] = Finite(runtime::SettleTime(v.settle));
+  }
+  return out;
 }
 
 json ToJson(const RunMeta& m) {

@@ -16,8 +16,8 @@ bool Fleet::Observe(const sumo::StepData& data, double dt, const char* policy, S
   metrics_.vehicles_arrived += static_cast<std::int64_t>(data.arrived.size());
   view.main.clear();  // It points into tracked_, which Forget changes.
   view.ramp.clear();
-  for (const std::string& id : data.arrived) Forget(id, data.time_s);
-  for (const std::string& id : data.vanished) Forget(id, data.time_s);
+  for (const std::string& id : data.arrived) Forget(id, data.time_s, true);
+  for (const std::string& id : data.vanished) Forget(id, data.time_s, false);
   merged.clear();
   view.time_s = data.time_s;
   view.step_s = dt;
@@ -44,9 +44,11 @@ std::vector<VehicleMetrics> Fleet::vehicle_metrics() const {
   return all;
 }
 
-void Fleet::Forget(const std::string& id, double now_s) {
+void Fleet::Forget(const std::string& id, double now_s, bool arrived) {
   const auto it = tracked_.find(id);
   if (it == tracked_.end()) return;
+  it->second.metrics.left = true;
+  it->second.metrics.arrived = arrived;
   ledger_.Finish(it->second.merge, now_s);
   served_.OnLeft(id);
   finished_.push_back(it->second.metrics);
@@ -116,6 +118,11 @@ void Fleet::Account(TrackedVehicle& t, const Reading& r) {
   t.metrics.integral_sq_accel += a * a * r.dt;
   metrics_.peak_abs_accel_mps2 = std::max(metrics_.peak_abs_accel_mps2, std::abs(a));
   metrics_.integral_sq_accel += a * a * r.dt;
+  if (std::isfinite(r.v.time_loss_s)) t.metrics.time_loss_s = r.v.time_loss_s;
+  if (t.metrics.merged) {
+    AddSettleReading(t.metrics.settle, params_.controller.desired_speed_mps, r.view.time_s,
+                     r.v.speed_mps);
+  }
   if (t.merge != MergeLedger::kNoRecord && !ledger_.TrackAcceleration(t.merge, a)) {
     t.merge = MergeLedger::kNoRecord;
   }
@@ -135,6 +142,9 @@ void Fleet::DetectCrossing(TrackedVehicle& t, const Place& place, const Reading&
   served_.OnCrossing(r.v.id, crossed_s, from_ramp);
   if (from_ramp) {
     t.metrics.merged = true;
+    StartSettling(t.metrics.settle, crossed_s);
+    AddSettleReading(t.metrics.settle, params_.controller.desired_speed_mps, r.view.time_s,
+                     r.v.speed_mps);
     t.merge = h;
     r.merged.push_back(&t);
   }

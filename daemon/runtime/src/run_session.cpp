@@ -39,6 +39,7 @@ RunResult RunSession(const RuntimeParams& params, const SessionOptions& options,
   result.reached_time_s = loop.time_s();
   result.metrics = loop.metrics();
   result.vehicles = loop.vehicle_metrics();
+  result.metrics.trips = SummariseTrips(result.vehicles);
   result.status = result.outcome.status;
   return result;
 }

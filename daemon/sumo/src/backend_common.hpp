@@ -172,6 +172,7 @@ class BackendBase : public Simulation {
         s.y_m = xy.y;
         s.speed_mps = Veh::getSpeed(id);
         s.accel_mps2 = Veh::getAcceleration(id);
+        s.time_loss_s = Veh::getTimeLoss(id);
         const Static& info = statics_.at(id);
         s.id = id;
         s.route_id = info.route_id;

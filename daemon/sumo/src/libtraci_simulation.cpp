@@ -39,10 +39,10 @@ const std::vector<int> kSimulationVariables{libsumo::VAR_TIME,
                                             libsumo::VAR_COLLIDING_VEHICLES_IDS,
                                             libsumo::VAR_MIN_EXPECTED_VEHICLES};
 
-const std::vector<int> kVehicleVariables{libsumo::VAR_ROAD_ID,    libsumo::VAR_LANEPOSITION,
-                                         libsumo::VAR_SPEED,      libsumo::VAR_ACCELERATION,
-                                         libsumo::VAR_LENGTH,     libsumo::VAR_ROUTE_ID,
-                                         libsumo::VAR_LANE_INDEX, libsumo::VAR_POSITION};
+const std::vector<int> kVehicleVariables{
+    libsumo::VAR_ROAD_ID,      libsumo::VAR_LANEPOSITION, libsumo::VAR_SPEED,
+    libsumo::VAR_ACCELERATION, libsumo::VAR_LENGTH,       libsumo::VAR_ROUTE_ID,
+    libsumo::VAR_LANE_INDEX,   libsumo::VAR_POSITION,     libsumo::VAR_TIMELOSS};
 
 double DoubleOf(const libsumo::TraCIResults& r, int variable) {
   const auto it = r.find(variable);
@@ -296,6 +296,8 @@ class LibtraciSimulation final : public BackendBase<TraciApi> {
       PositionOf(r, libsumo::VAR_POSITION, &s.x_m, &s.y_m);
       s.speed_mps = DoubleOf(r, libsumo::VAR_SPEED);
       s.accel_mps2 = DoubleOf(r, libsumo::VAR_ACCELERATION);
+      s.time_loss_s = DoubleOf(r, libsumo::VAR_TIMELOSS);
+      if (!IsDefined(s.time_loss_s)) s.time_loss_s = std::numeric_limits<double>::quiet_NaN();
       s.length_m = DoubleOf(r, libsumo::VAR_LENGTH);
       s.on_road = !s.road_id.empty() && IsDefined(s.lane_position_m);
       current_.vehicles.push_back(std::move(s));

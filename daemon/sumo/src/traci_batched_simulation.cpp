@@ -41,10 +41,10 @@ const std::vector<int> kSimulationVariables{libsumo::VAR_TIME,
                                             libsumo::VAR_TELEPORT_ENDING_VEHICLES_IDS,
                                             libsumo::VAR_COLLIDING_VEHICLES_IDS,
                                             libsumo::VAR_MIN_EXPECTED_VEHICLES};
-const std::vector<int> kVehicleVariables{libsumo::VAR_ROAD_ID,    libsumo::VAR_LANEPOSITION,
-                                         libsumo::VAR_SPEED,      libsumo::VAR_ACCELERATION,
-                                         libsumo::VAR_LENGTH,     libsumo::VAR_ROUTE_ID,
-                                         libsumo::VAR_LANE_INDEX, libsumo::VAR_POSITION};
+const std::vector<int> kVehicleVariables{
+    libsumo::VAR_ROAD_ID,      libsumo::VAR_LANEPOSITION, libsumo::VAR_SPEED,
+    libsumo::VAR_ACCELERATION, libsumo::VAR_LENGTH,       libsumo::VAR_ROUTE_ID,
+    libsumo::VAR_LANE_INDEX,   libsumo::VAR_POSITION,     libsumo::VAR_TIMELOSS};
 
 bool IsDefined(double value) {
   return std::isfinite(value) && value > libsumo::INVALID_DOUBLE_VALUE / 2.0;
@@ -807,6 +807,8 @@ void TraciBatchedSimulation::BuildVehicles(const std::unordered_map<std::string,
     }
     s.speed_mps = DoubleOr(v, libsumo::VAR_SPEED, libsumo::INVALID_DOUBLE_VALUE);
     s.accel_mps2 = DoubleOr(v, libsumo::VAR_ACCELERATION, libsumo::INVALID_DOUBLE_VALUE);
+    s.time_loss_s = DoubleOr(v, libsumo::VAR_TIMELOSS, libsumo::INVALID_DOUBLE_VALUE);
+    if (!IsDefined(s.time_loss_s)) s.time_loss_s = std::numeric_limits<double>::quiet_NaN();
     s.length_m = DoubleOr(v, libsumo::VAR_LENGTH, libsumo::INVALID_DOUBLE_VALUE);
     s.on_road = !s.road_id.empty() && IsDefined(s.lane_position_m);
     current_.vehicles.push_back(std::move(s));

@@ -61,7 +61,7 @@ class Fleet {
   void DetectCrossing(TrackedVehicle& t, const Place& place, const Reading& r);
   [[nodiscard]] double FreeFlowTime(const TrackedVehicle& t, double position_m, double speed_mps,
                                     double now_s) const;
-  void Forget(const std::string& id, double now_s);
+  void Forget(const std::string& id, double now_s, bool arrived);
 
   const RuntimeParams& params_;
   const coordinator::ScheduleRules& rules_;

@@ -12,6 +12,7 @@
 #include "mergemu/runtime/latency_histogram.hpp"
 #include "mergemu/runtime/road.hpp"
 #include "mergemu/runtime/served_demand.hpp"
+#include "mergemu/runtime/trip_metrics.hpp"
 
 namespace mergemu::runtime {
 
@@ -79,15 +80,20 @@ struct MergeRecord {
   double window_s{0.0};  // How much of the window was observed.
 };
 
-// Realised-acceleration figures of one vehicle over its time in the network.
+// Realised-acceleration and trip figures of one vehicle over its time in the network.
 struct VehicleMetrics {
   std::string id;
   Road first_road{Road::kOther};
   bool merged{false};
+  bool left{false};     // Left the network before the run ended (arrived or vanished).
+  bool arrived{false};  // Left it at its route's end (SUMO's arrived vehicles).
   double entered_s{0.0};
   double last_seen_s{0.0};
   double peak_abs_accel_mps2{0.0};
   double integral_sq_accel{0.0};  // integral of a^2 dt, (m/s^2)^2 s.
+  // SUMO's time loss at its last reading (trip_metrics.hpp), s; NaN without one.
+  double time_loss_s{kNone};
+  SettleTrack settle;  // Its speed against v* after its merge (a merged vehicle's only).
 };
 
 // The gain decisions of one kind (MergeRecord::gain_decision) over the merges written so far.
@@ -144,6 +150,7 @@ struct RunMetrics {
   double command_wall_s{0.0};     //   sending commands (a TraCI round trip each on libtraci).
   double controller_max_step_s{0.0};
   ServedDemandFigures served;  // Filled at the end of Run (served_demand.hpp).
+  TripFigures trips;           // Filled at the end of RunSession (trip_metrics.hpp).
   StepLatency step_latency;    // Every whole step, Simulation::Step() included.
 };
 

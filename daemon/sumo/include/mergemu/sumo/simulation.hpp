@@ -16,6 +16,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -69,6 +70,9 @@ struct VehicleState {
   double y_m{0.0};
   double speed_mps{0.0};
   double accel_mps2{0.0};  // Realised over the step just done.
+  // SUMO's time loss since departure (TraCI's timeLoss, the value tripinfo writes at arrival), s;
+  // NaN where the backend has none.
+  double time_loss_s{std::numeric_limits<double>::quiet_NaN()};
   double length_m{0.0};
   bool on_road{true};  // False while teleporting: road_id empty, position invalid.
 };
