@@ -377,6 +377,26 @@ TEST(GuardAcceleration, AFollowerStartingOnTheSafeSideArrivesTminAfterTheRampVeh
   EXPECT_GE(min_accel, -p.yield_decel_mps2 - kExact);  // asking no more than u_y.
 }
 
+TEST(LeadGuardAcceleration, NoFloorAfterTfClosedFormBeforeItBoundedByTheYield) {
+  const CooperationParams p = On();
+  const double h = 2.3, tf = 8.0, v_f = 25.0;
+  const VirtualVehicle v = MakeVirtualVehicle(
+      model::ControllerParams{}, CubicTrajectory::Through(0.0, -200.0, 25.0, tf, 0.0, v_f), 1, 0.0);
+  EXPECT_TRUE(std::isinf(LeadGuardAcceleration(p, h, At(p, v, tf), -10.0, 20.0)));
+  VirtualState none = At(p, v, 1.0);
+  none.plan = nullptr;
+  EXPECT_TRUE(std::isinf(LeadGuardAcceleration(p, h, none, -10.0, 20.0)));
+  const double t = 3.0;
+  const double q = v_f * (t + h - tf);  // Q(t): crosses h before t_f at v_f.
+  const double k = p.guard_rate_per_s;
+  // 5 m behind Q and 1 m/s slower than v_f: 2 k (1) + k^2 (5), below u_y.
+  EXPECT_NEAR(LeadGuardAcceleration(p, h, At(p, v, t), q - 5.0, v_f - 1.0), 2.0 * k + k * k * 5.0,
+              kExact);
+  // Far behind Q: at most u_y; far ahead of it: a floor well below anything the law asks.
+  EXPECT_NEAR(LeadGuardAcceleration(p, h, At(p, v, t), q - 200.0, v_f), p.yield_decel_mps2, kExact);
+  EXPECT_LT(LeadGuardAcceleration(p, h, At(p, v, t), q + 100.0, v_f), -10.0);
+}
+
 TEST(BrakingGuardAcceleration, OffInSteadyTrafficClosedFormOtherwise) {
   const model::ControllerParams c;
   const CooperationParams p = On();

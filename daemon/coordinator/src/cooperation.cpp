@@ -152,6 +152,21 @@ double GuardAcceleration(const CooperationParams& p, double delay_s, const Virtu
   return std::max(track, floor);
 }
 
+double LeadGuardAcceleration(const CooperationParams& p, double delay_s, const VirtualState& s,
+                             double x_m, double v_mps) {
+  constexpr double kNoFloor = -std::numeric_limits<double>::infinity();
+  const double k = p.guard_rate_per_s;
+  if (s.plan == nullptr || k <= 0.0 || p.yield_decel_mps2 <= 0.0) return kNoFloor;
+  const double tf = s.plan->end_time_s();
+  if (s.time_s >= tf) return kNoFloor;
+  // The point that crosses the merge point h before the ramp vehicle at v_f: the leader stays
+  // ahead of it (the mirror of the follower's guard), pushed by at most u_y.
+  const double v_f = s.plan->Speed(tf);
+  const double x_q = v_f * (s.time_s + delay_s - tf);
+  const double track = 2.0 * k * (v_f - v_mps) + k * k * (x_q - x_m);
+  return std::min(track, p.yield_decel_mps2);
+}
+
 double BrakingGuardAcceleration(const model::ControllerParams& controller,
                                 const CooperationParams& p, double spacing_m, double v_mps,
                                 double leader_v_mps, double leader_a_mps2) {
@@ -162,8 +177,8 @@ double BrakingGuardAcceleration(const model::ControllerParams& controller,
   constexpr double kSlowestMps = 1.0;  // Below it the cap is that of 1 m/s (no division by 0).
   const double v = std::max(v_mps, kSlowestMps);
   const double cap = (d * (leader_v_mps - v_mps) + leader_v_mps * leader_a_mps2 +
-                     d * p.safety_rate_per_s * margin) /
-                    v;
+                      d * p.safety_rate_per_s * margin) /
+                     v;
   // A standing vehicle is never asked to reverse (the state space keeps v >= 0).
   return v_mps > 0.0 ? cap : std::max(cap, 0.0);
 }
@@ -229,6 +244,11 @@ void CooperativeAccelerations(const model::ControllerParams& controller, const C
     }
     if (p.enabled && guard != nullptr) {
       a = std::min(a, GuardAcceleration(p, horizon, *guard, xi, speed_mps(i)));
+    }
+    if (p.enabled && follow != nullptr) {  // The caps below (safety first) still apply.
+      // At most (v_max - v_i) x 1/s: the floor never takes a vehicle past v_max.
+      const double room = controller.max_speed_mps - speed_mps(i);
+      a = std::max(a, std::min(LeadGuardAcceleration(p, horizon, *follow, xi, speed_mps(i)), room));
     }
     if (p.enabled && i > 0) {  // Leader first: its acceleration of this instant is known.
       a = std::min(a, BrakingGuardAcceleration(controller, p, position_m(i - 1) - xi, speed_mps(i),

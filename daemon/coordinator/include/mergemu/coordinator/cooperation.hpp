@@ -108,6 +108,12 @@ struct VirtualState {
   const CubicTrajectory* plan{nullptr};  // The guard's path (null: no guard).
 };
 
+// The leader's guard: a floor (-inf when it does not act) that keeps the last real vehicle ahead
+// of a slot ahead of Q(t) = v_f (t + h - t_f), the point crossing h before the ramp vehicle,
+// until t_f: max(F_i, min(2 k (v_f - v_i) + k^2 (Q - x_i), u_y)), below the caps that follow.
+[[nodiscard]] double LeadGuardAcceleration(const CooperationParams& p, double delay_s,
+                                           const VirtualState& s, double x_m, double v_mps);
+
 // The braking guard's cap (above) on a vehicle at v_mps spacing_m behind a leader at
 // leader_v_mps accelerating at leader_a_mps2; +inf when turned off.
 [[nodiscard]] double BrakingGuardAcceleration(const model::ControllerParams& controller,
