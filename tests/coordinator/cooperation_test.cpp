@@ -389,8 +389,9 @@ TEST(LeadGuardAcceleration, NoFloorAfterTfClosedFormBeforeItBoundedByTheYield) {
   const double t = 3.0;
   const double q = v_f * (t + h - tf);  // Q(t): crosses h before t_f at v_f.
   const double k = p.guard_rate_per_s;
-  // 5 m behind Q and 1 m/s slower than v_f: 2 k (1) + k^2 (5), below u_y.
-  EXPECT_NEAR(LeadGuardAcceleration(p, h, At(p, v, t), q - 5.0, v_f - 1.0), 2.0 * k + k * k * 5.0,
+  // 1 m behind Q and 1 m/s slower than v_f: 2 k (1) + k^2 (1), below u_y.
+  ASSERT_LT(2.0 * k + k * k, p.yield_decel_mps2);
+  EXPECT_NEAR(LeadGuardAcceleration(p, h, At(p, v, t), q - 1.0, v_f - 1.0), 2.0 * k + k * k,
               kExact);
   // Far behind Q: at most u_y; far ahead of it: a floor well below anything the law asks.
   EXPECT_NEAR(LeadGuardAcceleration(p, h, At(p, v, t), q - 200.0, v_f), p.yield_decel_mps2, kExact);
