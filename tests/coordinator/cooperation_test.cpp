@@ -453,5 +453,35 @@ TEST(CooperativeAccelerations, EnabledCutsCommandsAtTheUpperBound) {
   EXPECT_NEAR(a(1), planner.max_accel_mps2, kExact);
 }
 
+TEST(CooperativeAccelerations, EnabledCutsTheSeedsBrakingAtTheLowerBoundWhereTheGuardAllows) {
+  const model::ControllerParams c;
+  const PlannerParams planner;
+  // A slow queue: 13 m behind a slower leader, low gain. The seed's repulsion V'(13 m) = -23.7
+  // m/s^2 outweighs the pull to v*: F = (0.05 + 23.7 / 30) (30 - 10) - 23.7 = -6.9 m/s^2. The
+  // braking margin b = 13 - 5 - 2 - (10^2 - 8^2) / (2 x 3) = 0: the vehicle can still stop
+  // behind its leader at 3 m/s^2, so the braking guard asks nothing and the cut holds.
+  const Eigen::Vector2d x(0.0, -13.0), v(8.0, 10.0), mu(0.05, 0.05);
+  Eigen::VectorXd a(2);
+  CooperativeAccelerations(c, CooperationParams{}, planner, x, v, mu, {}, a);
+  EXPECT_LT(a(1), planner.min_accel_mps2 - 2.0);
+  CooperativeAccelerations(c, On(), planner, x, v, mu, {}, a);
+  EXPECT_NEAR(a(0), planner.max_accel_mps2, kExact);  // Far below v*, alone ahead: cut above.
+  EXPECT_NEAR(a(1), planner.min_accel_mps2, kExact);
+}
+
+TEST(CooperativeAccelerations, TheBrakingGuardStillBrakesBeyondTheLowerBound) {
+  const model::ControllerParams c;
+  const PlannerParams planner;
+  const CooperationParams p = On();
+  // 8 m behind a leader 7 m/s slower: b = 8 - 7 - (15^2 - 8^2) / 6 = -25.8 m, an emergency in
+  // which the guard's cap, not the bound, decides.
+  const Eigen::Vector2d x(0.0, -8.0), v(8.0, 15.0), mu(0.5, 0.5);
+  Eigen::VectorXd a(2);
+  CooperativeAccelerations(c, p, planner, x, v, mu, {}, a);
+  const double cap = BrakingGuardAcceleration(c, p, 8.0, 15.0, 8.0, a(0));
+  EXPECT_LT(cap, planner.min_accel_mps2);
+  EXPECT_NEAR(a(1), cap, kExact);
+}
+
 }  // namespace
 }  // namespace mergemu::coordinator

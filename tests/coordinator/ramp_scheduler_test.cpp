@@ -222,6 +222,15 @@ TEST(ScheduleRamp, WithTheRoadPlansOneVehicleCooperativelyPerCall) {
   EXPECT_EQ(
       VirtualVehicles(controller, two.vehicles, std::span(keys).subspan(slot), past, kNow)[0].slot,
       2);
+  // A moment past its t_f, the vehicle a little late on its plan and no leader recorded: it is
+  // v_f x 0.1 s = 2.8 m past the merge point on its plan's terms, behind the vehicle at 80 m
+  // and ahead of the one at 1 m, never ahead of everyone (a spacing below zero).
+  two.states[0].slot_leader.reset();
+  const double late = two.states[0].plan->end_time_s() + 0.1;
+  Eigen::VectorXd on = road.position_m;
+  on(0) = 80.0;
+  on(1) = 1.0;
+  EXPECT_EQ(VirtualVehicles(controller, two.vehicles, keys, on, late)[0].slot, 1);
 }
 
 // A vehicle held to a stop 2 m before the merge point (its plan dropped past the hold line)

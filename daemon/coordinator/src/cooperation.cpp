@@ -250,14 +250,22 @@ void CooperativeAccelerations(const model::ControllerParams& controller, const C
       const double room = controller.max_speed_mps - speed_mps(i);
       a = std::max(a, std::min(LeadGuardAcceleration(p, horizon, *follow, xi, speed_mps(i)), room));
     }
-    if (p.enabled && i > 0) {  // Leader first: its acceleration of this instant is known.
-      a = std::min(a, BrakingGuardAcceleration(controller, p, position_m(i - 1) - xi, speed_mps(i),
-                                               speed_mps(i - 1), accel_mps2(i - 1)));
+    if (p.enabled) {
+      // The seed's repulsion V' grows without bound towards L; held-back vehicles in a slow
+      // queue sit well inside lambda, where it asks more than u_min. The braking guard, not V',
+      // keeps such a vehicle able to stop behind its leader, so the command is cut at u_min
+      // except where the guard asks for more. Leader first: its acceleration of this instant
+      // is known.
+      a = std::max(a, planner.min_accel_mps2);
+      if (i > 0) {
+        a = std::min(a, BrakingGuardAcceleration(controller, p, position_m(i - 1) - xi,
+                                                 speed_mps(i), speed_mps(i - 1), accel_mps2(i - 1)));
+      }
+      // The main road is held back and released often; the seed's return to v*, k (v* - v), is
+      // unbounded in the deficit. Accelerating less than asked never closes a gap to the leader
+      // (the vehicle behind has its own guards), so the command is cut at u_max.
+      a = std::min(a, planner.max_accel_mps2);
     }
-    // With cooperation the main road is held back and released often; the seed's return to v*,
-    // k (v* - v), is unbounded in the deficit. Accelerating less than asked never closes a gap
-    // to the leader (the vehicle behind has its own guards), so the command is cut at u_max.
-    if (p.enabled) a = std::min(a, planner.max_accel_mps2);
     accel_mps2(i) = a;
   }
 }

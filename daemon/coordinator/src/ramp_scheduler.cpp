@@ -190,7 +190,17 @@ std::vector<VirtualVehicle> VirtualVehicles(const model::ControllerParams& contr
   for (const RampVehicle& v : ramp) {
     const RampPlanState& s = *v.state;
     if (!s.plan) continue;
-    int slot = now_s < s.plan->end_time_s() ? crossed : 0;
+    // Before its t_f the slot is behind every vehicle past the merge point; after it (the ramp
+    // vehicle a moment late on its plan) the vehicle is on the main road on its plan's terms,
+    // v_f (t - t_f) past the merge point, behind every real vehicle further on: a slot that
+    // put it ahead of them would give them a spacing below zero.
+    const double tf = s.plan->end_time_s();
+    int slot = crossed;
+    if (now_s >= tf) {
+      const double x = s.plan->Speed(tf) * (now_s - tf);
+      slot = 0;
+      while (slot < position_m.size() && position_m(slot) > x) ++slot;
+    }
     if (s.slot_leader) {
       const auto it = std::find(keys.begin(), keys.end(), *s.slot_leader);
       if (it != keys.end()) slot = std::max(slot, static_cast<int>(it - keys.begin()) + 1);

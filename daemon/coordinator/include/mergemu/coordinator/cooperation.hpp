@@ -43,7 +43,8 @@
 // of the same instant (leader first). In steady traffic (v_i = v_l, a_l = 0) it binds only
 // below s = L + m. Both guards are caps: accelerating less never closes a gap to the leader.
 // Commands are also cut at the planner's u_max (the seed's return to v* from far below is not
-// bounded). The real-real terms are kept unchanged, so spacing
+// bounded) and at its u_min except where the braking guard asks for more (V' is unbounded near L
+// and large in slow queues; the braking guard, not V', keeps the spacing to stop). The real-real terms are kept unchanged, so spacing
 // between real vehicles stays above L as in the seed; x_i enters through g, so speeds stay in
 // [0, v_max]; where the seed's own F_i is within the planner's acceleration bounds the
 // cooperative F_i is cut to them. After its t_f a virtual vehicle is on the main road: it settles

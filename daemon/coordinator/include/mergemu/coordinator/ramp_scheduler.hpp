@@ -105,8 +105,9 @@ struct CooperativeRoad {
 // The planned vehicles of `ramp` (most downstream first) as virtual vehicles on the main road
 // whose keys are `keys` and positions `position_m` (leader first), ordered by slot, then first
 // in, first out. The slot is behind its leader and, before its t_f, behind every vehicle at or
-// past the merge point (those crossed before it); a leader no longer on the main road counts as
-// none. `main_plans` (one per main-road vehicle, leader first; null for one that never had a
+// past the merge point (those crossed before it); after its t_f (the vehicle late on its plan),
+// behind every vehicle further on than v_f (t - t_f); a leader no longer on the main road counts
+// as none. `main_plans` (one per main-road vehicle, leader first; null for one that never had a
 // plan) adds the merged ramp vehicles still on the main road, as on-road virtual vehicles whose
 // guard acts on the vehicle behind them.
 [[nodiscard]] std::vector<VirtualVehicle> VirtualVehicles(
