@@ -578,5 +578,38 @@ TEST(ControlLoop, DenseMainRoadMakesRoomForThePlannedRampVehicle) {
   EXPECT_EQ(alone.cooperative_plans, 0);
 }
 
+// With cooperation the plans are checked against a new prediction every replan_interval_s even
+// when no vehicle enters the main road: gain changes and guards make the road drift from the
+// prediction a plan was made with (a leader late by 0.6 s at 0.2 veh/s before this check).
+TEST(ControlLoop, CooperatingPlansAreRecheckedEveryReplanInterval) {
+  auto run = [](bool cooperate) {
+    sumo::FakeSimulation sim(Bronx(), kStep);
+    for (int i = 0; i < 7; ++i) {
+      EXPECT_TRUE(sim.AddVehicle(Main("m" + std::to_string(i), 590.0 - 90.0 * i, 30.0)).Ok());
+    }
+    EXPECT_TRUE(sim.AddVehicle(Ramp("r0", 0.0, 22.0, 0.5)).Ok());
+    const coordinator::FixedGainPolicy policy;
+    RuntimeParams params;
+    params.coordinator.cooperation.enabled = cooperate;
+    Recorder recorder;
+    ControlLoop loop(params, sim, policy, &recorder);
+    EXPECT_TRUE(loop.Initialise().Ok());
+    EXPECT_TRUE(loop.Run(40.0).complete);
+    EXPECT_EQ(recorder.merges.size(), 1u);
+    const double planned_for_s =
+        recorder.merges.empty()
+            ? 0.0
+            : recorder.merges[0].actual_merge_time_s - recorder.merges[0].plan_time_s;
+    return std::pair{loop.metrics(), planned_for_s};
+  };
+  const auto [with, planned_for_s] = run(true);
+  ASSERT_GT(planned_for_s, 3.0);
+  const std::int64_t schedules = with.predictions + with.predictions_reused;
+  // One at the plan, then one a second while it waits (the last second may end at the merge).
+  EXPECT_GE(schedules, 1 + static_cast<std::int64_t>(std::floor(planned_for_s)) - 1);
+  const auto [alone, unused] = run(false);
+  EXPECT_LT(alone.predictions + alone.predictions_reused, schedules);
+}
+
 }  // namespace
 }  // namespace mergemu::runtime

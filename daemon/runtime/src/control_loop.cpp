@@ -176,8 +176,13 @@ void ControlLoop::PlanRamp() {
       coordinator::AssessRamp(params_.coordinator.planner, view_.ramp_vehicles, time_s_);
   // A main-road vehicle that entered after a plan was made was not in its prediction: the
   // plans are checked against the new prediction then.
-  const bool recheck = main_changed_ && demand.has_plans;
+  // With cooperation the main road's response also drifts from the prediction a plan was made
+  // with (gain changes at other merges, guards that bind): the plans are checked every
+  // replan_interval_s too.
+  const bool due = Cooperating() && time_s_ >= next_recheck_s_;
+  const bool recheck = (main_changed_ || due) && demand.has_plans;
   main_changed_ = false;
+  if (recheck) next_recheck_s_ = time_s_ + params_.loop.replan_interval_s;
   if (!demand.wants_plan && !recheck) return;
   arrivals_.clear();
   const bool cooperating = Cooperating();

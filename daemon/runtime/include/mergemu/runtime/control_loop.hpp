@@ -135,6 +135,7 @@ class ControlLoop {
   StepClock clock_;
   bool colour_by_role_{false};
   bool main_changed_{false};  // A vehicle entered the main road since the last schedule.
+  double next_recheck_s_{0.0};  // Cooperating: when the plans are checked again regardless.
   double time_s_{0.0};
 };
 
