@@ -79,6 +79,10 @@ std::optional<common::FieldError> CooperationParams::Validate() const {
   if (max_candidates < 1 || max_candidates > 1000) {
     return common::Invalid("max_candidates", max_candidates, "an integer in [1, 1000]");
   }
+  if (max_predictions_per_step < 1 || max_predictions_per_step > 1000) {
+    return common::Invalid("max_predictions_per_step", max_predictions_per_step,
+                           "an integer in [1, 1000]");
+  }
   return std::nullopt;
 }
 

@@ -18,6 +18,8 @@ constexpr double kScheduledSlack = 1e-3;
 // returning to v* from far below it, two close vehicles under V'), a candidate may go this much
 // further (m/s^2): the excess is the seed controller's, not the merge's.
 constexpr double kAccelSlackMps2 = 0.5;
+// A candidate within this of the last one tried at an earlier step is that one again (s).
+constexpr double kResumeSlackS = 1e-6;
 
 // Every real vehicle on its side of the slot, t_min + margin from t_f; accelerations within the
 // planner's bounds (or, where the main road's own prediction already leaves them, no further
@@ -223,15 +225,23 @@ CooperativePlan PlanCooperativeMerge(const PlannerParams& planner, const Coopera
   candidate_horizon.time_step_s = p.time_step_s;
   // The natural plan (first) is always tried: it needs the least of the main road.
   int budget = p.max_candidates + (natural.Planned() ? 1 : 0);
+  // The step's share: a search that needs more goes on at the next step after the last tried.
+  int step_budget = p.max_predictions_per_step - out.closed_loop_runs;
   std::vector<Candidate> tried;
   for (const Candidate& c :
        Candidates(planner, p, controller, request, base, t0, natural, natural_speed)) {
+    if (c.tf_s <= request.resume_after_tf_s + kResumeSlackS) continue;
     const bool repeated = std::any_of(tried.begin(), tried.end(), [&](const Candidate& t) {
       return t.slot == c.slot && std::abs(t.tf_s - c.tf_s) < 1e-6;
     });
     if (repeated) continue;
     if (budget-- <= 0) break;
+    if (step_budget-- <= 0) {
+      out.out_of_budget = true;
+      break;
+    }
     tried.push_back(c);
+    out.last_tried_tf_s = c.tf_s;
     const double tf = c.tf_s;
     const VirtualVehicle vehicle =
         MakeVirtualVehicle(controller,
@@ -261,6 +271,12 @@ CooperativePlan PlanCooperativeMerge(const PlannerParams& planner, const Coopera
   }
   out.plan.status = PlanStatus::kInfeasible;
   out.plan.reason = Infeasibility::kLateralGap;
+  if (out.out_of_budget) {
+    out.plan.message = "the step's " + std::to_string(p.max_predictions_per_step) +
+                       " closed-loop predictions ran out; the search goes on after t_f = " +
+                       std::to_string(out.last_tried_tf_s) + " s";
+    return out;
+  }
   out.plan.message = "no candidate merge time opened a gap of t_min on both sides (" +
                      std::to_string(out.closed_loop_runs) + " closed-loop predictions)";
   return out;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include "mergemu/coordinator/terminal_speed.hpp"
@@ -86,8 +87,14 @@ void Accept(RampPlanState& s, const CubicTrajectory& plan, double v_f, double no
   if (v_f != s.drawn_terminal_speed_mps) ++result.terminal_speed_fallbacks;
 }
 
-// The cooperative plan (cooperation.hpp); false when it found none.
-bool PlanCooperatively(const CoordinatorParams& params, const CooperativeRoad& road,
+enum class CooperativeOutcome {
+  kPlanned,
+  kNone,     // No candidate was accepted: the plan in the predicted gaps is tried instead.
+  kPending,  // The step's predictions ran out: the search goes on at the next step.
+};
+
+// The cooperative plan (cooperation.hpp).
+CooperativeOutcome PlanCooperatively(const CoordinatorParams& params, const CooperativeRoad& road,
                        const MergeRequest& request, std::span<const double> candidates,
                        std::span<const RampVehicle> ramp, RampPlanState& s, double now_s,
                        ScheduleResult& result) {
@@ -102,18 +109,25 @@ bool PlanCooperatively(const CoordinatorParams& params, const CooperativeRoad& r
   cr.scheduled = VirtualVehicles(*road.controller, ramp, road.keys, road.state->position_m,
                                  request.time_s, road.main_plans);
   cr.base = *road.base;
+  cr.resume_after_tf_s = s.resume_after_tf_s;
   const CooperativePlan cp = PlanCooperativeMerge(params.planner, params.cooperation,
                                                   *road.controller, params.prediction, cr);
   result.cooperation_predictions += cp.closed_loop_runs;
-  if (!cp.plan.Planned()) return false;
+  if (cp.out_of_budget) {
+    s.resume_after_tf_s = cp.last_tried_tf_s;
+    return CooperativeOutcome::kPending;
+  }
+  s.resume_after_tf_s = -std::numeric_limits<double>::infinity();
+  if (!cp.plan.Planned()) return CooperativeOutcome::kNone;
   Accept(s, cp.plan.trajectory, cp.terminal_speed_mps, now_s, result);
   if (cp.vehicle.slot > 0) s.slot_leader = road.keys[static_cast<std::size_t>(cp.vehicle.slot - 1)];
   if (!cp.natural) ++result.cooperative_plans;
-  return true;
+  return CooperativeOutcome::kPlanned;
 }
 
 // One vehicle's plan: cooperatively when the road is given, else (or when that finds none) in
-// the predicted gaps, trying the candidates in turn; false when none admits a plan.
+// the predicted gaps, trying the candidates in turn; false when none admits a plan, or when the
+// cooperative search goes on at the next step (then nothing else is tried now).
 bool PlanOne(const CoordinatorParams& params, const ScheduleRules& rules, const RampVehicle& v,
              std::span<const RampVehicle> ramp, std::span<const double> arrivals_s, double now_s,
              const CooperativeRoad* road, ScheduleResult& result) {
@@ -134,9 +148,11 @@ bool PlanOne(const CoordinatorParams& params, const ScheduleRules& rules, const 
                               LowestTerminalSpeed(params, rules, request), planner.max_speed_mps);
   ++result.plans;
   s.slot_leader.reset();
-  if (road != nullptr &&
-      PlanCooperatively(params, *road, request, candidates, ramp, s, now_s, result)) {
-    return true;
+  if (road != nullptr) {
+    const CooperativeOutcome c =
+        PlanCooperatively(params, *road, request, candidates, ramp, s, now_s, result);
+    if (c == CooperativeOutcome::kPlanned) return true;
+    if (c == CooperativeOutcome::kPending) return false;  // Tried again at the next step.
   }
   request.main_arrival_times_s.assign(arrivals_s.begin(), arrivals_s.end());
   MergePlan plan;

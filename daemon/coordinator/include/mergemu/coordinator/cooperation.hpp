@@ -52,6 +52,7 @@
 // V' like a real vehicle. Pure: plain structs and Eigen.
 #pragma once
 
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -184,6 +185,8 @@ struct CooperativeRequest {
   // The main road's prediction with the scheduled virtual vehicles, when the caller has it
   // (PredictCooperativeArrivals over the whole horizon); computed here otherwise.
   std::optional<CooperativePrediction> base;
+  // A search resumed from an earlier step: only candidates later than this are tried.
+  double resume_after_tf_s{-std::numeric_limits<double>::infinity()};
 };
 
 struct CooperativePlan {
@@ -193,6 +196,10 @@ struct CooperativePlan {
   double terminal_speed_mps{0.0};  // Planned only: the v_f of the plan.
   int closed_loop_runs{0};
   CooperativePrediction prediction;  // Planned only: with the new virtual vehicle.
+  // Not planned because max_predictions_per_step ran out: the search goes on after
+  // last_tried_tf_s (CooperativeRequest::resume_after_tf_s) at the next step.
+  bool out_of_budget{false};
+  double last_tried_tf_s{-std::numeric_limits<double>::infinity()};
 };
 
 // The earliest merge time among the candidates {t_nat} U {t_free + m step} (t_nat the plan in
@@ -201,7 +208,10 @@ struct CooperativePlan {
 // planner's bounds there; at most max_candidates predictions) whose
 // predicted response, with the new virtual vehicle in place, meets for every real vehicle
 // |t_j - t_f| >= t_min + check_margin on the slot's side, keeps every scheduled ramp plan
-// >= t_min from the real crossings, and stays within the planner's acceleration bounds.
+// >= t_min from the real crossings, and stays within the planner's acceleration bounds. Only
+// candidates later than request.resume_after_tf_s are tried, at most max_predictions_per_step
+// of them (the base prediction, when computed here, counts); out_of_budget says the search
+// stopped there rather than ran out of candidates.
 [[nodiscard]] CooperativePlan PlanCooperativeMerge(const PlannerParams& planner,
                                                    const CooperationParams& p,
                                                    const model::ControllerParams& controller,

@@ -25,6 +25,10 @@ struct CooperationParams {
   double window_s{15.0};
   double candidate_step_s{0.5};
   int max_candidates{12};
+  // At most this many of those predictions in one control step: a search that needs more goes
+  // on from its next candidate at the next step (the ramp vehicle keeps its current command),
+  // so that one step's planning stays bounded.
+  int max_predictions_per_step{4};
   // RK4 step of a candidate's prediction (s): the forces are smooth away from L, and the step
   // is split where they are not, so 0.05 s keeps crossing times to about 1e-5 s.
   double time_step_s{0.05};
@@ -53,6 +57,7 @@ struct CooperationParams {
     a->Visit(MERGEMU_NVP(window_s));
     a->Visit(MERGEMU_NVP(candidate_step_s));
     a->Visit(MERGEMU_NVP(max_candidates));
+    a->Visit(MERGEMU_NVP(max_predictions_per_step));
     a->Visit(MERGEMU_NVP(time_step_s));
     a->Visit(MERGEMU_NVP(guard_rate_per_s));
     a->Visit(MERGEMU_NVP(yield_decel_mps2));

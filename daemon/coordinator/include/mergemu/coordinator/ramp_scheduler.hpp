@@ -49,6 +49,8 @@ struct RampPlanState {
   // is ahead of every vehicle), and when the main road began to make room.
   std::optional<std::uint64_t> slot_leader;
   double cooperation_start_s{std::numeric_limits<double>::quiet_NaN()};
+  // A cooperative search that ran out of the step's predictions goes on after this t_f.
+  double resume_after_tf_s{-std::numeric_limits<double>::infinity()};
 };
 
 // One ramp vehicle this step. `state` is read and written.
