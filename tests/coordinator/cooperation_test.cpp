@@ -67,6 +67,10 @@ TEST(CooperationParams, NamesTheBadField) {
   ASSERT_TRUE(p.Validate().has_value());
   EXPECT_EQ(p.Validate()->field, "max_candidates");
   p = {};
+  p.max_predictions_per_step = 0;
+  ASSERT_TRUE(p.Validate().has_value());
+  EXPECT_EQ(p.Validate()->Message(), "max_predictions_per_step = 0: expected an integer in [1, 1000]");
+  p = {};
   p.max_push_mps2 = std::nan("");
   ASSERT_TRUE(p.Validate().has_value());
   EXPECT_EQ(p.Validate()->field, "max_push_mps2");
@@ -286,6 +290,48 @@ TEST(PlanCooperativeMerge, RandomScenesKeepTheInvariants) {
     ExpectGapOpened(planner, p, c, r, plan);
   }
   EXPECT_GE(planned, 30);  // Cooperation finds a slot in most dense scenes.
+}
+
+// max_predictions_per_step splits a search over calls, each resumed after the last candidate
+// tried: the same request then ends in the plan (or the verdict) of the whole search.
+TEST(PlanCooperativeMerge, ASearchSplitOverStepsEndsInThePlanOfTheWholeSearch) {
+  const PlannerParams planner;
+  CooperationParams whole_p = On();
+  whole_p.max_predictions_per_step = 1000;
+  CooperationParams step_p = On();
+  step_p.max_predictions_per_step = 1;
+  const model::ControllerParams c;
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> headway(1.8, 5.0), speed(27.0, 33.0), ramp(18.0, 25.0);
+  int split = 0;
+  for (int scene = 0; scene < 40; ++scene) {
+    std::vector<double> x{-10.0 - 100.0 * (scene % 3)}, v{speed(rng)};
+    for (int k = 1; k < 8; ++k) {
+      x.push_back(x.back() - headway(rng) * 30.0);
+      v.push_back(speed(rng));
+    }
+    CooperativeRequest r = RampAt(0.0, Road(x, v));
+    r.merge.speed_mps = ramp(rng);
+    r.terminal_speeds_mps = Grid();
+    const CooperativePlan whole = PlanCooperativeMerge(planner, whole_p, c, Horizon(60), r);
+    EXPECT_FALSE(whole.out_of_budget);
+    CooperativePlan part;
+    int calls = 0;
+    do {
+      part = PlanCooperativeMerge(planner, step_p, c, Horizon(60), r);
+      ASSERT_LE(part.closed_loop_runs, 2);  // The base prediction, then one candidate.
+      r.resume_after_tf_s = part.last_tried_tf_s;
+      ++calls;
+    } while (part.out_of_budget && calls < 100);
+    ASSERT_FALSE(part.out_of_budget);
+    split += calls > 1 ? 1 : 0;
+    ASSERT_EQ(part.plan.Planned(), whole.plan.Planned()) << "scene " << scene;
+    if (whole.plan.Planned()) {
+      EXPECT_NEAR(part.plan.merge_time_s(), whole.plan.merge_time_s(), kTimeTolerance);
+      EXPECT_EQ(part.vehicle.slot, whole.vehicle.slot);
+    }
+  }
+  EXPECT_GE(split, 10);  // Scenes whose search took more than one candidate.
 }
 
 // A virtual state of `plan` at t_s, as StateAt gives it.

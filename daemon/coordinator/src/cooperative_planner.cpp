@@ -226,7 +226,8 @@ CooperativePlan PlanCooperativeMerge(const PlannerParams& planner, const Coopera
   // The natural plan (first) is always tried: it needs the least of the main road.
   int budget = p.max_candidates + (natural.Planned() ? 1 : 0);
   // The step's share: a search that needs more goes on at the next step after the last tried.
-  int step_budget = p.max_predictions_per_step - out.closed_loop_runs;
+  // At least one candidate a call, so that a resumed search always moves on.
+  int step_budget = std::max(1, p.max_predictions_per_step - out.closed_loop_runs);
   std::vector<Candidate> tried;
   for (const Candidate& c :
        Candidates(planner, p, controller, request, base, t0, natural, natural_speed)) {
