@@ -336,7 +336,37 @@ TEST(PlanCooperativeMerge, ASearchSplitOverStepsEndsInThePlanOfTheWholeSearch) {
 
 // A virtual state of `plan` at t_s, as StateAt gives it.
 VirtualState At(const CooperationParams& p, const VirtualVehicle& v, double t_s) {
-  return StateAt(p, v, t_s);
+  return StateAt(p, v, t_s, std::numeric_limits<double>::infinity());
+}
+
+// Past t_f a vehicle merging at 3 m/s returns to v* under the loop's cut at u_max: at u_max
+// until k (v* - v) = u_max, then the exponential, continuous in speed and position; without the
+// cut, the exponential from v_f.
+TEST(StateAt, AfterTfTheFreeRoadResponseIsCutAtUMax) {
+  const CooperationParams p = On();
+  const double tf = 4.0, v_f = 3.0, u = 3.5;
+  const VirtualVehicle v = MakeVirtualVehicle(
+      model::ControllerParams{}, CubicTrajectory::Through(0.0, -10.0, 2.0, tf, 0.0, v_f), 1, 0.0);
+  const double k = v.settle_rate_per_s, v_star = v.desired_speed_mps;
+  const VirtualState one = StateAt(p, v, tf + 1.0, u);
+  EXPECT_NEAR(one.speed_mps, v_f + u, kExact);
+  EXPECT_NEAR(one.position_m, v_f + 0.5 * u, kExact);
+  const double uncut = v_star + (v_f - v_star) * std::exp(-k);
+  EXPECT_NEAR(At(p, v, tf + 1.0).speed_mps, uncut, kExact);
+  EXPECT_GT(uncut, v_f + u + 5.0);
+  const double tau1 = (v_star - u / k - v_f) / u;  // Where the cut stops binding.
+  for (double d : {-1e-7, 1e-7}) {
+    const VirtualState s = StateAt(p, v, tf + tau1 + d, u);
+    EXPECT_NEAR(s.speed_mps, v_star - u / k, 1e-6);
+    EXPECT_NEAR(s.position_m, v_f * tau1 + 0.5 * u * tau1 * tau1, 1e-5);
+  }
+  const VirtualState late = StateAt(p, v, tf + tau1 + 2.0, u);
+  EXPECT_NEAR(late.speed_mps, v_star - u / k * std::exp(-2.0 * k), kExact);
+  EXPECT_LE(k * (v_star - late.speed_mps), u + kExact);  // Never above the cut once below it.
+  // At v* already, nothing to cut: the two agree.
+  const VirtualVehicle w = MakeVirtualVehicle(
+      model::ControllerParams{}, CubicTrajectory::Through(0.0, -200.0, 28.0, tf, 0.0, 29.0), 1, 0.0);
+  EXPECT_NEAR(StateAt(p, w, tf + 3.0, u).speed_mps, At(p, w, tf + 3.0).speed_mps, kExact);
 }
 
 TEST(GuardAcceleration, ActsOnlyWithAPlanBeforeTfPlusHAndBeforeTheMergePoint) {
@@ -387,7 +417,7 @@ double FollowerCrossing(const CooperationParams& p, const VirtualVehicle& v, dou
   constexpr double kDt = 0.005;
   *min_accel = 0.0;
   for (double t = 0.0; t < 40.0; t += kDt) {
-    CooperativeAccelerations(c, p, planner, x, s, mu, {StateAt(p, v, t)}, a);
+    CooperativeAccelerations(c, p, planner, x, s, mu, {StateAt(p, v, t, std::numeric_limits<double>::infinity())}, a);
     *min_accel = std::min(*min_accel, a(0));
     const double before = x(0);
     x(0) += s(0) * kDt + 0.5 * a(0) * kDt * kDt;
@@ -513,6 +543,23 @@ TEST(CooperativeAccelerations, EnabledCutsTheSeedsBrakingAtTheLowerBoundWhereThe
   CooperativeAccelerations(c, On(), planner, x, v, mu, {}, a);
   EXPECT_NEAR(a(0), planner.max_accel_mps2, kExact);  // Far below v*, alone ahead: cut above.
   EXPECT_NEAR(a(1), planner.min_accel_mps2, kExact);
+}
+
+TEST(CooperativeAccelerations, TheBrakingGuardBrakesForAMergedVirtualVehicleAhead) {
+  const model::ControllerParams c;
+  const PlannerParams planner;
+  const CooperationParams p = On();
+  // A ramp vehicle that merged at 3 m/s (past its t_f, 5 m past the merge point) between a real
+  // leader far ahead and a follower 90 m behind it at 30 m/s: the follower must brake for the
+  // merged vehicle, not for its real leader 300 m ahead.
+  const Eigen::Vector2d x(210.0, -85.0), v(30.0, 30.0), mu(0.5, 0.5);
+  VirtualState merged{5.0, 3.0, 0.0, 1, 1.0, true};
+  Eigen::VectorXd a(2);
+  CooperativeAccelerations(c, p, planner, x, v, mu, {merged}, a);
+  const double cap = BrakingGuardAcceleration(c, p, 90.0, 30.0, 3.0, 0.0);
+  EXPECT_LT(cap, planner.min_accel_mps2);  // b = 90 - 7 - (900 - 9) / 6 < 0: an emergency.
+  EXPECT_NEAR(a(1), cap, kExact);
+  EXPECT_NEAR(a(0), 0.0, kExact);  // The leader at v* with nobody within lambda.
 }
 
 TEST(CooperativeAccelerations, TheBrakingGuardStillBrakesBeyondTheLowerBound) {

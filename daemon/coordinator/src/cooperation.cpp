@@ -96,6 +96,10 @@ VirtualVehicle MakeVirtualVehicle(const model::ControllerParams& controller,
           SettleRate(controller, model::kBaselineMu)};
 }
 
+double MergedAccelerationCut(const CooperationParams& p, const PlannerParams& planner) {
+  return p.enabled ? planner.max_accel_mps2 : kInf;
+}
+
 double SmoothStep(double z) {
   if (!(z > 0.0)) return 0.0;
   if (z >= 1.0) return 1.0;
@@ -107,7 +111,8 @@ double CooperativeSlope(const CooperationParams& p, double gap_m, double range_m
   return -p.max_push_mps2 * SmoothStep((range_m - gap_m) / p.width_m);
 }
 
-VirtualState StateAt(const CooperationParams& p, const VirtualVehicle& v, double t_s) {
+VirtualState StateAt(const CooperationParams& p, const VirtualVehicle& v, double t_s,
+                     double max_accel_mps2) {
   VirtualState s;
   s.slot = v.slot;
   s.weight = p.ramp_in_s > 0.0 ? SmoothStep((t_s - v.start_time_s) / p.ramp_in_s) : 1.0;
@@ -127,9 +132,23 @@ VirtualState StateAt(const CooperationParams& p, const VirtualVehicle& v, double
     const double v_f = v.plan.Speed(tf);
     const double v_star = v.desired_speed_mps;
     const double k = v.settle_rate_per_s;
-    const double decay = std::exp(-k * (t_s - tf));
-    s.speed_mps = v_star + (v_f - v_star) * decay;
-    s.position_m = v_star * (t_s - tf) + (v_f - v_star) * (1.0 - decay) / k;
+    const double u = max_accel_mps2;
+    // At u until k (v* - v) = u, at v_1 = v* - u / k after tau_1: the loop's cut.
+    double v1 = v_f, tau1 = 0.0;
+    if (u > 0.0 && k * (v_star - v_f) > u) {
+      v1 = v_star - u / k;
+      tau1 = (v1 - v_f) / u;
+    }
+    const double tau = t_s - tf;
+    if (tau < tau1) {
+      s.speed_mps = v_f + u * tau;
+      s.position_m = v_f * tau + 0.5 * u * tau * tau;
+    } else {
+      const double x1 = v_f * tau1 + 0.5 * u * tau1 * tau1;
+      const double decay = std::exp(-k * (tau - tau1));
+      s.speed_mps = v_star + (v1 - v_star) * decay;
+      s.position_m = x1 + v_star * (tau - tau1) + (v1 - v_star) * (1.0 - decay) / k;
+    }
     s.merged = true;
   }
   return s;
@@ -205,14 +224,17 @@ void CooperativeAccelerations(const model::ControllerParams& controller, const C
     const VirtualState* lead = nullptr;
     const VirtualState* follow = nullptr;
     const VirtualState* guard = nullptr;  // Slot i's latest t_f.
+    const VirtualState* merged_ahead = nullptr;  // Nearer than the real leader, when there is one.
     for (const VirtualState& s : virtuals) {
       if (s.slot == i) {
         if (s.plan && (!guard || s.plan->end_time_s() > guard->plan->end_time_s())) guard = &s;
         if (s.on_road) continue;
-        if (s.merged)
-          ahead = std::min(ahead, s.position_m - xi);
-        else
+        if (s.merged && s.position_m - xi < ahead) {
+          ahead = s.position_m - xi;
+          merged_ahead = &s;
+        } else if (!s.merged) {
           lead = &s;
+        }
       } else if (s.slot == i + 1 && !s.on_road) {
         if (s.merged)
           behind = std::min(behind, xi - s.position_m);
@@ -261,7 +283,10 @@ void CooperativeAccelerations(const model::ControllerParams& controller, const C
       // except where the guard asks for more. Leader first: its acceleration of this instant
       // is known.
       a = std::max(a, planner.min_accel_mps2);
-      if (i > 0) {
+      if (merged_ahead != nullptr) {  // A merged virtual vehicle is the leader; its a taken as 0.
+        a = std::min(a, BrakingGuardAcceleration(controller, p, ahead, speed_mps(i),
+                                                 merged_ahead->speed_mps, 0.0));
+      } else if (i > 0) {
         a = std::min(a, BrakingGuardAcceleration(controller, p, position_m(i - 1) - xi,
                                                  speed_mps(i), speed_mps(i - 1), accel_mps2(i - 1)));
       }
@@ -298,7 +323,8 @@ class CooperativeLoop {
   }
 
   void Accelerations(double t, const Stage& s, Eigen::VectorXd& out) {
-    for (std::size_t k = 0; k < virtuals_.size(); ++k) states_[k] = StateAt(p_, virtuals_[k], t);
+    const double cut = MergedAccelerationCut(p_, planner_);
+    for (std::size_t k = 0; k < virtuals_.size(); ++k) states_[k] = StateAt(p_, virtuals_[k], t, cut);
     CooperativeAccelerations(c_, p_, planner_, s.x, s.v, mu_, states_, out);
   }
 

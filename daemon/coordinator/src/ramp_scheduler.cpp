@@ -153,6 +153,12 @@ bool PlanOne(const CoordinatorParams& params, const ScheduleRules& rules, const 
         PlanCooperatively(params, *road, request, candidates, ramp, s, now_s, result);
     if (c == CooperativeOutcome::kPlanned) return true;
     if (c == CooperativeOutcome::kPending) return false;  // Tried again at the next step.
+    // The natural plan was a candidate whose main-road response was checked and refused (a
+    // follower that would brake beyond the bounds, a gap short of t_min + margin): it is not
+    // taken unchecked.
+    result.infeasible = Infeasibility::kLateralGap;
+    s.next_plan_time_s = now_s + rules.replan_interval_s;
+    return false;
   }
   request.main_arrival_times_s.assign(arrivals_s.begin(), arrivals_s.end());
   MergePlan plan;

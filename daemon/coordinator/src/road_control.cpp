@@ -14,7 +14,8 @@ void MainRoadAccelerations(const CoordinatorParams& params,
     virtuals =
         VirtualVehicles(controller, in.ramp, in.keys, road.position_m, in.now_s, in.main_plans);
     for (const VirtualVehicle& w : virtuals) {
-      scratch.push_back(StateAt(params.cooperation, w, in.now_s));
+      scratch.push_back(StateAt(params.cooperation, w, in.now_s,
+                                MergedAccelerationCut(params.cooperation, params.planner)));
     }
   }
   accel_mps2.resize(road.position_m.size());

@@ -129,8 +129,14 @@ struct VirtualState {
                                        const VirtualState& s, double x_m, double v_mps);
 
 // Where the virtual vehicle is at time t: its cubic up to t_f, then the free-road response from
-// x = 0 at v_f.
-[[nodiscard]] VirtualState StateAt(const CooperationParams& p, const VirtualVehicle& v, double t_s);
+// x = 0 at v_f, k (v* - v) with the loop's cut at max_accel_mps2 (the planner's u_max; +inf for
+// none): at u_max until v* - u_max / k, the exponential from there. Without the cut a vehicle
+// merging at 3 m/s would be predicted at 15 m/s a second later instead of 6.5.
+[[nodiscard]] VirtualState StateAt(const CooperationParams& p, const VirtualVehicle& v, double t_s,
+                                   double max_accel_mps2);
+// StateAt's max_accel_mps2 for the loop these parameters drive: u_max with cooperation on (its
+// commands are cut there), +inf without.
+[[nodiscard]] double MergedAccelerationCut(const CooperationParams& p, const PlannerParams& planner);
 
 // F_i of every real vehicle with the virtual ones in the interaction terms (above). `virtuals`
 // sorted by slot, then by position decreasing (the order of t_f). `planner` gives t_min and the
