@@ -260,6 +260,49 @@ TEST(ScheduleRamp, AVehicleStoppedPastTheHoldLineMayMergeBelowTheUsualTerminalSp
   EXPECT_FALSE(moving.states[0].plan);
 }
 
+// The same stopped vehicle with a main-road vehicle 100 m before the merge point at 30 m/s: its
+// natural gap (it crosses about 3.3 s after now) admits a slow merge, after which that vehicle
+// would brake far beyond u_min. Without cooperation the seed's coordinator takes the gap; with
+// it the follower's response is predicted, the gap refused, and the vehicle waits.
+TEST(ScheduleRamp, CooperatingANaturalGapWhoseFollowerWouldBrakeBeyondTheBoundsIsRefused) {
+  CoordinatorParams p;
+  ScheduleRules rules = Rules();
+  rules.hold_distance_m = 150.0;
+  const model::ControllerParams controller;
+  model::PlatoonState road;
+  road.position_m = Eigen::VectorXd::Constant(1, -100.0);
+  road.speed_mps = Eigen::VectorXd::Constant(1, 30.0);
+  const std::vector<std::uint64_t> keys{7};
+  const Eigen::VectorXd mu = Eigen::VectorXd::Constant(1, 0.5);
+  p.cooperation.enabled = true;
+  const CooperativePrediction base =
+      PredictCooperativeArrivals(controller, p.cooperation, p.planner, p.prediction, road, mu, {},
+                                 kNow, std::numeric_limits<double>::infinity());
+  ASSERT_EQ(base.status, PredictionStatus::kPredicted) << base.message;
+  const std::vector<double> arrivals = base.KnownTimes();
+  ASSERT_EQ(arrivals.size(), 1u);
+  Ramp seed;
+  seed.Add(-2.0, 0.0);
+  p.cooperation.enabled = false;
+  (void)ScheduleRamp(p, rules, seed.vehicles, arrivals, false, kNow);
+  ASSERT_TRUE(seed.states[0].plan);
+  EXPECT_GE(arrivals[0] - seed.states[0].plan->end_time_s(), p.planner.min_time_gap_s);
+  EXPECT_LT(seed.states[0].terminal_speed_mps, 5.0);
+  p.cooperation.enabled = true;
+  const CooperativeRoad with{&controller, &road, &mu, keys, &base, {}, {}};
+  Ramp cooperating;
+  cooperating.Add(-2.0, 0.0);
+  // The search may span calls (max_predictions_per_step); it ends refused, not planned.
+  ScheduleResult r;
+  for (int call = 0; call < 20 && !r.infeasible && !cooperating.states[0].plan; ++call) {
+    r = ScheduleRamp(p, rules, cooperating.vehicles, arrivals, false, kNow, &with);
+    EXPECT_GT(r.cooperation_predictions, 0);
+  }
+  EXPECT_FALSE(cooperating.states[0].plan);
+  ASSERT_TRUE(r.infeasible);
+  EXPECT_GT(cooperating.states[0].next_plan_time_s, kNow);
+}
+
 TEST(TerminalSpeedCandidates, DrawnFirstThenTheGridNearestFirst) {
   const std::vector<double> c = TerminalSpeedCandidates(30.4, 1.0, 23.0, 35.0);
   ASSERT_EQ(c.size(), 1u + 13u);  // 35, 34, ..., 23.
