@@ -292,6 +292,39 @@ TEST(PlanCooperativeMerge, RandomScenesKeepTheInvariants) {
   EXPECT_GE(planned, 30);  // Cooperation finds a slot in most dense scenes.
 }
 
+// A ramp vehicle at 30 m/s that would merge at 34 m/s 3 s from now, just behind a leader at
+// the merge point at 8 m/s: t_min holds, but the leader, at u_max, is then about 40 m ahead at
+// 18.5 m/s and the merged vehicle would have to brake far beyond u_min (b < 0). The plan is
+// later, where the braking guard's cap behind the leader predicted at t_f stays within u_min.
+TEST(PlanCooperativeMerge, NoMergeFasterThanTheBrakingGuardAllowsBehindItsLeader) {
+  const PlannerParams planner;
+  const CooperationParams p = On();
+  const model::ControllerParams c;
+  CooperativeRequest r = RampAt(0.0, Road({0.0}, {8.0}));
+  r.merge.position_m = -100.0;
+  r.merge.speed_mps = 30.0;
+  r.merge.terminal_speed_mps = 34.0;
+  const MergePlan free = PlanMerge(planner, r.merge);
+  ASSERT_TRUE(free.Planned()) << free.message;
+  const double tf0 = free.merge_time_s();
+  // The prediction runs until every virtual vehicle merged: the free plan's, in slot 1.
+  const std::vector<VirtualVehicle> merging{MakeVirtualVehicle(c, free.trajectory, 1, 0.0)};
+  const CooperativePrediction at_free = PredictCooperativeArrivals(
+      c, p, planner, Horizon(60), r.road, r.mu, merging, 0.0, tf0 + 1.0, tf0);
+  ASSERT_EQ(at_free.probe_position_m.size(), 1);
+  EXPECT_LT(BrakingGuardAcceleration(c, p, at_free.probe_position_m(0), 34.0,
+                                     at_free.probe_speed_mps(0), 0.0),
+            planner.min_accel_mps2);
+  const CooperativePlan plan = PlanCooperativeMerge(planner, p, c, Horizon(60), r);
+  if (!plan.plan.Planned()) return;  // Refusing is allowed; merging too fast is not.
+  EXPECT_GT(plan.plan.merge_time_s(), tf0 + kTimeTolerance);
+  ASSERT_EQ(plan.prediction.probe_position_m.size(), 1);
+  EXPECT_GE(BrakingGuardAcceleration(c, p, plan.prediction.probe_position_m(0),
+                                     plan.terminal_speed_mps, plan.prediction.probe_speed_mps(0),
+                                     std::min(plan.prediction.probe_accel_mps2(0), 0.0)),
+            planner.min_accel_mps2 - kExact);
+}
+
 // max_predictions_per_step splits a search over calls, each resumed after the last candidate
 // tried: the same request then ends in the plan (or the verdict) of the whole search.
 TEST(PlanCooperativeMerge, ASearchSplitOverStepsEndsInThePlanOfTheWholeSearch) {

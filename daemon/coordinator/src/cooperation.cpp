@@ -389,7 +389,8 @@ CooperativePrediction PredictCooperativeArrivals(
     const model::ControllerParams& controller, const CooperationParams& p,
     const PlannerParams& planner, const model::HorizonOptions& horizon,
     const model::PlatoonState& road, const Eigen::VectorXd& mu,
-    const std::vector<VirtualVehicle>& virtuals, double now_s, double stop_s) {
+    const std::vector<VirtualVehicle>& virtuals, double now_s, double stop_s,
+    double probe_time_s) {
   CooperativePrediction out;
   const Eigen::Index n = road.position_m.size();
   // An empty main road is a valid scene here (nothing to predict), unlike in the model.
@@ -423,10 +424,17 @@ CooperativePrediction PredictCooperativeArrivals(
     Record(controller, s, a, out);
     const double h = std::min(dt, end_s - t);
     before = s.x;
+    const Eigen::VectorXd speed_before = s.v;
     if (!loop.Step(t, h, horizon.max_step_halvings, s, a)) {
       out.status = PredictionStatus::kPartial;
       out.message = "the prediction left the state space at t = " + std::to_string(t) + " s";
       return out;
+    }
+    if (t <= probe_time_s && probe_time_s < t + h + 1e-12) {
+      const double w = (probe_time_s - t) / h;
+      out.probe_position_m = before + w * (s.x - before);
+      out.probe_speed_mps = speed_before + w * (s.v - speed_before);
+      out.probe_accel_mps2 = a;
     }
     bool all_crossed = true;
     for (Eigen::Index i = 0; i < n; ++i) {

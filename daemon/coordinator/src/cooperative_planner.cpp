@@ -56,6 +56,22 @@ struct Candidate {
   int slot;
 };
 
+// The merged vehicle at t_f, at v_f on the merge point, against the slot's leader predicted
+// then (position, speed, and its braking: not its push, which ends at t_f): the braking guard's
+// cap there is within u_min (a merge at 34 m/s 47 m behind a leader
+// at 25 m/s asks -7 m/s^2 of it). With the braking guard off, nothing to check.
+bool CanBrakeBehindItsLeader(const model::ControllerParams& controller, const PlannerParams& planner,
+                             const CooperationParams& p, const CooperativePrediction& pred,
+                             const Candidate& c) {
+  const Eigen::Index leader = c.slot - 1;
+  if (leader < 0 || leader >= pred.probe_position_m.size()) return true;
+  const double cap =
+      BrakingGuardAcceleration(controller, p, pred.probe_position_m(leader), c.terminal_speed_mps,
+                               pred.probe_speed_mps(leader),
+                               std::min(pred.probe_accel_mps2(leader), 0.0));
+  return cap >= planner.min_accel_mps2 - kRoundOff;
+}
+
 // The request's terminal speed, then the alternatives (the caller's order).
 std::vector<double> TerminalSpeeds(const CooperativeRequest& r) {
   std::vector<double> speeds{r.merge.terminal_speed_mps};
@@ -253,9 +269,11 @@ CooperativePlan PlanCooperativeMerge(const PlannerParams& planner, const Coopera
     vehicles.push_back(vehicle);
     const double stop = std::max(tf, latest) + t_min + p.check_margin_s + 1.0;
     CooperativePrediction pred = PredictCooperativeArrivals(
-        controller, p, planner, candidate_horizon, request.road, request.mu, vehicles, now, stop);
+        controller, p, planner, candidate_horizon, request.road, request.mu, vehicles, now, stop,
+        tf);
     ++out.closed_loop_runs;
     if (!Accept(planner, p, request.road, base, pred, vehicles)) continue;
+    if (!CanBrakeBehindItsLeader(controller, planner, p, pred, c)) continue;
     MergeRequest checked = merge;
     checked.terminal_speed_mps = c.terminal_speed_mps;
     for (double t : pred.KnownTimes()) checked.main_arrival_times_s.push_back(t);

@@ -163,6 +163,12 @@ struct CooperativePrediction {
   double max_accel_mps2{0.0};
   double min_speed_mps{0.0};
   double max_speed_mps{0.0};
+  // The real vehicles at probe_time_s when the prediction reached it (empty otherwise):
+  // positions (m, from the merge point) and speeds (m/s), linear between the steps, and the
+  // accelerations at the start of that step (m/s^2).
+  Eigen::VectorXd probe_position_m;
+  Eigen::VectorXd probe_speed_mps;
+  Eigen::VectorXd probe_accel_mps2;
   [[nodiscard]] std::vector<double> KnownTimes() const;
 };
 
@@ -170,7 +176,8 @@ struct CooperativePrediction {
     const model::ControllerParams& controller, const CooperationParams& p,
     const PlannerParams& planner, const model::HorizonOptions& horizon,
     const model::PlatoonState& road, const Eigen::VectorXd& mu,
-    const std::vector<VirtualVehicle>& virtuals, double now_s, double stop_s);
+    const std::vector<VirtualVehicle>& virtuals, double now_s, double stop_s,
+    double probe_time_s = std::numeric_limits<double>::quiet_NaN());
 
 // The slot a merge at tf_s takes: the real vehicles at or past the merge point, and those
 // predicted to cross before tf_s, are ahead (arrivals in the platoon's order).
