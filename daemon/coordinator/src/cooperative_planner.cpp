@@ -183,6 +183,81 @@ double LatestScheduled(const std::vector<VirtualVehicle>& scheduled) {
   return latest;
 }
 
+// The natural plan (in the gaps the main road has: the first terminal speed that has one), the
+// free plan (as if the main road made room at once) and the grid's start t0.
+struct MergeStarts {
+  MergePlan natural;
+  double natural_speed_mps{0.0};
+  MergePlan free;
+  double t0_s{std::numeric_limits<double>::infinity()};
+};
+
+MergeStarts StartsOf(const PlannerParams& planner, const CooperativeRequest& request,
+                     const CooperativePrediction& base) {
+  MergeStarts out;
+  const MergeRequest& merge = request.merge;
+  MergeRequest with_road = merge;
+  for (double t : base.KnownTimes()) with_road.main_arrival_times_s.push_back(t);
+  out.natural_speed_mps = merge.terminal_speed_mps;
+  bool drawn_planned = false;
+  MergeRequest empty = merge;
+  const std::vector<double> speeds = TerminalSpeeds(request);
+  for (std::size_t k = 0; k < speeds.size(); ++k) {
+    with_road.terminal_speed_mps = empty.terminal_speed_mps = speeds[k];
+    if (!out.natural.Planned()) {
+      out.natural = PlanMerge(planner, with_road);
+      out.natural_speed_mps = speeds[k];
+    }
+    const MergePlan f = PlanMerge(planner, empty);
+    // The grid starts at the first terminal speed's free merge (a faster v_f merges earlier,
+    // which leaves the main road less time), else at the earliest of the others.
+    if (f.Planned() && k == 0) {
+      out.t0_s = f.merge_time_s();
+      drawn_planned = true;
+    } else if (f.Planned() && !drawn_planned) {
+      out.t0_s = std::min(out.t0_s, f.merge_time_s());
+    }
+    if (!out.free.Planned() || f.Planned()) out.free = f;
+  }
+  return out;
+}
+
+// One candidate: the main road predicted with its virtual vehicle in place; true (and `out`
+// filled with the plan) when accepted.
+bool TryCandidate(const PlannerParams& planner, const CooperationParams& p,
+                  const model::ControllerParams& controller, const model::HorizonOptions& horizon,
+                  const CooperativeRequest& request, const CooperativePrediction& base,
+                  const Candidate& c, double latest_scheduled_s, CooperativePlan& out) {
+  const MergeRequest& merge = request.merge;
+  const double now = merge.time_s;
+  const double tf = c.tf_s;
+  const VirtualVehicle vehicle = MakeVirtualVehicle(
+      controller,
+      CubicTrajectory::Through(now, merge.position_m, merge.speed_mps, tf, 0.0,
+                               c.terminal_speed_mps),
+      c.slot, now);
+  std::vector<VirtualVehicle> vehicles = request.scheduled;
+  vehicles.push_back(vehicle);
+  const double stop =
+      std::max(tf, latest_scheduled_s) + planner.min_time_gap_s + p.check_margin_s + 1.0;
+  CooperativePrediction pred = PredictCooperativeArrivals(
+      controller, p, planner, horizon, request.road, request.mu, vehicles, now, stop, tf);
+  if (!Accept(planner, p, request.road, base, pred, vehicles)) return false;
+  if (!CanBrakeBehindItsLeader(controller, planner, p, pred, c)) return false;
+  MergeRequest checked = merge;
+  checked.terminal_speed_mps = c.terminal_speed_mps;
+  for (double t : pred.KnownTimes()) checked.main_arrival_times_s.push_back(t);
+  const MergeTimeCheck check = CheckMergeTime(planner, checked, tf);
+  if (!check.Feasible()) return false;
+  out.plan.status = PlanStatus::kPlanned;
+  out.plan.trajectory = vehicle.plan;
+  out.plan.check = check;
+  out.vehicle = vehicle;
+  out.terminal_speed_mps = c.terminal_speed_mps;
+  out.prediction = std::move(pred);
+  return true;
+}
+
 }  // namespace
 
 CooperativePlan PlanCooperativeMerge(const PlannerParams& planner, const CooperationParams& p,
@@ -191,7 +266,6 @@ CooperativePlan PlanCooperativeMerge(const PlannerParams& planner, const Coopera
                                      const CooperativeRequest& request) {
   CooperativePlan out;
   const MergeRequest& merge = request.merge;
-  const double t_min = planner.min_time_gap_s;
   const double now = merge.time_s;
   const CooperativePrediction base =
       request.base
@@ -204,38 +278,12 @@ CooperativePlan PlanCooperativeMerge(const PlannerParams& planner, const Coopera
     out.plan.message = "main road: " + base.message;
     return out;
   }
-  // The merge in the gaps the main road has (the plan without cooperation, first terminal speed
-  // that has one), and the earliest one the ramp vehicle could make if the main road made room
-  // at once, over every terminal speed.
-  MergeRequest with_road = merge;
-  for (double t : base.KnownTimes()) with_road.main_arrival_times_s.push_back(t);
-  MergePlan natural, free;
-  double natural_speed = merge.terminal_speed_mps;
-  double t0 = std::numeric_limits<double>::infinity();
-  bool drawn_planned = false;
-  MergeRequest empty = merge;
-  const std::vector<double> speeds = TerminalSpeeds(request);
-  for (std::size_t k = 0; k < speeds.size(); ++k) {
-    with_road.terminal_speed_mps = empty.terminal_speed_mps = speeds[k];
-    if (!natural.Planned()) {
-      natural = PlanMerge(planner, with_road);
-      natural_speed = speeds[k];
-    }
-    const MergePlan f = PlanMerge(planner, empty);
-    // The grid starts at the first terminal speed's free merge (a faster v_f merges earlier,
-    // which leaves the main road less time), else at the earliest of the others.
-    if (f.Planned() && k == 0) {
-      t0 = f.merge_time_s();
-      drawn_planned = true;
-    } else if (f.Planned() && !drawn_planned) {
-      t0 = std::min(t0, f.merge_time_s());
-    }
-    if (!free.Planned() || f.Planned()) free = f;
-  }
-  if (!std::isfinite(t0)) {
-    out.plan = free;  // No terminal speed admits a merge at all: its verdict.
+  const MergeStarts starts = StartsOf(planner, request, base);
+  if (!std::isfinite(starts.t0_s)) {
+    out.plan = starts.free;  // No terminal speed admits a merge at all: its verdict.
     return out;
   }
+  const MergePlan& natural = starts.natural;
   const double latest = LatestScheduled(request.scheduled);
   model::HorizonOptions candidate_horizon = horizon;
   candidate_horizon.time_step_s = p.time_step_s;
@@ -246,7 +294,8 @@ CooperativePlan PlanCooperativeMerge(const PlannerParams& planner, const Coopera
   int step_budget = std::max(1, p.max_predictions_per_step - out.closed_loop_runs);
   std::vector<Candidate> tried;
   for (const Candidate& c :
-       Candidates(planner, p, controller, request, base, t0, natural, natural_speed)) {
+       Candidates(planner, p, controller, request, base, starts.t0_s, natural,
+                  starts.natural_speed_mps)) {
     if (c.tf_s <= request.resume_after_tf_s + kResumeSlackS) continue;
     const bool repeated = std::any_of(tried.begin(), tried.end(), [&](const Candidate& t) {
       return t.slot == c.slot && std::abs(t.tf_s - c.tf_s) < 1e-6;
@@ -259,34 +308,11 @@ CooperativePlan PlanCooperativeMerge(const PlannerParams& planner, const Coopera
     }
     tried.push_back(c);
     out.last_tried_tf_s = c.tf_s;
-    const double tf = c.tf_s;
-    const VirtualVehicle vehicle =
-        MakeVirtualVehicle(controller,
-                           CubicTrajectory::Through(now, merge.position_m, merge.speed_mps, tf, 0.0,
-                                                    c.terminal_speed_mps),
-                           c.slot, now);
-    std::vector<VirtualVehicle> vehicles = request.scheduled;
-    vehicles.push_back(vehicle);
-    const double stop = std::max(tf, latest) + t_min + p.check_margin_s + 1.0;
-    CooperativePrediction pred = PredictCooperativeArrivals(
-        controller, p, planner, candidate_horizon, request.road, request.mu, vehicles, now, stop,
-        tf);
     ++out.closed_loop_runs;
-    if (!Accept(planner, p, request.road, base, pred, vehicles)) continue;
-    if (!CanBrakeBehindItsLeader(controller, planner, p, pred, c)) continue;
-    MergeRequest checked = merge;
-    checked.terminal_speed_mps = c.terminal_speed_mps;
-    for (double t : pred.KnownTimes()) checked.main_arrival_times_s.push_back(t);
-    const MergeTimeCheck check = CheckMergeTime(planner, checked, tf);
-    if (!check.Feasible()) continue;
-    out.plan.status = PlanStatus::kPlanned;
-    out.plan.trajectory = vehicle.plan;
-    out.plan.check = check;
-    out.vehicle = vehicle;
-    out.terminal_speed_mps = c.terminal_speed_mps;
-    out.natural = natural.Planned() && std::abs(natural.merge_time_s() - tf) < 1e-6;
-    out.prediction = std::move(pred);
-    return out;
+    if (TryCandidate(planner, p, controller, candidate_horizon, request, base, c, latest, out)) {
+      out.natural = natural.Planned() && std::abs(natural.merge_time_s() - c.tf_s) < 1e-6;
+      return out;
+    }
   }
   out.plan.status = PlanStatus::kInfeasible;
   out.plan.reason = Infeasibility::kLateralGap;
