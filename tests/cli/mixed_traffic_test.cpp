@@ -1,7 +1,8 @@
 // Mixed traffic and actuation lag through `mergemu run` against a real sumo: --penetration P
 // controls a seeded share of the vehicles and leaves the rest to SUMO's car-following model;
 // with P = 1 and no lag the run is the default run byte for byte; bad values stop before SUMO
-// starts with the flag or JSON path named.
+// starts with the flag or JSON path named; a command delay of k steps sends each command k steps
+// late.
 #include <unistd.h>
 
 #include <cmath>
@@ -11,6 +12,8 @@
 #include <set>
 #include <sstream>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -84,10 +87,38 @@ TEST_F(MixedTrafficTest, BadValuesStopBeforeSumoStartsNamingTheFlagOrPath) {
   EXPECT_FALSE(fs::exists(dir_ / "bad_lag" / "summary.json"));
 }
 
+TEST_F(MixedTrafficTest, BadCommandDelaysStopBeforeSumoStartsNamingTheFlagOrPath) {
+  // The flag and its key say the same: a whole number of steps in [0, 1000].
+  for (const std::string text : {"-1", "2.5", "1001", "99999999999999999999", "three"}) {
+    const Outcome o = Run("bad_delay_flag", {"--command-delay", text});
+    EXPECT_EQ(o.code, kExitBadInput) << text;
+    EXPECT_EQ(o.err, "mergemu run: --command-delay = " + text +
+                         ": expected an integer in [0, 1000] (see mergemu run --help)\n");
+  }
+  const std::vector<std::pair<nlohmann::json, std::string>> keys{
+      {-1, "loop.command_delay_steps = -1: expected an integer in [0, 1000]"},
+      {1001, "loop.command_delay_steps = 1001: expected an integer in [0, 1000]"},
+      {2.5, "loop.command_delay_steps = 2.5: expected an integer"},
+      {1e12, "loop.command_delay_steps = 1000000000000: expected an integer that fits"},
+      {"3", "loop.command_delay_steps"}};
+  for (const auto& [value, message] : keys) {
+    const Outcome o =
+        RunWith({"run", "--config", WriteConfig("delay", {{"command_delay_steps", value}}),
+                 "--policy", "fixed", "--out", Out("bad_delay_key")});
+    EXPECT_EQ(o.code, kExitBadInput) << value;
+    EXPECT_NE(o.err.find(message), std::string::npos) << o.err;
+    EXPECT_EQ(o.err.find('\n'), o.err.size() - 1) << o.err;  // One line.
+  }
+  EXPECT_FALSE(fs::exists(dir_ / "bad_delay_flag" / "summary.json"));
+  EXPECT_FALSE(fs::exists(dir_ / "bad_delay_key" / "summary.json"));
+}
+
 TEST_F(MixedTrafficTest, DefaultsLeaveTheRunUnchanged) {
   ASSERT_EQ(Run("default", {}).code, kExitOk);
   const Outcome off = RunWith(
-      {"run", "--config", WriteConfig("off", {{"penetration", 1.0}, {"actuation_lag_s", 0.0}}),
+      {"run", "--config", WriteConfig("off", {{"penetration", 1.0},
+                                             {"actuation_lag_s", 0.0},
+                                             {"command_delay_steps", 0}}),
        "--policy", "fixed", "--duration", "60", "--seed", "7", "--quiet", "--out", Out("off")});
   ASSERT_EQ(off.code, kExitOk) << off.err;
   const std::string a = Text(dir_ / "default" / "trajectories.csv");
@@ -150,6 +181,61 @@ TEST_F(MixedTrafficTest, AnActuationLagRunsAndIsRecorded) {
   ASSERT_EQ(Run("default", {}).code, kExitOk);
   EXPECT_NE(Text(dir_ / "lagged" / "trajectories.csv"),
             Text(dir_ / "default" / "trajectories.csv"));
+}
+
+// Each vehicle's rows in time order.
+std::map<std::string, std::vector<runtime::TrajectoryRow>> ByVehicle(const fs::path& csv) {
+  std::map<std::string, std::vector<runtime::TrajectoryRow>> rows;
+  for (runtime::TrajectoryRow& row : config::ReadTrajectories(csv.string())) {
+    rows[row.vehicle].push_back(std::move(row));
+  }
+  return rows;
+}
+
+TEST_F(MixedTrafficTest, ACommandDelayOfKStepsShiftsTheRealisedCommandsByK) {
+  constexpr std::size_t kDelay = 3;
+  constexpr double kStep = 0.1;            // s: the Bronx scenario's.
+  constexpr double kCsvTolerance = 1e-6;   // m/s^2: nine digits in trajectories.csv.
+  ASSERT_EQ(Run("default", {}).code, kExitOk);
+  const Outcome o = Run("delayed", {"--command-delay", std::to_string(kDelay)});
+  ASSERT_EQ(o.code, kExitOk) << o.err;
+  const nlohmann::json s = Summary("delayed");
+  EXPECT_EQ(s["meta"]["config"]["loop"]["command_delay_steps"], kDelay);
+  // SUMO realises what is sent, the late command: the delay is the loop's, not SUMO's.
+  EXPECT_LE(s["metrics"]["max_command_error"].get<double>(), kCsvTolerance);
+  const auto delayed = ByVehicle(dir_ / "delayed" / "trajectories.csv");
+  const auto plain = ByVehicle(dir_ / "default" / "trajectories.csv");
+  // A vehicle entering on the main road is controlled from its first row (its gain is set) and
+  // commanded from its (k+1)-th: its first k commands are in the line, SUMO drives it meanwhile.
+  int entered = 0;
+  for (const auto& [id, rows] : delayed) {
+    if (rows.front().road != runtime::Road::kMain || rows.size() <= kDelay) continue;
+    ++entered;
+    EXPECT_FALSE(std::isnan(rows.front().mu)) << id;
+    for (std::size_t k = 0; k < kDelay; ++k) EXPECT_TRUE(std::isnan(rows[k].accel_cmd_mps2)) << id;
+    EXPECT_FALSE(std::isnan(rows[kDelay].accel_cmd_mps2)) << id;
+    EXPECT_FALSE(std::isnan(plain.at(id).front().accel_cmd_mps2)) << id;  // At once without.
+  }
+  EXPECT_GT(entered, 3);
+  // The run's first command is issued at the same state in both runs (nothing was commanded
+  // before it): the delayed run sends it k steps later, and SUMO realises it over that step.
+  const runtime::TrajectoryRow* first = nullptr;
+  for (const auto& [id, rows] : plain) {
+    for (const runtime::TrajectoryRow& r : rows) {
+      if (std::isnan(r.accel_cmd_mps2)) continue;
+      if (first == nullptr || r.time_s < first->time_s) first = &r;
+      break;
+    }
+  }
+  ASSERT_NE(first, nullptr);
+  const std::vector<runtime::TrajectoryRow>& late = delayed.at(first->vehicle);
+  std::size_t k = 0;
+  while (k < late.size() && late[k].time_s < first->time_s + kDelay * kStep - 1e-6) ++k;
+  ASSERT_LT(k + 1, late.size());
+  EXPECT_NEAR(late[k].time_s, first->time_s + kDelay * kStep, 1e-6);
+  EXPECT_NEAR(late[k].accel_cmd_mps2, first->accel_cmd_mps2, kCsvTolerance);
+  EXPECT_NEAR((late[k + 1].speed_mps - late[k].speed_mps) / kStep, first->accel_cmd_mps2,
+              1e-4);  // Speeds to nine digits over a 0.1 s step.
 }
 
 }  // namespace

@@ -1,8 +1,10 @@
 #include "mergemu/runtime/control_loop.hpp"
 #include "mergemu/runtime/colours.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <map>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -470,7 +472,7 @@ TEST(ControlLoop, UncontrolledVehiclesAreNeighboursOfTheControlledOnes) {
   }
 }
 
-TEST(ControlLoop, WithoutPenetrationOrLagTheRunIsTheDefaultRun) {
+TEST(ControlLoop, WithoutPenetrationLagOrDelayTheRunIsTheDefaultRun) {
   auto rows = [](const RuntimeParams& params) {
     sumo::FakeSimulation sim(Bronx(), kStep);
     EXPECT_TRUE(sim.AddVehicle(Main("a", 330.0, 31.0)).Ok());
@@ -486,6 +488,7 @@ TEST(ControlLoop, WithoutPenetrationOrLagTheRunIsTheDefaultRun) {
   RuntimeParams explicit_off;
   explicit_off.loop.penetration = 1.0;
   explicit_off.loop.actuation_lag_s = 0.0;
+  explicit_off.loop.command_delay_steps = 0;
   explicit_off.loop.penetration_seed = 99;  // The seed does not matter at P = 1.
   const RuntimeParams defaults;
   const std::vector<TrajectoryRow> a = rows(defaults);
@@ -525,6 +528,42 @@ TEST(ControlLoop, AnActuationLagFiltersTheCommandFromTheRealisedAcceleration) {
     EXPECT_NEAR(sim.commands().back().value, v.speed_mps + lagged * kStep, kRealisedTolerance) << k;
     realised = lagged;
   }
+}
+
+TEST(ControlLoop, ACommandDelayAppliesEachCommandThatManyStepsLate) {
+  // A lone vehicle below v*: nothing is sent for its first d steps (the fake's own model drives
+  // it, as SUMO's would); from then on the speed sent at step k is v_k + u_{k-d} dt, with
+  // u_{k-d} the controller's acceleration at the state of step k - d.
+  constexpr int kDelay = 5;
+  RuntimeParams params;
+  params.loop.command_delay_steps = kDelay;
+  sumo::FakeSimulation sim(Bronx(), kStep);
+  ASSERT_TRUE(sim.AddVehicle(Main("a", 100.0, 20.0)).Ok());
+  const coordinator::FixedGainPolicy policy;
+  ControlLoop loop(params, sim, policy, nullptr);
+  ASSERT_TRUE(loop.Initialise().Ok());
+  std::vector<double> issued;
+  int late = 0;  // Steps whose sent command is not the one issued that step.
+  for (int k = 0; k < 30; ++k) {
+    ASSERT_TRUE(loop.StepOnce().Ok());
+    const sumo::VehicleState& v = sim.Current().vehicles.front();
+    issued.push_back(model::CruiseAcceleration(params.controller, v.speed_mps,
+                                               params.loop.initial_mu, model::kNoNeighbour,
+                                               model::kNoNeighbour));
+    const auto speeds = std::count_if(sim.commands().begin(), sim.commands().end(), [](auto& c) {
+      return c.kind == sumo::FakeSimulation::Command::Kind::kSpeed;
+    });
+    EXPECT_EQ(speeds, static_cast<long>(std::max(0, k + 1 - kDelay))) << k;  // One a step once the line is full.
+    if (k < kDelay) continue;
+    const double sent = sim.commands().back().value;
+    EXPECT_NEAR(sent, v.speed_mps + issued[static_cast<std::size_t>(k - kDelay)] * kStep,
+                kRealisedTolerance)
+        << k;
+    const double change = issued[static_cast<std::size_t>(k)] - issued[static_cast<std::size_t>(k - kDelay)];
+    late += std::abs(change) * kStep > kRealisedTolerance ? 1 : 0;
+  }
+  // Late, not the current command: the speed rises under control, so u_k differs from u_{k-d}.
+  EXPECT_GT(late, 15);
 }
 
 // A dense main road (3 s headway at v*, 0.33 veh/s) leaves no natural gap of t_min on both

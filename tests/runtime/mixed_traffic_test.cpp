@@ -1,7 +1,9 @@
 #include "mergemu/runtime/mixed_traffic.hpp"
 
 #include <cmath>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -64,6 +66,58 @@ TEST(LaggedAcceleration, AConstantCommandIsApproachedGeometrically) {
     EXPECT_NEAR(a, u + (-1.0 - u) * std::pow(1.0 - alpha, k), kExact) << k;
   }
   EXPECT_NEAR(LaggedAcceleration(0.0, 1.0, 0.1, 0.1), 0.5, kExact);
+}
+
+TEST(CommandDelay, NothingIsDueWhileTheLineFills) {
+  CommandDelay line;
+  for (std::int64_t k = 10; k < 13; ++k) {
+    line.Issue(k, 0.5 * static_cast<double>(k));
+    EXPECT_FALSE(line.Due(k, 3).has_value()) << k;  // Issued from step 10: due from step 13.
+  }
+  EXPECT_EQ(line.pending(), 3u);
+}
+
+TEST(CommandDelay, EachCommandIsAppliedDelayStepsLateInOrder) {
+  // u_k = k at delay 4: the command applied at step k is u_{k-4}, every step once filled.
+  constexpr int kDelay = 4;
+  CommandDelay line;
+  for (std::int64_t k = 0; k < 40; ++k) {
+    line.Issue(k, static_cast<double>(k));
+    const std::optional<double> due = line.Due(k, kDelay);
+    if (k < kDelay) {
+      EXPECT_FALSE(due.has_value()) << k;
+    } else {
+      ASSERT_TRUE(due.has_value()) << k;
+      EXPECT_EQ(*due, static_cast<double>(k - kDelay));
+    }
+    EXPECT_LE(line.pending(), static_cast<std::size_t>(kDelay));  // Bounded: d commands held.
+  }
+}
+
+TEST(CommandDelay, AStepWithoutACommandDeliversNoneDelayStepsLater) {
+  // Commands at steps 0, 1, 3 (none at 2) with delay 2: due at 2, 3 and 5, nothing at 4.
+  CommandDelay line;
+  const std::vector<std::optional<double>> issued{-1.0, -2.0, std::nullopt, -3.0,
+                                                  std::nullopt, std::nullopt};
+  std::vector<std::optional<double>> applied;
+  for (std::int64_t k = 0; k < static_cast<std::int64_t>(issued.size()); ++k) {
+    if (const auto u = issued[static_cast<std::size_t>(k)]) line.Issue(k, *u);
+    applied.push_back(line.Due(k, 2));
+  }
+  const std::vector<std::optional<double>> expected{std::nullopt, std::nullopt, -1.0,
+                                                    -2.0,         std::nullopt, -3.0};
+  EXPECT_EQ(applied, expected);
+  EXPECT_EQ(line.pending(), 0u);
+}
+
+TEST(CommandDelay, AVehicleAwayForLongerThanTheDelayForgetsItsOldCommands) {
+  // A vehicle out of the view for a while (asked again only at step 20): the commands of steps
+  // 0 and 1 are stale by then and are dropped, not applied.
+  CommandDelay line;
+  line.Issue(0, 1.0);
+  line.Issue(1, 2.0);
+  EXPECT_FALSE(line.Due(20, 3).has_value());
+  EXPECT_EQ(line.pending(), 0u);
 }
 
 }  // namespace

@@ -54,6 +54,9 @@ const std::vector<FlagSpec> kRunFlags = {
     {"penetration", "P",
      "share of vehicles controlled, in [0, 1] (loop.penetration; the others drive SUMO's own "
      "car-following model)"},
+    {"command-delay", "STEPS",
+     "apply each command this many control steps after it is issued, in [0, 1000] "
+     "(loop.command_delay_steps; 0: none)"},
     {"duration", "SECONDS", "simulated time to run"},
     {"out", "DIR", "output directory (trajectories.csv, merges.jsonl, summary.json)"},
     {"weights", "FILE", "the mu network's weights (learned policy)"},
@@ -177,6 +180,9 @@ config::DemandSources ApplyRunFlags(const Args& args, config::Config& cfg) {
   }
   if (const auto d = args.GetDouble("duration", 1e-3, 1e7)) cfg.run.duration_s = *d;
   if (const auto p = args.GetDouble("penetration", 0.0, 1.0, "a share")) cfg.loop.penetration = *p;
+  if (const auto d = args.GetLong("command-delay", 0, runtime::kMaxCommandDelaySteps)) {
+    cfg.loop.command_delay_steps = static_cast<int>(*d);
+  }
   if (const auto out = args.Get("out")) cfg.run.out_dir = *out;
   if (const auto w = args.Get("weights")) gain.weights = *w;
   if (args.Has("no-trajectories")) cfg.run.write_trajectories = false;

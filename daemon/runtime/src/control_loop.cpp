@@ -254,6 +254,7 @@ void ControlLoop::Actuate() {
   const coordinator::PlannerParams& planner = params_.coordinator.planner;
   const ActuationLimits limits{params_.controller.max_speed_mps, params_.loop.fallback_decel_mps2,
                                planner.min_accel_mps2, planner.max_accel_mps2};
+  if (params_.loop.command_delay_steps > 0) DelayCommands();
   if (params_.loop.actuation_lag_s > 0.0) {
     for (Command& c : commands_) {
       c.accel_mps2 = LaggedAcceleration(c.slot->reading->accel_mps2, c.accel_mps2,
@@ -263,6 +264,22 @@ void ControlLoop::Actuate() {
   SendCommands(sim_, commands_, limits, time_s_, view_.step_s, metrics_);
   if (colour_by_role_) {
     PaintRoles(sim_, view_, params_.coordinator.planner.ramp_zone_length_m);
+  }
+}
+
+// This step's commands into each vehicle's delay line, and the ones issued
+// loop.command_delay_steps ago out of it, in place of them (main road first, as issued).
+void ControlLoop::DelayCommands() {
+  const std::int64_t step = metrics_.steps;
+  for (const Command& c : commands_) c.slot->vehicle->delayed.Issue(step, c.accel_mps2);
+  commands_.clear();
+  for (const std::vector<RoadSlot>* road : {&view_.main, &view_.ramp}) {
+    for (const RoadSlot& s : *road) {
+      if (!s.vehicle->controlled) continue;
+      const std::optional<double> due =
+          s.vehicle->delayed.Due(step, params_.loop.command_delay_steps);
+      if (due) commands_.push_back({&s, *due});
+    }
   }
 }
 

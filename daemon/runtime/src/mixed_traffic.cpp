@@ -37,4 +37,17 @@ double LaggedAcceleration(double realised_mps2, double command_mps2, double lag_
   return alpha * command_mps2 + (1.0 - alpha) * realised_mps2;
 }
 
+void CommandDelay::Issue(std::int64_t step, double accel_mps2) {
+  line_.emplace_back(step, accel_mps2);
+}
+
+std::optional<double> CommandDelay::Due(std::int64_t step, int delay_steps) {
+  const std::int64_t issued = step - delay_steps;
+  while (!line_.empty() && line_.front().first < issued) line_.pop_front();
+  if (line_.empty() || line_.front().first != issued) return std::nullopt;
+  const double accel_mps2 = line_.front().second;
+  line_.pop_front();
+  return accel_mps2;
+}
+
 }  // namespace mergemu::runtime

@@ -65,6 +65,10 @@ std::optional<common::FieldError> LoopParams::Validate() const {
   if (!std::isfinite(actuation_lag_s) || actuation_lag_s < 0.0) {
     return common::Invalid("actuation_lag_s", actuation_lag_s, "a finite time >= 0 (0: no lag)");
   }
+  if (command_delay_steps < 0 || command_delay_steps > kMaxCommandDelaySteps) {
+    return common::Invalid("command_delay_steps", command_delay_steps,
+                           "an integer in [0, " + std::to_string(kMaxCommandDelaySteps) + "]");
+  }
   return std::nullopt;
 }
 

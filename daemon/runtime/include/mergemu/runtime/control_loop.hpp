@@ -15,7 +15,8 @@
 //   5. control: coordinator/road_control.hpp: every main-road vehicle F_i of seed eq. (2) with
 //      its own mu (and the planned ramp vehicles as virtual vehicles when cooperating), every
 //      planned ramp vehicle its cubic's speed, every unplanned one in the zone the hold law;
-//   6. actuate: each acceleration is sent as the speed v + a dt under speed mode 32 and the
+//   6. actuate: each acceleration, after the command delay and the actuation lag when they are
+//      set (mixed_traffic.hpp), is sent as the speed v + a dt under speed mode 32 and the
 //      ballistic update, checked first (never NaN, never outside [0, v_max]) (command.hpp);
 //      for sumo-gui each vehicle's colour by its role (paint.hpp);
 //   7. outputs: the step's trajectory rows to the observer.
@@ -107,6 +108,7 @@ class ControlLoop {
   [[nodiscard]] bool Cooperating() const;
   void MainRoadControl();
   void RampControl();
+  void DelayCommands();
   void CopyTimes();
   template <class Body>
   void Timed(Phase phase, Body&& body) {

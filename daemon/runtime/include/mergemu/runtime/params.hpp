@@ -34,6 +34,9 @@ struct RoadLayout {
   [[nodiscard]] std::optional<common::FieldError> Validate() const;
 };
 
+// The longest command delay accepted (steps; 100 s at SUMO's 0.1 s step).
+inline constexpr int kMaxCommandDelaySteps = 1000;
+
 struct LoopParams {
   // The gain of a main-road vehicle until a merge assigns it one (Karafyllis et al.: 0.5).
   double initial_mu{model::kBaselineMu};
@@ -69,6 +72,10 @@ struct LoopParams {
   // The first-order actuation lag tau (s) between the commanded and the realised acceleration,
   // as Plexe's engine lag; 0 (the default) sends the command as it is.
   double actuation_lag_s{0.0};
+  // A command delay in control steps (runtime/mixed_traffic.hpp, CommandDelay): each command is
+  // applied this many steps after the controller issued it, before the actuation lag; a vehicle
+  // new to control drives SUMO's model until its first command is due. 0 (the default): none.
+  int command_delay_steps{0};
 
   template <class Archive>
   void Serialize(Archive* a) {
@@ -81,6 +88,7 @@ struct LoopParams {
     a->Visit(MERGEMU_NVP(fallback_decel_mps2));
     a->Visit(MERGEMU_NVP(penetration));
     a->Visit(MERGEMU_NVP(actuation_lag_s));
+    a->Visit(MERGEMU_NVP(command_delay_steps));
   }
   [[nodiscard]] std::optional<common::FieldError> Validate() const;
 };

@@ -12,6 +12,7 @@
 #include "mergemu/coordinator/ramp_scheduler.hpp"
 #include "mergemu/model/closed_loop.hpp"
 #include "mergemu/runtime/merge_ledger.hpp"
+#include "mergemu/runtime/mixed_traffic.hpp"
 #include "mergemu/runtime/records.hpp"
 #include "mergemu/runtime/road.hpp"
 #include "mergemu/sumo/simulation.hpp"
@@ -30,6 +31,7 @@ struct TrackedVehicle {
   bool speed_mode_sent{false};
   double speed_mode_time_s{0.0};
   double commanded_accel_mps2{kNone};                 // Sent in the previous step.
+  CommandDelay delayed;  // Issued, not yet applied (LoopParams::command_delay_steps).
   MergeLedger::Handle merge{MergeLedger::kNoRecord};  // Its record while the window runs.
   std::optional<sumo::Color> painted;                 // The colour last sent (ColourByRole).
   VehicleMetrics metrics;
