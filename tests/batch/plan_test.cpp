@@ -2,6 +2,8 @@
 #include "mergemu/batch/plan.hpp"
 
 #include <algorithm>
+#include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -32,6 +34,61 @@ TEST(ParsePolicies, RejectsUnknownBadGainAndDuplicates) {
   EXPECT_FALSE(ParsePolicies("fixed:0.5,raw", &message));
   EXPECT_NE(message.find("expected fixed:M, learned, learned-raw or optimal"), std::string::npos)
       << message;
+}
+
+TEST(ParsePenetrations, RejectsSharesOutsideZeroOneRepeatsAndText) {
+  std::string message;
+  for (const char* bad : {"", "1.5", "-0.1", "0.5,", "a", "0.5,0.5", "nan", "0.5x", ",1"}) {
+    EXPECT_FALSE(ParsePenetrations(bad, &message)) << bad;
+    EXPECT_EQ(message.rfind("--penetrations = ", 0), 0u) << message;
+  }
+  EXPECT_FALSE(ParsePenetrations("0.25,1.5", &message));
+  EXPECT_EQ(message, "--penetrations = 0.25,1.5: '1.5' expected a share in [0, 1]");
+  const auto shares = ParsePenetrations("0.25,0.5,1,0", &message);
+  ASSERT_TRUE(shares) << message;
+  EXPECT_EQ(*shares, (std::vector<double>{0.25, 0.5, 1.0, 0.0}));
+}
+
+TEST(ParsePolicies, APolicyAtAPenetration) {
+  std::string message;
+  const auto p = ParsePolicies("fixed:0.5@0.25,learned@1", &message);
+  ASSERT_TRUE(p) << message;
+  EXPECT_EQ((*p)[0].kind, "fixed");
+  EXPECT_DOUBLE_EQ(*(*p)[0].fixed_mu, 0.5);
+  EXPECT_DOUBLE_EQ(*(*p)[0].penetration, 0.25);
+  EXPECT_EQ((*p)[0].policy_label(), "fixed:0.5");
+  EXPECT_EQ((*p)[0].dir_name(), "fixed-0.5@0.25");
+  EXPECT_DOUBLE_EQ(*(*p)[1].penetration, 1.0);
+  EXPECT_FALSE(ParsePolicies("learned", &message)->front().penetration);
+  for (const char* bad : {"learned@", "learned@1.5", "learned@x", "fixed:0.5@-1", "optimal@0.5@1"}) {
+    EXPECT_FALSE(ParsePolicies(bad, &message)) << bad;
+  }
+}
+
+TEST(AtPenetrations, EveryPolicyAtEveryShareComparedWithinItsShare) {
+  std::string message;
+  const auto base = ParsePolicies("fixed:0.5,learned", &message);
+  ASSERT_TRUE(base) << message;
+  const auto p = AtPenetrations(*base, {0.25, 0.5, 1.0}, &message);
+  ASSERT_TRUE(p) << message;
+  std::vector<std::string> labels;
+  for (const PolicySpec& s : *p) labels.push_back(s.label);
+  EXPECT_EQ(labels, (std::vector<std::string>{"fixed:0.5@0.25", "learned@0.25", "fixed:0.5@0.5",
+                                              "learned@0.5", "fixed:0.5@1", "learned@1"}));
+  EXPECT_DOUBLE_EQ(*(*p)[3].penetration, 0.5);
+  EXPECT_EQ((*p)[3].policy_label(), "learned");
+  // The labels read back as the same specs (mergemu report parses comparison.json's).
+  std::string joined;
+  for (const std::string& l : labels) joined += (joined.empty() ? "" : ",") + l;
+  const auto again = ParsePolicies(joined, &message);
+  ASSERT_TRUE(again) << message;
+  EXPECT_EQ((*again)[5].penetration, (*p)[5].penetration);
+  // learned at P against fixed:0.5 at the same P.
+  EXPECT_EQ(BaselineIndices(*p), (std::vector<std::size_t>{0, 0, 2, 2, 4, 4}));
+  EXPECT_EQ(BaselineIndices(*base), (std::vector<std::size_t>{0, 0}));
+  // A policy that names its own penetration cannot be swept as well.
+  EXPECT_FALSE(AtPenetrations(*ParsePolicies("learned@0.5", &message), {1.0}, &message));
+  EXPECT_NE(message.find("already names its penetration"), std::string::npos) << message;
 }
 
 TEST(ParsePolicies, FixedLearnedOptimal) {

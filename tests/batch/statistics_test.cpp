@@ -179,5 +179,28 @@ TEST(Compare, PairsOnlyCompleteRunsOfTheSameSeed) {
   EXPECT_EQ(c.metrics[0].vs_baseline[0].difference.status, PairedStatus::kNoPairs);
 }
 
+TEST(Compare, EachPolicyAgainstItsOwnBaseline) {
+  // A penetration sweep: b@0.5 against a@0.5 and b@1 against a@1, paired by seed.
+  const std::vector<RunResult> runs = {
+      {1, "a@0.5", true, {{"x", 1.0}}}, {1, "b@0.5", true, {{"x", 3.0}}},
+      {2, "a@0.5", true, {{"x", 2.0}}}, {2, "b@0.5", true, {{"x", 4.0}}},
+      {1, "a@1", true, {{"x", 10.0}}},  {1, "b@1", true, {{"x", 9.0}}},
+      {2, "a@1", true, {{"x", 20.0}}},  {2, "b@1", true, {{"x", 19.0}}},
+  };
+  const Comparison c = Compare(runs, {"a@0.5", "b@0.5", "a@1", "b@1"}, {}, {0, 0, 2, 2});
+  ASSERT_EQ(c.metrics.size(), 1u);
+  const std::vector<PolicyDifference>& vs = c.metrics[0].vs_baseline;
+  ASSERT_EQ(vs.size(), 2u);  // The baselines a@0.5 and a@1 are compared with none.
+  EXPECT_EQ(vs[0].policy, "b@0.5");
+  EXPECT_EQ(vs[0].baseline, "a@0.5");
+  EXPECT_NEAR(vs[0].difference.mean_difference, 2.0, kTolerance);
+  EXPECT_EQ(vs[1].policy, "b@1");
+  EXPECT_EQ(vs[1].baseline, "a@1");
+  EXPECT_NEAR(vs[1].difference.mean_difference, -1.0, kTolerance);
+  EXPECT_EQ(vs[1].difference.pairs, 2u);
+  // Without baselines, the first policy for every other: three comparisons.
+  EXPECT_EQ(Compare(runs, {"a@0.5", "b@0.5", "a@1", "b@1"}, {}).metrics[0].vs_baseline.size(), 3u);
+}
+
 }  // namespace
 }  // namespace mergemu::batch

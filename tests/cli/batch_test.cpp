@@ -157,6 +157,79 @@ TEST_F(BatchTest, RejectsMissingSeedsBadPoliciesAndBadShard) {
   EXPECT_FALSE(fs::exists(dir_ / "runs"));
 }
 
+TEST_F(BatchTest, RejectsBadPenetrationsBeforeAnyRunStarts) {
+  const auto with = [&](const std::string& policies, const std::string& shares) {
+    std::vector<std::string> args = Batch("1", policies);
+    args.insert(args.end(), {"--penetrations", shares});
+    return RunWith(args);
+  };
+  const Outcome above = with("fixed:0.5", "0.5,1.5");
+  EXPECT_EQ(above.code, kExitBadInput);
+  EXPECT_EQ(above.err,
+            "mergemu batch: --penetrations = 0.5,1.5: '1.5' expected a share in [0, 1] (see "
+            "mergemu batch --help)\n");
+  const Outcome twice = with("fixed:0.5", "1,1");
+  EXPECT_EQ(twice.code, kExitBadInput);
+  EXPECT_NE(twice.err.find("'1' given twice"), std::string::npos) << twice.err;
+  const Outcome both = with("fixed:0.5@0.5", "1");
+  EXPECT_EQ(both.code, kExitBadInput);
+  EXPECT_NE(both.err.find("already names its penetration"), std::string::npos) << both.err;
+  const Outcome bad_at = RunWith(Batch("1", "learned@2"));
+  EXPECT_EQ(bad_at.code, kExitBadInput);
+  EXPECT_NE(bad_at.err.find("'learned@2' expected @P with P in [0, 1]"), std::string::npos)
+      << bad_at.err;
+  EXPECT_FALSE(fs::exists(dir_ / "runs"));
+}
+
+TEST_F(BatchTest, PenetrationsSweepEveryPolicyAndTheReportDrawsThemAgainstIt) {
+  // Two policies at two penetrations, one seed: four runs, each at its own share, compared
+  // within its share, and the figure of the main metrics against the penetration.
+  std::vector<std::string> args = Batch("1", "fixed:0.5,fixed:1.0", "20");
+  args.insert(args.end(), {"--penetrations", "0.5,1"});
+  const Outcome o = RunWith(args);
+  ASSERT_EQ(o.code, kExitOk) << o.out << o.err;
+  const config::RunsTable table = ReadRunsCsv((dir_ / "runs.csv").string());
+  ASSERT_EQ(table.rows.size(), 4u);
+  const std::vector<std::string> labels{"fixed:0.5@0.5", "fixed:1.0@0.5", "fixed:0.5@1",
+                                        "fixed:1.0@1"};
+  for (std::size_t k = 0; k < 4; ++k) {
+    const config::RunsRow& row = table.rows[k];
+    EXPECT_EQ(row.policy, labels[k]);
+    EXPECT_EQ(row.status, "ok");
+    // runs.csv records the share; the run ran at it.
+    const double share = k < 2 ? 0.5 : 1.0;
+    EXPECT_EQ(row.metrics.at("penetration").get<double>(), share) << row.policy;
+    std::string run_dir = row.policy + "-1";  // fixed:0.5@0.5 runs in fixed-0.5@0.5-1.
+    run_dir[5] = '-';
+    const fs::path run = dir_ / "runs" / run_dir;
+    EXPECT_EQ(ReadSummary(run / "summary.json")["meta"]["config"]["loop"]["penetration"], share);
+  }
+  const nlohmann::json c = Comparison();
+  EXPECT_EQ(c["policies"], nlohmann::json(labels));
+  const nlohmann::json& vs = c["metrics"]["merges"]["vs_baseline"];
+  ASSERT_EQ(vs.size(), 2u);  // Each policy against the first at its own penetration.
+  EXPECT_EQ(vs["fixed:1.0@0.5"]["baseline"], "fixed:0.5@0.5");
+  EXPECT_EQ(vs["fixed:1.0@1"]["baseline"], "fixed:0.5@1");
+  std::stringstream report;
+  report << std::ifstream(dir_ / "report.md").rdbuf();
+  EXPECT_NE(report.str().find("policy minus fixed:0.5 at the same penetration"),
+            std::string::npos);
+  EXPECT_NE(report.str().find("plots/penetration.png"), std::string::npos);
+  // penetration.dat: a block per policy, a row per run, by share.
+  std::ifstream data(dir_ / "plots" / "penetration.dat");
+  std::map<double, int> rows_at;
+  for (std::string line; std::getline(data, line);) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream cells(line);
+    int seed = 0;
+    double share = 0.0;
+    cells >> seed >> share;
+    ++rows_at[share];
+  }
+  EXPECT_EQ(rows_at, (std::map<double, int>{{0.5, 2}, {1.0, 2}}));
+  EXPECT_GT(fs::file_size(dir_ / "plots" / "penetration.png"), 0u);
+}
+
 TEST_F(BatchTest, RunsPairsWritesOutputsAndResumesOnlyWhatIsMissing) {
   std::vector<std::string> args = Batch("1-2", "fixed:0.5,fixed:1.0");
   const Outcome first = RunWith(args);

@@ -1,9 +1,12 @@
 #include "mergemu/batch/plan.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
 #include <sstream>
+
+#include "mergemu/common/number.hpp"
 
 namespace mergemu::batch {
 namespace {
@@ -57,29 +60,59 @@ std::string PolicySpec::dir_name() const {
   return name;
 }
 
+std::string PolicySpec::policy_label() const { return label.substr(0, label.find('@')); }
+
+namespace {
+
+// A share in [0, 1], all of `text`.
+std::optional<double> ParseShare(const std::string& text) {
+  char* end = nullptr;
+  errno = 0;
+  const double v = std::strtod(text.c_str(), &end);
+  if (text.empty() || *end != '\0' || errno != 0 || !(v >= 0.0 && v <= 1.0)) return std::nullopt;
+  return v;
+}
+
+// "learned", "fixed:0.5" (the part before any "@P") into `spec`; false when it is no policy.
+bool ParsePolicyKind(const std::string& part, PolicySpec& spec) {
+  if (part == "learned" || part == "learned-raw" || part == "optimal") {
+    spec.kind = part;
+    return true;
+  }
+  if (part.rfind("fixed:", 0) != 0) return false;
+  const std::string number = part.substr(6);
+  char* end = nullptr;
+  errno = 0;
+  const double mu = std::strtod(number.c_str(), &end);
+  if (number.empty() || *end != '\0' || errno != 0 || !std::isfinite(mu) || mu <= 0.0) {
+    return false;
+  }
+  spec.kind = "fixed";
+  spec.fixed_mu = mu;
+  return true;
+}
+
+}  // namespace
+
 std::optional<std::vector<PolicySpec>> ParsePolicies(const std::string& text,
                                                      std::string* message) {
   std::vector<PolicySpec> policies;
   for (const std::string& part : Split(text, ',')) {
     PolicySpec spec;
     spec.label = part;
-    if (part == "learned" || part == "learned-raw" || part == "optimal") {
-      spec.kind = part;
-    } else if (part.rfind("fixed:", 0) == 0) {
-      const std::string number = part.substr(6);
-      char* end = nullptr;
-      errno = 0;
-      const double mu = std::strtod(number.c_str(), &end);
-      if (number.empty() || *end != '\0' || errno != 0 || !std::isfinite(mu) || mu <= 0.0) {
-        *message = "--policies = " + text + ": '" + part + "' expected fixed:M with M > 0";
+    const auto at = part.find('@');
+    if (!ParsePolicyKind(part.substr(0, at), spec)) {
+      *message = "--policies = " + text + ": '" + part +
+                 "' expected fixed:M, learned, learned-raw or optimal (M > 0), optionally @P "
+                 "with P in [0, 1]";
+      return std::nullopt;
+    }
+    if (at != std::string::npos) {
+      spec.penetration = ParseShare(part.substr(at + 1));
+      if (!spec.penetration) {
+        *message = "--policies = " + text + ": '" + part + "' expected @P with P in [0, 1]";
         return std::nullopt;
       }
-      spec.kind = "fixed";
-      spec.fixed_mu = mu;
-    } else {
-      *message = "--policies = " + text + ": '" + part +
-                 "' expected fixed:M, learned, learned-raw or optimal";
-      return std::nullopt;
     }
     for (const PolicySpec& other : policies) {
       if (other.label == spec.label) {
@@ -94,6 +127,58 @@ std::optional<std::vector<PolicySpec>> ParsePolicies(const std::string& text,
     return std::nullopt;
   }
   return policies;
+}
+
+std::optional<std::vector<double>> ParsePenetrations(const std::string& text,
+                                                     std::string* message) {
+  std::vector<double> shares;
+  for (const std::string& part : Split(text, ',')) {
+    const std::optional<double> share = ParseShare(part);
+    if (!share) {
+      *message = "--penetrations = " + text + ": '" + part + "' expected a share in [0, 1]";
+      return std::nullopt;
+    }
+    if (std::find(shares.begin(), shares.end(), *share) != shares.end()) {
+      *message = "--penetrations = " + text + ": '" + part + "' given twice";
+      return std::nullopt;
+    }
+    shares.push_back(*share);
+  }
+  if (shares.empty()) {
+    *message = "--penetrations = " + text + ": expected at least one share in [0, 1]";
+    return std::nullopt;
+  }
+  return shares;
+}
+
+std::optional<std::vector<PolicySpec>> AtPenetrations(const std::vector<PolicySpec>& policies,
+                                                      const std::vector<double>& penetrations,
+                                                      std::string* message) {
+  std::vector<PolicySpec> out;
+  for (const double p : penetrations) {
+    for (const PolicySpec& policy : policies) {
+      if (policy.penetration) {
+        *message = "--penetrations: the policy '" + policy.label +
+                   "' already names its penetration (give one or the other)";
+        return std::nullopt;
+      }
+      PolicySpec spec = policy;
+      spec.penetration = p;
+      spec.label += "@" + common::FormatNumber(p);
+      out.push_back(std::move(spec));
+    }
+  }
+  return out;
+}
+
+std::vector<std::size_t> BaselineIndices(const std::vector<PolicySpec>& policies) {
+  std::vector<std::size_t> baselines;
+  for (const PolicySpec& policy : policies) {
+    std::size_t first = 0;
+    while (policies[first].penetration != policy.penetration) ++first;
+    baselines.push_back(first);
+  }
+  return baselines;
 }
 
 std::optional<common::FieldError> Shard::Validate() const {

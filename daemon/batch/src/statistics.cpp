@@ -5,6 +5,7 @@
 #include <limits>
 #include <set>
 #include <stdexcept>
+#include <utility>
 
 #include "mergemu/common/fnv1a.hpp"
 #include "mergemu/model/sampling.hpp"
@@ -116,8 +117,41 @@ PairedDifference PairedBootstrap(const std::vector<double>& baseline,
   return d;
 }
 
+namespace {
+
+// value[policy][seed] of one metric: the complete runs with a finite value.
+std::vector<std::map<std::uint64_t, double>> ValuesByPolicy(
+    const std::vector<RunResult>& runs, const std::vector<std::string>& policies,
+    const std::string& name) {
+  std::vector<std::map<std::uint64_t, double>> by_policy(policies.size());
+  for (const RunResult& r : runs) {
+    if (!r.complete) continue;
+    const auto p = std::find(policies.begin(), policies.end(), r.policy);
+    const auto it = r.metrics.find(name);
+    if (p == policies.end() || it == r.metrics.end() || !std::isfinite(it->second)) continue;
+    by_policy[static_cast<std::size_t>(p - policies.begin())][r.seed] = it->second;
+  }
+  return by_policy;
+}
+
+// The seeds both have, as two aligned vectors.
+std::pair<std::vector<double>, std::vector<double>> Paired(
+    const std::map<std::uint64_t, double>& baseline,
+    const std::map<std::uint64_t, double>& treatment) {
+  std::pair<std::vector<double>, std::vector<double>> pairs;
+  for (const auto& [seed, v] : treatment) {
+    const auto b = baseline.find(seed);
+    if (b == baseline.end()) continue;
+    pairs.first.push_back(b->second);
+    pairs.second.push_back(v);
+  }
+  return pairs;
+}
+
+}  // namespace
+
 Comparison Compare(const std::vector<RunResult>& runs, const std::vector<std::string>& policies,
-                   const BootstrapParams& params) {
+                   const BootstrapParams& params, const std::vector<std::size_t>& baselines) {
   Comparison c;
   c.policies = policies;
   std::set<std::string> names;
@@ -125,34 +159,23 @@ Comparison Compare(const std::vector<RunResult>& runs, const std::vector<std::st
     if (!r.complete) continue;
     for (const auto& [name, value] : r.metrics) names.insert(name);
   }
-  // value[policy][seed] for the metric at hand.
+  const auto baseline_of = [&](std::size_t p) { return baselines.empty() ? 0 : baselines.at(p); };
   for (const std::string& name : names) {
     MetricComparison m;
     m.metric = name;
-    std::vector<std::map<std::uint64_t, double>> by_policy(policies.size());
-    for (const RunResult& r : runs) {
-      if (!r.complete) continue;
-      const auto p = std::find(policies.begin(), policies.end(), r.policy);
-      const auto it = r.metrics.find(name);
-      if (p == policies.end() || it == r.metrics.end() || !std::isfinite(it->second)) continue;
-      by_policy[static_cast<std::size_t>(p - policies.begin())][r.seed] = it->second;
-    }
+    const std::vector<std::map<std::uint64_t, double>> by_policy =
+        ValuesByPolicy(runs, policies, name);
     for (std::size_t p = 0; p < policies.size(); ++p) {
       std::vector<double> values;
       for (const auto& [seed, v] : by_policy[p]) values.push_back(v);
       m.per_policy.push_back({policies[p], Describe(values)});
     }
-    for (std::size_t p = 1; p < policies.size(); ++p) {
-      std::vector<double> base;
-      std::vector<double> treat;
-      for (const auto& [seed, v] : by_policy[p]) {
-        const auto b = by_policy[0].find(seed);
-        if (b == by_policy[0].end()) continue;
-        base.push_back(b->second);
-        treat.push_back(v);
-      }
+    for (std::size_t p = 0; p < policies.size(); ++p) {
+      const std::size_t b = baseline_of(p);
+      if (b == p) continue;
+      const auto [base, treat] = Paired(by_policy[b], by_policy[p]);
       m.vs_baseline.push_back(
-          {policies[p],
+          {policies[p], policies[b],
            PairedBootstrap(base, treat, params, common::Fnv1a64(name + "|" + policies[p]))});
     }
     c.metrics.push_back(std::move(m));

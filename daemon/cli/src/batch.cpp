@@ -42,6 +42,9 @@ const std::vector<FlagSpec> kFlags = {
     {"seeds", "LIST", "seeds to run, ascending: 1-50 or 1,3,10-12 (required)"},
     {"policies", "LIST",
      "fixed:M, learned, learned-raw, optimal, comma-separated; the first is the baseline"},
+    {"penetrations", "LIST",
+     "run every policy at each of these shares of controlled vehicles, e.g. 0.25,0.5,1 "
+     "(mergemu run --penetration); compared within each share"},
     {"jobs", "N", "runs at once (default: the core count)"},
     {"out", "DIR", "output directory (default: batch)"},
     {"duration", "SECONDS", "simulated time of each run (default: the config's)"},
@@ -57,7 +60,7 @@ constexpr const char* kHelp =
     "usage: mergemu batch --config FILE --seeds 1-50\n"
     "                     --policies fixed:0.5,learned[,learned-raw][,optimal]\n"
     "                     [--jobs N] [--out DIR] [--duration SECONDS] [--shard i/N]\n"
-    "                     [--main-flow VPS] [--ramp-flow VPS]\n"
+    "                     [--main-flow VPS] [--ramp-flow VPS] [--penetrations P,P,...]\n"
     "                     [--plot-seed S] [--resamples N] [--bootstrap-seed S]\n\n"
     "Runs `mergemu run` once per (seed, policy), each in its own process, up to N at once, into\n"
     "DIR/runs/<policy>-<seed>/ (the run's stderr in stderr.log there); only the plot seed's runs\n"
@@ -135,6 +138,11 @@ std::vector<std::string> ChildArgs(const fs::path& binary, const std::string& co
     mu << std::setprecision(17) << *policy.fixed_mu;
     a.insert(a.end(), {"--mu", mu.str()});
   }
+  if (policy.penetration) {
+    std::ostringstream share;
+    share << std::setprecision(17) << *policy.penetration;
+    a.insert(a.end(), {"--penetration", share.str()});
+  }
   if (duration) a.insert(a.end(), {"--duration", *duration});
   a.insert(a.end(), demand.begin(), demand.end());
   return a;
@@ -192,6 +200,13 @@ BatchFlags ParseBatchFlags(const Args& args) {
       batch::ParsePolicies(args.Get("policies").value_or("fixed:0.5,learned"), &message);
   if (!policies) throw UsageError(message);
   f.policies = *policies;
+  if (const auto text = args.Get("penetrations")) {
+    const auto shares = batch::ParsePenetrations(*text, &message);
+    if (!shares) throw UsageError(message);
+    const auto swept = batch::AtPenetrations(f.policies, *shares, &message);
+    if (!swept) throw UsageError(message);
+    f.policies = *swept;
+  }
   if (const auto text = args.Get("shard")) {
     const auto parsed = batch::ParseShard(*text, &message);
     if (!parsed) throw UsageError(message);

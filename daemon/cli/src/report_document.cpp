@@ -1,5 +1,6 @@
 #include "report_document.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -75,10 +76,12 @@ void AddMetricRows(const batch::MetricComparison& m, const std::string& label, T
     Row row = {p == 0 ? label : "", m.per_policy[p].policy, std::to_string(s.count),
                Fmt(s.mean),         Fmt(s.median),          Fmt(s.sd),
                Fmt(s.iqr)};
-    if (p == 0) {
+    const auto vs = std::find_if(m.vs_baseline.begin(), m.vs_baseline.end(),
+                                 [&](const auto& d) { return d.policy == m.per_policy[p].policy; });
+    if (vs == m.vs_baseline.end()) {
       row.insert(row.end(), {"(baseline)", ""});
     } else {
-      const batch::PairedDifference& d = m.vs_baseline[p - 1].difference;
+      const batch::PairedDifference& d = vs->difference;
       row.push_back(WithInterval(d.mean_difference, d.ci_low, d.ci_high, 1.0, "%.4g"));
       row.push_back(WithInterval(d.relative_difference, d.relative_ci_low, d.relative_ci_high,
                                  100.0, "%+.1f"));
@@ -253,11 +256,20 @@ Table MetaTable(const BatchOutputs& b) {
   return meta_table;
 }
 
+// What the differences are taken against: the first policy, or in a penetration sweep the first
+// policy at the same penetration.
+std::string BaselineText(const std::vector<batch::PolicySpec>& policies) {
+  const bool sweep = std::any_of(policies.begin(), policies.end(),
+                                 [](const batch::PolicySpec& p) { return p.penetration.has_value(); });
+  if (!sweep) return policies.front().label;
+  return policies.front().policy_label() + " at the same penetration";
+}
+
 ReportContent Content(const BatchOutputs& b, const batch::Comparison& comparison,
                       const PlotsResult& plots, const OutputsWritten& written) {
   const std::vector<MainMetric> main = MainMetrics(comparison);
   ReportContent content;
-  content.baseline = b.policies.front().label;
+  content.baseline = BaselineText(b.policies);
   content.status_line =
       std::to_string(written.complete) + " of " + std::to_string(b.runs.size()) + " runs complete";
   if (written.not_complete > 0)

@@ -1,7 +1,8 @@
 // What the batch report's figures share: gnuplot quoting and the preamble that draws PNG and SVG
 // from one script, number cells, colours, the run of a seed and policy, merges.jsonl read back;
 // and the figures themselves, one source each (report_plot_merge.cpp, report_plot_metrics.cpp,
-// report_plot_mu.cpp, report_plot_demand.cpp), which report_plots.cpp has gnuplot draw.
+// report_plot_mu.cpp, report_plot_demand.cpp,
+// report_plot_penetration.cpp), which report_plots.cpp has gnuplot draw.
 #pragma once
 
 #include <cstddef>
@@ -55,5 +56,7 @@ inline constexpr const char* kCloseLoop = "  set output\n}\n";
 [[nodiscard]] Figure MuFigure(const BatchOutputs& b, const std::filesystem::path& dir);
 // (d) demand.gp: throughput and ramp delay against main-road demand (two levels or more).
 [[nodiscard]] Figure DemandFigure(const BatchOutputs& b, const std::filesystem::path& dir);
+// (e) penetration.gp: the main metrics against the penetration rate (two rates or more).
+[[nodiscard]] Figure PenetrationFigure(const BatchOutputs& b, const std::filesystem::path& dir);
 
 }  // namespace mergemu::cli::plots

@@ -150,6 +150,8 @@ PlotsResult WritePlots(const BatchOutputs& b, const batch::Comparison& compariso
   result.figures.push_back(plots::MuFigure(b, dir));
   // Only where the runs span several demand levels (batches merged by mergemu report).
   if (Figure demand = plots::DemandFigure(b, dir); demand.drawn) result.figures.push_back(demand);
+  // Only where the runs span several penetration rates (mergemu batch --penetrations).
+  if (Figure share = plots::PenetrationFigure(b, dir); share.drawn) result.figures.push_back(share);
 
   bool missing = false;
   bool failed = false;

@@ -13,6 +13,9 @@
 //   the ramp served per run against the main road's demand, with the mean per demand level and
 //   policy; drawn only when the runs span two demand levels or more (batches at several
 //   --main-flow levels, distinct seeds, merged by `mergemu report`).
+// * penetration.{png,svg}: the main metrics per run against the share of vehicles controlled,
+//   with the mean per penetration and policy; drawn only when the runs span two penetration
+//   rates or more (`mergemu batch --penetrations`).
 #pragma once
 
 #include <filesystem>

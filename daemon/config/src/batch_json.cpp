@@ -45,7 +45,10 @@ json ToJson(const batch::Comparison& c) {
     json per_policy = json::object();
     for (const batch::PolicyStats& p : m.per_policy) per_policy[p.policy] = ToJson(p.stats);
     json vs = json::object();
-    for (const batch::PolicyDifference& p : m.vs_baseline) vs[p.policy] = ToJson(p.difference);
+    for (const batch::PolicyDifference& p : m.vs_baseline) {
+      vs[p.policy] = ToJson(p.difference);
+      vs[p.policy]["baseline"] = p.baseline;
+    }
     metrics[m.metric] = {{"per_policy", per_policy}, {"vs_baseline", vs}};
   }
   return {{"baseline", c.policies.empty() ? json(nullptr) : json(c.policies.front())},

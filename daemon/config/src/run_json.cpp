@@ -195,6 +195,7 @@ json ToJson(const runtime::RunMetrics& m) {
   return {{"steps", m.steps},
           {"simulated_s", m.simulated_s},
           {"vehicles_seen", m.vehicles_seen},
+          {"penetration", m.penetration},
           {"controlled_vehicles", m.controlled_vehicles},
           {"uncontrolled_vehicles", m.uncontrolled_vehicles},
           {"vehicles_arrived", m.vehicles_arrived},

@@ -26,7 +26,9 @@ ControlLoop::ControlLoop(RuntimeParams params, sumo::Simulation& simulation,
               observer),
       served_(params_.controller.desired_speed_mps, params_.coordinator.zone.downstream_m),
       fleet_(params_, rules_, metrics_, ledger_, served_),
-      predictor_(params_) {}
+      predictor_(params_) {
+  metrics_.penetration = params_.loop.penetration;
+}
 
 sumo::Status ControlLoop::Initialise() {
   DescribedRoads roads;

@@ -90,12 +90,13 @@ struct PolicyStats {
 };
 struct PolicyDifference {
   std::string policy;
+  std::string baseline;  // The policy it is compared against.
   PairedDifference difference;
 };
 struct MetricComparison {
   std::string metric;
   std::vector<PolicyStats> per_policy;        // In the order of `policies`.
-  std::vector<PolicyDifference> vs_baseline;  // Every policy but the baseline.
+  std::vector<PolicyDifference> vs_baseline;  // Every policy but the baselines, in order.
 };
 struct Comparison {
   std::vector<std::string> policies;      // policies[0] is the baseline.
@@ -103,9 +104,12 @@ struct Comparison {
 };
 
 // Only complete runs with a finite value of a metric count towards it; a pair needs both the
-// baseline's and the policy's run of the same seed.
+// baseline's and the policy's run of the same seed. `baselines[p]` is the index of the policy p
+// is compared against (p itself: p is a baseline, compared with none); empty: policies[0] for
+// every policy (a penetration sweep compares within each penetration, batch::BaselineIndices).
 [[nodiscard]] Comparison Compare(const std::vector<RunResult>& runs,
                                  const std::vector<std::string>& policies,
-                                 const BootstrapParams& params);
+                                 const BootstrapParams& params,
+                                 const std::vector<std::size_t>& baselines = {});
 
 }  // namespace mergemu::batch

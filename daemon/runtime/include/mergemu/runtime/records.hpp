@@ -107,6 +107,7 @@ struct RunMetrics {
   std::int64_t steps{0};
   double simulated_s{0.0};
   std::int64_t vehicles_seen{0};
+  double penetration{1.0};                // LoopParams::penetration, for batches that sweep it.
   std::int64_t controlled_vehicles{0};    // Drawn controlled (LoopParams::penetration).
   std::int64_t uncontrolled_vehicles{0};  // Left to SUMO's own car-following model.
   std::int64_t vehicles_arrived{0};
