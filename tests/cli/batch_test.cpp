@@ -228,6 +228,11 @@ TEST_F(BatchTest, PenetrationsSweepEveryPolicyAndTheReportDrawsThemAgainstIt) {
   }
   EXPECT_EQ(rows_at, (std::map<double, int>{{0.5, 2}, {1.0, 2}}));
   EXPECT_GT(fs::file_size(dir_ / "plots" / "penetration.png"), 0u);
+  // A time-space diagram per policy and penetration, of the plot seed's run.
+  for (const char* name : {"fixed-0.5@0.5", "fixed-1.0@0.5", "fixed-0.5@1", "fixed-1.0@1"}) {
+    EXPECT_GT(fs::file_size(dir_ / "plots" / ("time_space-" + std::string(name) + ".png")), 0u)
+        << name;
+  }
 }
 
 TEST_F(BatchTest, RunsPairsWritesOutputsAndResumesOnlyWhatIsMissing) {

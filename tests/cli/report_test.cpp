@@ -17,6 +17,7 @@
 #include "cli_support.hpp"
 #include "mergemu/cli/cli.hpp"
 #include "mergemu/config/runs_csv.hpp"
+#include "mergemu/config/trajectories_csv.hpp"
 
 namespace mergemu::cli {
 namespace {
@@ -162,7 +163,7 @@ TEST_F(ReportTest, ShardsMergedEqualTheUnshardedBatchAndDisagreeingOnesAreRefuse
   EXPECT_FALSE(cb["partial"].get<bool>());
   EXPECT_EQ(cb["plots"]["plot_seed"], 1);
   const std::string html = ReadText(merged / "report.html");
-  EXPECT_EQ(Count(html, "src=\"data:image/png;base64,"), 3u);
+  EXPECT_EQ(Count(html, "src=\"data:image/png;base64,"), 5u);  // merge, metrics, mu, 2 time-space.
   const std::string md = ReadText(merged / "report.md");
   EXPECT_NE(md.find("learned lowers the merging vehicles' mean peak |a|"), std::string::npos) << md;
 
@@ -298,6 +299,28 @@ TEST_F(ReportTest, FailingRunsAreReportedTheBatchGoesOnAndTheReportHasItsPlots) 
     EXPECT_TRUE(NonEmptyFile(out / "plots" / (std::string(name) + ".svg"))) << name;
     EXPECT_TRUE(NonEmptyFile(out / "plots" / (std::string(name) + ".gp"))) << name;
   }
+  // One time-space diagram per policy, of the plot seed's run (mergemu plot's, shared).
+  std::size_t time_space = 0;
+  for (const auto& entry : fs::directory_iterator(out / "plots")) {
+    const std::string name = entry.path().filename().string();
+    time_space += name.rfind("time_space-", 0) == 0 && entry.path().extension() == ".png" ? 1 : 0;
+  }
+  EXPECT_EQ(time_space, 2u);
+  for (const char* policy : {"fixed-0.5", "fixed-1.0"}) {
+    const std::string name = std::string("time_space-") + policy;
+    EXPECT_TRUE(NonEmptyFile(out / "plots" / (name + ".png"))) << name;
+    EXPECT_TRUE(NonEmptyFile(out / "plots" / (name + ".svg"))) << name;
+    // Its points are the plot seed's run's main-road rows.
+    std::size_t main_rows = 0;
+    config::ForEachTrajectoryRow(
+        (out / "runs" / (std::string(policy) + "-1") / "trajectories.csv").string(),
+        [&](const runtime::TrajectoryRow& r) { main_rows += r.road == runtime::Road::kMain ? 1 : 0; });
+    std::ifstream data(out / "plots" / (name + ".dat"));
+    std::size_t points = 0;
+    for (std::string line; std::getline(data, line);) points += !line.empty() && line[0] != '#' ? 1 : 0;
+    EXPECT_EQ(points, main_rows) << name;
+    EXPECT_GT(points, 0u) << name;
+  }
   EXPECT_TRUE(c["plots"]["merge_vehicle"].is_string()) << c["plots"];
   const std::string md = ReadText(out / "report.md");
   EXPECT_NE(md.find("![Seed 1: acceleration and speed"), std::string::npos) << md;
@@ -305,7 +328,7 @@ TEST_F(ReportTest, FailingRunsAreReportedTheBatchGoesOnAndTheReportHasItsPlots) 
   EXPECT_NE(md.find("| 2 | fixed:1.0 | failed | 2 |"), std::string::npos) << md;
   EXPECT_NE(md.find(c["meta"]["config_hash"].get<std::string>()), std::string::npos);
   const std::string html = ReadText(out / "report.html");
-  EXPECT_EQ(Count(html, "src=\"data:image/png;base64,"), 3u);
+  EXPECT_EQ(Count(html, "src=\"data:image/png;base64,"), 5u);  // merge, metrics, mu, 2 time-space.
   EXPECT_NE(html.find("min_spacing_m"), std::string::npos);
 
   // Without gnuplot: one line says so, the report is still written with the plots absent.

@@ -20,9 +20,8 @@
 
 #include "args.hpp"
 #include "commands.hpp"
-#include "mergemu/config/bounded_file.hpp"
-#include "mergemu/config/run_json.hpp"
 #include "mergemu/config/trajectories_csv.hpp"
+#include "time_space.hpp"
 
 namespace mergemu::cli {
 namespace {
@@ -67,56 +66,12 @@ std::vector<Row> ReadRows(const fs::path& file) {
   return rows;
 }
 
-// (vehicle, actual t_f) of every merge in merges.jsonl (none when the file is absent).
-std::vector<std::pair<std::string, double>> ReadMerges(const fs::path& file) {
-  std::vector<std::pair<std::string, double>> merges;
-  std::error_code error;
-  if (!fs::exists(file, error)) return merges;
-  long number = 0;
-  config::ForEachLine(
-      "merges file", file.string(), config::kDataFileLimitBytes, [&](const std::string& line) {
-        ++number;
-        const nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
-        if (j.is_discarded()) return;  // The torn last line of an interrupted run.
-        const runtime::MergeRecord r =
-            config::MergeRecordFromJson(j, file.string() + ":" + std::to_string(number));
-        if (std::isfinite(r.actual_merge_time_s)) {
-          merges.emplace_back(r.vehicle, r.actual_merge_time_s);
-        }
-      });
-  return merges;
-}
-
 int RunGnuplot(const fs::path& dir, const std::string& script) {
   const char* env = std::getenv("MERGEMU_GNUPLOT");
   const std::string binary = env && *env ? env : "gnuplot";
   const std::string command =
       "cd " + Quote(dir.string()) + " && " + binary + " " + Quote(script) + " > gnuplot.log 2>&1";
   return std::system(command.c_str());
-}
-
-void WriteTimeSpace(const fs::path& out, const std::vector<Row>& rows,
-                    const std::vector<std::pair<std::string, double>>& merges) {
-  std::ofstream data(out / "time_space.dat");
-  data << "# t_s position_from_merge_m speed_mps (main road)\n";
-  for (const Row& r : rows) {
-    if (r.road == "main") data << r.t << ' ' << r.position << ' ' << r.speed << '\n';
-  }
-  std::ofstream marks(out / "time_space_merges.dat");
-  marks << "# t_f_s position_m vehicle\n";
-  for (const auto& [id, t] : merges) marks << t << " 0 " << id << '\n';
-  std::ofstream gp(out / "time_space.gp");
-  gp << "# Drawn by mergemu plot; rerun with: gnuplot time_space.gp (in this directory)\n"
-     << "set terminal pngcairo noenhanced size 1100,700 font 'Sans,10'\n"
-     << "set output 'time_space.png'\n"
-     << "set title 'Time-space diagram of the main road (points coloured by speed; circles: "
-        "merges at the merge point)'\n"
-     << "set xlabel 'time (s)'\nset ylabel 'position from the merge point (m)'\n"
-     << "set cblabel 'speed (m/s)'\nset palette rgb 33,13,10\nset key outside below\n"
-     << "plot 'time_space.dat' using 1:2:3 with points pt 7 ps 0.25 lc palette title "
-        "'main-road vehicle', \\\n"
-     << "     'time_space_merges.dat' using 1:2 with points pt 6 ps 1.6 lw 2 lc rgb 'black' "
-        "title 'merge'\n";
 }
 
 void WriteVehicles(const fs::path& out, const std::vector<Row>& rows,
@@ -167,7 +122,7 @@ int RunPlot(const std::vector<std::string>& argv, Io io) {
                      ": expected the outputs of mergemu run (no trajectories.csv there)");
   }
   const std::vector<Row> rows = ReadRows(run / "trajectories.csv");
-  const auto merges = ReadMerges(run / "merges.jsonl");
+  const auto merges = ReadMergeTimes(run / "merges.jsonl");
   const fs::path out = args.Get("out") ? fs::path(*args.Get("out")) : run / "plots";
   fs::create_directories(out, error);
   if (!fs::is_directory(out)) throw UsageError("--out = " + out.string() + ": expected a folder");
@@ -182,7 +137,18 @@ int RunPlot(const std::vector<std::string>& argv, Io io) {
       ids.push_back(merges[k].first);
   }
   if (ids.empty() && !rows.empty()) ids.push_back(rows.front().vehicle);
-  WriteTimeSpace(out, rows, merges);
+  std::vector<TimeSpacePoint> main_road;
+  for (const Row& r : rows) {
+    if (r.road == "main") main_road.push_back({r.t, r.position, r.speed});
+  }
+  std::ofstream(out / "time_space.gp")
+      << "# Drawn by mergemu plot; rerun with: gnuplot time_space.gp (in this directory)\n"
+      << "set terminal pngcairo noenhanced size 1100,700 font 'Sans,10'\n"
+      << "set output 'time_space.png'\n"
+      << WriteTimeSpace(out, "time_space",
+                        "Time-space diagram of the main road (points coloured by speed; circles: "
+                        "merges at the merge point)",
+                        main_road, merges);
   WriteVehicles(out, rows, ids);
   for (const char* script : {"time_space.gp", "vehicles.gp"}) {
     if (RunGnuplot(out, script) != 0) {

@@ -2,7 +2,7 @@
 // from one script, number cells, colours, the run of a seed and policy, merges.jsonl read back;
 // and the figures themselves, one source each (report_plot_merge.cpp, report_plot_metrics.cpp,
 // report_plot_mu.cpp, report_plot_demand.cpp,
-// report_plot_penetration.cpp), which report_plots.cpp has gnuplot draw.
+// report_plot_penetration.cpp, report_plot_time_space.cpp), which report_plots.cpp has gnuplot draw.
 #pragma once
 
 #include <cstddef>
@@ -58,5 +58,9 @@ inline constexpr const char* kCloseLoop = "  set output\n}\n";
 [[nodiscard]] Figure DemandFigure(const BatchOutputs& b, const std::filesystem::path& dir);
 // (e) penetration.gp: the main metrics against the penetration rate (two rates or more).
 [[nodiscard]] Figure PenetrationFigure(const BatchOutputs& b, const std::filesystem::path& dir);
+// (f) time_space-<policy>.gp: the time-space diagram of the plot seed's run under `policy`
+//     (time_space.hpp, as mergemu plot draws it).
+[[nodiscard]] Figure TimeSpaceFigure(const BatchOutputs& b, std::size_t policy,
+                                     const std::filesystem::path& dir);
 
 }  // namespace mergemu::cli::plots

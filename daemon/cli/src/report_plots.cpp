@@ -148,6 +148,9 @@ PlotsResult WritePlots(const BatchOutputs& b, const batch::Comparison& compariso
   result.figures.push_back(plots::MergeFigure(b, dir, &result.meta));
   result.figures.push_back(plots::MetricsFigure(b, MainMetrics(comparison), dir));
   result.figures.push_back(plots::MuFigure(b, dir));
+  for (std::size_t p = 0; p < b.policies.size(); ++p) {
+    result.figures.push_back(plots::TimeSpaceFigure(b, p, dir));
+  }
   // Only where the runs span several demand levels (batches merged by mergemu report).
   if (Figure demand = plots::DemandFigure(b, dir); demand.drawn) result.figures.push_back(demand);
   // Only where the runs span several penetration rates (mergemu batch --penetrations).

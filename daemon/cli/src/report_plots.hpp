@@ -9,6 +9,8 @@
 // * metrics.{png,svg}: box plots of the main metrics per policy over the seeds, each seed a point.
 // * mu.{png,svg}: the gains assigned at each merge of the plot seed (merges.jsonl assigned_mu),
 //   every assigned value and the mean per merge, each policy in its own colour.
+// * time_space-<policy>.{png,svg}: for the plot seed, each policy's time-space diagram of the
+//   main road, as `mergemu plot` draws a run (time_space.hpp).
 // * demand.{png,svg}: throughput through the merge, ramp delay (median, p95) and the share of
 //   the ramp served per run against the main road's demand, with the mean per demand level and
 //   policy; drawn only when the runs span two demand levels or more (batches at several
