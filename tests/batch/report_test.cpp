@@ -115,5 +115,40 @@ TEST(ChangeSentence, NoDifferenceInAnySeedIsUnchangedAndNoNegativeZeroIsPrinted)
             "learned lowers the peak by 10.0 % (95 % CI [0.0 %, 20.0 %], 5 paired seeds).");
 }
 
+TEST(FewSeedsWarning, SaysHowManyIntervalsRestOnFewerThanTenSeeds) {
+  // Three intervals over 2, 9 and 10 paired seeds, one comparison without pairs (not counted).
+  PairedDifference none;
+  none.status = PairedStatus::kNoPairs;
+  const std::vector<PairedDifference> some{Difference(1.0, 2.0, 0.5, 1.5, 2),
+                                           Difference(1.0, 2.0, 0.5, 1.5, 9),
+                                           Difference(1.0, 2.0, 0.5, 1.5, 10), none};
+  EXPECT_EQ(FewSeedsWarning(some).rfind("Warning: 2 of the 3 intervals rest on fewer than 10 "
+                                        "paired seeds (the fewest: 2); ",
+                                        0),
+            0u)
+      << FewSeedsWarning(some);
+  // Ten seeds or more everywhere, or nothing with an interval: no warning.
+  EXPECT_EQ(FewSeedsWarning({Difference(1.0, 2.0, 0.5, 1.5, 10), none}), "");
+  EXPECT_EQ(FewSeedsWarning({}), "");
+}
+
+TEST(WidenedRange, ANegligibleSpanIsWidenedAroundTheDataAndAWideOneIsLeftToGnuplot) {
+  // 1e-4 around 2 s: drawn over 10 % of 2 s, centred.
+  const std::optional<AxisRange> narrow = WidenedRange(2.0 - 5e-5, 2.0 + 5e-5);
+  ASSERT_TRUE(narrow.has_value());
+  EXPECT_NEAR(narrow->lo, 1.9, 1e-5);  // 10 % of 2.00005.
+  EXPECT_NEAR(narrow->hi, 2.1, 1e-5);
+  // All zero: the absolute floor.
+  const std::optional<AxisRange> zero = WidenedRange(0.0, 0.0);
+  ASSERT_TRUE(zero.has_value());
+  EXPECT_NEAR(zero->hi - zero->lo, kMinAbsoluteSpan, 1e-12);
+  EXPECT_NEAR(zero->lo + zero->hi, 0.0, 1e-12);
+  // A span that shows something, and no data: autoscale.
+  EXPECT_FALSE(WidenedRange(1.5, 2.5).has_value());
+  EXPECT_FALSE(WidenedRange(3500.0, 3900.0).has_value());
+  EXPECT_FALSE(WidenedRange(std::nan(""), 1.0).has_value());
+  EXPECT_FALSE(WidenedRange(2.0, 1.0).has_value());
+}
+
 }  // namespace
 }  // namespace mergemu::batch

@@ -267,6 +267,23 @@ TEST_F(BatchTest, RunsPairsWritesOutputsAndResumesOnlyWhatIsMissing) {
     if (row.policy == "fixed:0.5") sum += row.metrics.at("merges").get<double>();
   EXPECT_DOUBLE_EQ(merges["per_policy"]["fixed:0.5"]["mean"].get<double>(), sum / 2.0);
 
+  // Two seeds: the report warns that its intervals rest on fewer than 10 paired seeds, on top.
+  std::stringstream report;
+  report << std::ifstream(dir_ / "report.md").rdbuf();
+  const auto warning = report.str().find("**Warning: ");
+  EXPECT_NE(warning, std::string::npos) << report.str();
+  EXPECT_NE(report.str().find("intervals rest on fewer than 10 paired seeds (the fewest: "),
+            std::string::npos);
+  EXPECT_LT(warning, report.str().find("## Main metrics"));
+  std::stringstream html;
+  html << std::ifstream(dir_ / "report.html").rdbuf();
+  EXPECT_NE(html.str().find("fewer than 10 paired seeds"), std::string::npos);
+  // Panel titles are words with units, not metric keys.
+  std::stringstream script;
+  script << std::ifstream(dir_ / "plots" / "metrics.gp").rdbuf();
+  EXPECT_NE(script.str().find("set title 'minimum main-road spacing (m)'"), std::string::npos);
+  EXPECT_EQ(script.str().find("set title 'min_spacing_m'"), std::string::npos);
+
   // Only the plot seed's (the first seed's) runs wrote trajectories.
   const fs::path runs = dir_ / "runs";
   EXPECT_TRUE(fs::exists(runs / "fixed-1.0-1" / "trajectories.csv"));

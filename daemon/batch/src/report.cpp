@@ -119,4 +119,33 @@ std::string ChangeSentence(const std::string& policy, const std::string& subject
   return sentence + ".";
 }
 
+std::string FewSeedsWarning(const std::vector<PairedDifference>& differences) {
+  std::size_t with_interval = 0;
+  std::size_t few = 0;
+  std::size_t fewest = 0;
+  for (const PairedDifference& d : differences) {
+    if (d.status != PairedStatus::kOk || !std::isfinite(d.ci_low) || !std::isfinite(d.ci_high))
+      continue;
+    ++with_interval;
+    if (d.pairs >= kMinPairedSeeds) continue;
+    fewest = few == 0 ? d.pairs : std::min(fewest, d.pairs);
+    ++few;
+  }
+  if (few == 0) return "";
+  return "Warning: " + std::to_string(few) + " of the " + std::to_string(with_interval) +
+         " intervals rest on fewer than " + std::to_string(kMinPairedSeeds) +
+         " paired seeds (the fewest: " + std::to_string(fewest) +
+         "); a percentile bootstrap over so few seeds understates the uncertainty, so read them "
+         "as indications and run more seeds for a comparison.";
+}
+
+std::optional<AxisRange> WidenedRange(double lo, double hi) {
+  if (!std::isfinite(lo) || !std::isfinite(hi) || hi < lo) return std::nullopt;
+  const double span =
+      std::max(kMinRelativeSpan * std::max(std::abs(lo), std::abs(hi)), kMinAbsoluteSpan);
+  if (hi - lo >= span) return std::nullopt;
+  const double centre = 0.5 * (lo + hi);
+  return AxisRange{centre - 0.5 * span, centre + 0.5 * span};
+}
+
 }  // namespace mergemu::batch

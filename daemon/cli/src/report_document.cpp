@@ -167,6 +167,7 @@ struct ReportContent {
   std::string baseline;
   std::string status_line;
   std::vector<std::string> sentences;  // Each main metric of each policy against the baseline.
+  std::string few_seeds;               // The warning when the sentences' intervals rest on few.
   Table main_table;
   Table other_table;
   Table failures;
@@ -189,6 +190,17 @@ std::vector<std::string> HeadlineSentences(const BatchOutputs& b,
     }
   }
   return sentences;
+}
+
+// The differences the headline sentences state.
+std::vector<batch::PairedDifference> HeadlineDifferences(const batch::Comparison& comparison,
+                                                         const std::vector<MainMetric>& main) {
+  std::vector<batch::PairedDifference> differences;
+  for (const MainMetric& m : main)
+    for (const batch::MetricComparison& c : comparison.metrics)
+      if (c.metric == m.name)
+        for (const batch::PolicyDifference& d : c.vs_baseline) differences.push_back(d.difference);
+  return differences;
 }
 
 // The main metrics' table and the other metrics' (wall-clock metrics in
@@ -276,6 +288,7 @@ ReportContent Content(const BatchOutputs& b, const batch::Comparison& comparison
     content.status_line += "; " + std::to_string(written.not_complete) +
                            " not (listed under Failures; the statistics cover the complete ones)";
   content.sentences = HeadlineSentences(b, comparison, main);
+  content.few_seeds = batch::FewSeedsWarning(HeadlineDifferences(comparison, main));
   MetricTables(b, comparison, main, &content);
   content.failures = FailuresTable(b);
   content.meta_table = MetaTable(b);
@@ -294,6 +307,7 @@ std::string ReportMarkdown(const BatchOutputs& b, const ReportContent& c,
   md << "# mergemu batch report\n\n";
   if (!b.partial_reason.empty()) md << "**Partial:** " << b.partial_reason << "\n\n";
   md << c.status_line << ".\n\n";
+  if (!c.few_seeds.empty()) md << "**" << c.few_seeds << "**\n\n";
   for (const std::string& s : c.sentences) md << "- " << s << "\n";
   md << "\n## Main metrics\n\n"
      << (c.main_table.rows.empty() ? "None.\n" : Markdown(c.main_table))
@@ -338,7 +352,9 @@ std::string ReportHtml(const BatchOutputs& b, const ReportContent& c, const Plot
        << "<h1>mergemu batch report</h1>\n";
   if (!b.partial_reason.empty())
     html << "<p class=\"partial\">Partial: " << Escape(b.partial_reason) << "</p>\n";
-  html << "<p>" << Escape(c.status_line) << ".</p>\n<ul>\n";
+  html << "<p>" << Escape(c.status_line) << ".</p>\n";
+  if (!c.few_seeds.empty()) html << "<p class=\"partial\">" << Escape(c.few_seeds) << "</p>\n";
+  html << "<ul>\n";
   for (const std::string& s : c.sentences) html << "<li>" << Escape(s) << "</li>\n";
   html << "</ul>\n<h2>Main metrics</h2>\n"
        << Html(c.main_table) << "<p>Differences are paired by seed (policy minus "

@@ -1,10 +1,12 @@
 #include "report_plot_common.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <iomanip>
 #include <iterator>
 #include <sstream>
 
+#include "mergemu/batch/report.hpp"
 #include "mergemu/config/bounded_file.hpp"
 #include "mergemu/config/run_json.hpp"
 
@@ -42,6 +44,18 @@ std::string OpenLoop(const std::string& name, int width, int height) {
     << " font 'Sans,10' dynamic }\n"
     << "  set output '" << name << ".'.fmt\n";
   return s.str();
+}
+
+std::string YRange(double lo, double hi) {
+  const std::optional<batch::AxisRange> r = batch::WidenedRange(lo, hi);
+  if (!r) return "  set autoscale y\n";
+  return "  set yrange [" + Num(r->lo) + ":" + Num(r->hi) + "]\n";
+}
+
+void Extent::Add(double v) {
+  if (!std::isfinite(v)) return;
+  lo = std::isnan(lo) ? v : std::min(lo, v);
+  hi = std::isnan(hi) ? v : std::max(hi, v);
 }
 
 std::string Colour(std::size_t i) { return kColours[i % std::size(kColours)]; }

@@ -8,6 +8,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -31,6 +32,15 @@ inline constexpr int kPanelHeightPx = 360;
 // ends it.
 [[nodiscard]] std::string OpenLoop(const std::string& name, int width, int height);
 inline constexpr const char* kCloseLoop = "  set output\n}\n";
+// "  set yrange [lo:hi]\n" widened around data that span next to nothing over [lo, hi]
+// (batch::WidenedRange), else "  set autoscale y\n".
+[[nodiscard]] std::string YRange(double lo, double hi);
+// The finite values' [min, max] of a sample, kept as they come (NaN, NaN while empty).
+struct Extent {
+  double lo{std::numeric_limits<double>::quiet_NaN()};
+  double hi{std::numeric_limits<double>::quiet_NaN()};
+  void Add(double v);
+};
 // The colour of the i-th policy (or vehicle) of a figure.
 [[nodiscard]] std::string Colour(std::size_t i);
 

@@ -66,7 +66,7 @@ Figure DemandFigure(const BatchOutputs& b, const fs::path& dir) {
   }
   std::ostringstream gp;
   gp << OpenLoop("demand", 3 * kPanelWidthPx, kPanelHeightPx) << "  set multiplot layout 1,3 title "
-     << Quote(f.title) << "\n  set grid\n  set key top left\n"
+     << Quote(f.title) << "\n  set grid\n  set key below horizontal height 1.5\n"
      << "  set xlabel 'main-road demand (veh/s)'\n";
   const std::pair<int, std::string> panels[] = {
       {4, "throughput through the merge (veh/h)"},

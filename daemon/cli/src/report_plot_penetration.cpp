@@ -1,5 +1,6 @@
 // Figure (e) of the batch report: the main metrics against the penetration rate, per policy.
 #include <algorithm>
+#include <iterator>
 #include <set>
 #include <sstream>
 #include <utility>
@@ -40,13 +41,16 @@ std::vector<std::string> PolicyNames(const BatchOutputs& b) {
 }
 
 // One row of penetration.dat for a complete run: seed, penetration, then kPanels' metrics.
-std::string Row(const BatchRun& run, double penetration) {
+// Widens `extents` (one per panel) by the run's values.
+std::string Row(const BatchRun& run, double penetration, std::vector<Extent>& extents) {
   const json& values = (*run.summary)["metrics"];
   std::ostringstream row;
   row << run.seed << " " << Num(penetration);
-  for (const Panel& p : kPanels) {
-    const auto it = values.find(p.metric);
-    row << " " << (it != values.end() && it->is_number() ? Num(it->get<double>()) : "?");
+  for (std::size_t k = 0; k < std::size(kPanels); ++k) {
+    const auto it = values.find(kPanels[k].metric);
+    const bool number = it != values.end() && it->is_number();
+    if (number) extents[k].Add(it->get<double>());
+    row << " " << (number ? Num(it->get<double>()) : "?");
   }
   return row.str();
 }
@@ -54,7 +58,7 @@ std::string Row(const BatchRun& run, double penetration) {
 // penetration.dat: a block per policy (whatever its penetration), a row per complete run that
 // records its penetration, sorted by it. False when the runs share one penetration.
 bool WritePenetrationData(const BatchOutputs& b, const std::vector<std::string>& names,
-                          const fs::path& file) {
+                          const fs::path& file, std::vector<Extent>& extents) {
   std::ostringstream data;
   data << "# seed, penetration";
   for (const Panel& p : kPanels) data << ", " << p.metric;
@@ -68,7 +72,7 @@ bool WritePenetrationData(const BatchOutputs& b, const std::vector<std::string>&
       const auto share = (*run.summary)["metrics"].find("penetration");
       if (share == (*run.summary)["metrics"].end() || !share->is_number()) continue;
       levels.insert(share->get<double>());
-      rows.emplace_back(share->get<double>(), Row(run, share->get<double>()));
+      rows.emplace_back(share->get<double>(), Row(run, share->get<double>(), extents));
     }
     // gnuplot's "smooth unique" (the mean per level) wants them by penetration.
     std::stable_sort(rows.begin(), rows.end(),
@@ -87,18 +91,20 @@ bool WritePenetrationData(const BatchOutputs& b, const std::vector<std::string>&
 Figure PenetrationFigure(const BatchOutputs& b, const fs::path& dir) {
   Figure f{"penetration", "Main metrics against the share of vehicles controlled", "", false, ""};
   const std::vector<std::string> names = PolicyNames(b);
-  if (!WritePenetrationData(b, names, dir / "penetration.dat")) {
+  std::vector<Extent> extents(std::size(kPanels));
+  if (!WritePenetrationData(b, names, dir / "penetration.dat", extents)) {
     f.absent_reason = "fewer than two penetration rates";
     return f;
   }
   std::ostringstream gp;
   gp << OpenLoop("penetration", 3 * kPanelWidthPx, 2 * kPanelHeightPx + 60)
      << "  set multiplot layout 2,3 title " << Quote(f.title) << "\n  set grid\n"
-     << "  set key below horizontal\n  set offsets 0, 0, graph 0.05, graph 0.05\n"
+     << "  set key below horizontal height 1.5\n  set offsets 0, 0, graph 0.05, graph 0.05\n"
      << "  set xrange [-0.05:1.05]\n  set xlabel 'share of vehicles controlled (penetration)'\n";
-  int column = 3;
-  for (const Panel& panel : kPanels) {
-    gp << "  set ylabel " << Quote(panel.label) << "\n  plot ";
+  for (std::size_t k = 0; k < std::size(kPanels); ++k) {
+    const std::size_t column = k + 3;
+    gp << "  set ylabel " << Quote(kPanels[k].label) << "\n"
+       << YRange(extents[k].lo, extents[k].hi) << "  plot ";
     for (std::size_t n = 0; n < names.size(); ++n) {
       const std::string colour = Quote(Colour(n));
       const std::string block = "'penetration.dat' index " + std::to_string(n);
@@ -108,7 +114,6 @@ Figure PenetrationFigure(const BatchOutputs& b, const fs::path& dir) {
          << " title " << Quote(names[n]);
     }
     gp << "\n";
-    ++column;
   }
   gp << "  unset multiplot\n" << kCloseLoop;
   config::WriteFileAtomically((dir / "penetration.gp").string(), gp.str());

@@ -107,23 +107,31 @@ json FiguresJson(const std::vector<Figure>& figures) {
 std::vector<MainMetric> MainMetrics(const batch::Comparison& comparison) {
   const MainMetric wanted[] = {
       {"merged_peak_abs_accel_mean", "the merging vehicles' mean peak |a| after their merge",
-       "m/s^2"},
-      {"merged_peak_abs_accel_max", "the largest peak |a| of a merging vehicle", "m/s^2"},
-      {"peak_abs_accel", "the peak |a| of any vehicle", "m/s^2"},
-      {"integral_sq_accel", "the integral of a^2 over all vehicles", "(m/s^2)^2 s"},
-      {"min_spacing_m", "the minimum main-road spacing", "m"},
-      {"min_merge_time_gap_s", "the minimum merge time gap", "s"},
+       "m/s^2", "mean peak |a| of a merging vehicle after its merge (m/s^2)"},
+      {"merged_peak_abs_accel_max", "the largest peak |a| of a merging vehicle", "m/s^2",
+       "largest peak |a| of a merging vehicle (m/s^2)"},
+      {"peak_abs_accel", "the peak |a| of any vehicle", "m/s^2", "peak |a| of any vehicle (m/s^2)"},
+      {"integral_sq_accel", "the integral of a^2 over all vehicles", "(m/s^2)^2 s",
+       "integral of a^2 over all vehicles ((m/s^2)^2 s)"},
+      {"min_spacing_m", "the minimum main-road spacing", "m", "minimum main-road spacing (m)"},
+      {"min_merge_time_gap_s", "the minimum merge time gap", "s", "minimum merge time gap (s)"},
       // Served demand (docs/daemon.md).
-      {"ramp_served_fraction", "the share of the ramp vehicles due that merged", "1"},
-      {"ramp_delay_median_s", "the median ramp delay", "s"},
-      {"ramp_delay_p95_s", "the 95th percentile of the ramp delay", "s"},
-      {"throughput_vph", "the throughput through the merge", "veh/h"},
+      {"ramp_served_fraction", "the share of the ramp vehicles due that merged", "1",
+       "share of the ramp vehicles due that merged"},
+      {"ramp_delay_median_s", "the median ramp delay", "s", "median ramp delay (s)"},
+      {"ramp_delay_p95_s", "the 95th percentile of the ramp delay", "s",
+       "95th percentile of the ramp delay (s)"},
+      {"throughput_vph", "the throughput through the merge", "veh/h",
+       "throughput through the merge (veh/h)"},
       // Trips (docs/daemon.md, "Trips").
       {"settle_time_median_s", "the merged vehicles' median time to settle within 1 m/s of v*",
-       "s"},
-      {"settle_time_max_s", "the merged vehicles' longest time to settle within 1 m/s of v*", "s"},
-      {"unsettled_left", "the merged vehicles that left the road before settling", "1"},
-      {"time_loss_mean_s", "SUMO's mean time loss per vehicle", "s"},
+       "s", "median time to settle within 1 m/s of v* (s)"},
+      {"settle_time_max_s", "the merged vehicles' longest time to settle within 1 m/s of v*", "s",
+       "longest time to settle within 1 m/s of v* (s)"},
+      {"unsettled_left", "the merged vehicles that left the road before settling", "1",
+       "merged vehicles that left unsettled (count)"},
+      {"time_loss_mean_s", "SUMO's mean time loss per vehicle", "s",
+       "SUMO's mean time loss per vehicle (s)"},
   };
   std::vector<MainMetric> found;
   for (const MainMetric& m : wanted) {
@@ -132,7 +140,7 @@ std::vector<MainMetric> MainMetrics(const batch::Comparison& comparison) {
           std::find_if(comparison.metrics.begin(), comparison.metrics.end(),
                        [&](const batch::MetricComparison& c) { return c.metric == name; });
       if (it != comparison.metrics.end()) {
-        found.push_back({name, m.subject, m.unit});
+        found.push_back({name, m.subject, m.unit, m.title});
         break;
       }
     }

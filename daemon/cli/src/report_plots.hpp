@@ -48,12 +48,13 @@ struct PlotsResult {
 };
 
 // The report's main metrics as present in the comparison: (metric name, what it measures as a
-// noun phrase, unit). Summaries name some with and some without a unit suffix; both are looked
+// noun phrase, unit, panel title). Summaries name some with and some without a unit suffix; both are looked
 // for.
 struct MainMetric {
   std::string name;
   std::string subject;
   std::string unit;
+  std::string title;  // A figure panel's: words and the unit, no metric key.
 };
 [[nodiscard]] std::vector<MainMetric> MainMetrics(const batch::Comparison& comparison);
 

@@ -65,7 +65,8 @@ std::string WriteTimeSpace(const fs::path& dir, const std::string& name, const s
   std::ostringstream gp;
   gp << "set title " << Quoted(title) << "\n"
      << "set xlabel 'time (s)'\nset ylabel 'position from the merge point (m)'\n"
-     << "set cblabel 'speed (m/s)'\nset palette rgb 33,13,10\nset key outside below\n"
+     << "set cblabel 'speed (m/s)'\nset palette rgb 33,13,10\n"
+     << "set key below horizontal height 1.5\n"
      << "plot " << Quoted(name + ".dat")
      << " using 1:2:3 with points pt 7 ps 0.25 lc palette title 'main-road vehicle', \\\n"
      << "     " << Quoted(name + "_merges.dat")

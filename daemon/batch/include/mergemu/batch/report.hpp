@@ -40,4 +40,25 @@ namespace mergemu::batch {
 [[nodiscard]] std::string ChangeSentence(const std::string& policy, const std::string& subject,
                                          const PairedDifference& d, double confidence);
 
+// A percentile-bootstrap interval over fewer paired seeds than this is too narrow to be read as
+// a 95 % interval (the resamples can only recombine the few seeds there are): the report warns.
+inline constexpr std::size_t kMinPairedSeeds = 10;
+
+// The report's warning when some stated interval rests on fewer than kMinPairedSeeds paired
+// seeds ("Warning: 12 of the 12 intervals above rest on fewer than 10 paired seeds (the fewest:
+// 2) ..."); empty when none does. Only comparisons with an interval count.
+[[nodiscard]] std::string FewSeedsWarning(const std::vector<PairedDifference>& differences);
+
+// A plot axis over data in [lo, hi] that does not magnify noise: when hi - lo is below
+// max(kMinRelativeSpan * max(|lo|, |hi|), kMinAbsoluteSpan), the range of that span centred on
+// the data (2 s +- 5e-5 is drawn over [1.9, 2.1], not [1.99995, 2.00005]); nullopt, for
+// gnuplot's own autoscale, when the data span enough or are not finite.
+inline constexpr double kMinRelativeSpan = 0.1;
+inline constexpr double kMinAbsoluteSpan = 0.1;
+struct AxisRange {
+  double lo{0.0};
+  double hi{0.0};
+};
+[[nodiscard]] std::optional<AxisRange> WidenedRange(double lo, double hi);
+
 }  // namespace mergemu::batch
