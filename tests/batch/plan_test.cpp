@@ -60,7 +60,8 @@ TEST(ParsePolicies, APolicyAtAPenetration) {
   EXPECT_EQ((*p)[0].dir_name(), "fixed-0.5@0.25");
   EXPECT_DOUBLE_EQ(*(*p)[1].penetration, 1.0);
   EXPECT_FALSE(ParsePolicies("learned", &message)->front().penetration);
-  for (const char* bad : {"learned@", "learned@1.5", "learned@x", "fixed:0.5@-1", "optimal@0.5@1"}) {
+  for (const char* bad :
+       {"learned@", "learned@1.5", "learned@x", "fixed:0.5@-1", "optimal@0.5@1"}) {
     EXPECT_FALSE(ParsePolicies(bad, &message)) << bad;
   }
 }

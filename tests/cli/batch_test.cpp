@@ -212,8 +212,7 @@ TEST_F(BatchTest, PenetrationsSweepEveryPolicyAndTheReportDrawsThemAgainstIt) {
   EXPECT_EQ(vs["fixed:1.0@1"]["baseline"], "fixed:0.5@1");
   std::stringstream report;
   report << std::ifstream(dir_ / "report.md").rdbuf();
-  EXPECT_NE(report.str().find("policy minus fixed:0.5 at the same penetration"),
-            std::string::npos);
+  EXPECT_NE(report.str().find("policy minus fixed:0.5 at the same penetration"), std::string::npos);
   EXPECT_NE(report.str().find("plots/penetration.png"), std::string::npos);
   // penetration.dat: a block per policy, a row per run, by share.
   std::ifstream data(dir_ / "plots" / "penetration.dat");

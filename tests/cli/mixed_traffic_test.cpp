@@ -116,9 +116,9 @@ TEST_F(MixedTrafficTest, BadCommandDelaysStopBeforeSumoStartsNamingTheFlagOrPath
 TEST_F(MixedTrafficTest, DefaultsLeaveTheRunUnchanged) {
   ASSERT_EQ(Run("default", {}).code, kExitOk);
   const Outcome off = RunWith(
-      {"run", "--config", WriteConfig("off", {{"penetration", 1.0},
-                                             {"actuation_lag_s", 0.0},
-                                             {"command_delay_steps", 0}}),
+      {"run", "--config",
+       WriteConfig("off",
+                   {{"penetration", 1.0}, {"actuation_lag_s", 0.0}, {"command_delay_steps", 0}}),
        "--policy", "fixed", "--duration", "60", "--seed", "7", "--quiet", "--out", Out("off")});
   ASSERT_EQ(off.code, kExitOk) << off.err;
   const std::string a = Text(dir_ / "default" / "trajectories.csv");
@@ -194,8 +194,8 @@ std::map<std::string, std::vector<runtime::TrajectoryRow>> ByVehicle(const fs::p
 
 TEST_F(MixedTrafficTest, ACommandDelayOfKStepsShiftsTheRealisedCommandsByK) {
   constexpr std::size_t kDelay = 3;
-  constexpr double kStep = 0.1;            // s: the Bronx scenario's.
-  constexpr double kCsvTolerance = 1e-6;   // m/s^2: nine digits in trajectories.csv.
+  constexpr double kStep = 0.1;           // s: the Bronx scenario's.
+  constexpr double kCsvTolerance = 1e-6;  // m/s^2: nine digits in trajectories.csv.
   ASSERT_EQ(Run("default", {}).code, kExitOk);
   const Outcome o = Run("delayed", {"--command-delay", std::to_string(kDelay)});
   ASSERT_EQ(o.code, kExitOk) << o.err;

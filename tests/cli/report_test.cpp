@@ -314,10 +314,13 @@ TEST_F(ReportTest, FailingRunsAreReportedTheBatchGoesOnAndTheReportHasItsPlots) 
     std::size_t main_rows = 0;
     config::ForEachTrajectoryRow(
         (out / "runs" / (std::string(policy) + "-1") / "trajectories.csv").string(),
-        [&](const runtime::TrajectoryRow& r) { main_rows += r.road == runtime::Road::kMain ? 1 : 0; });
+        [&](const runtime::TrajectoryRow& r) {
+          main_rows += r.road == runtime::Road::kMain ? 1 : 0;
+        });
     std::ifstream data(out / "plots" / (name + ".dat"));
     std::size_t points = 0;
-    for (std::string line; std::getline(data, line);) points += !line.empty() && line[0] != '#' ? 1 : 0;
+    for (std::string line; std::getline(data, line);)
+      points += !line.empty() && line[0] != '#' ? 1 : 0;
     EXPECT_EQ(points, main_rows) << name;
     EXPECT_GT(points, 0u) << name;
   }

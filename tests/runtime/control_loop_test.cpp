@@ -553,13 +553,15 @@ TEST(ControlLoop, ACommandDelayAppliesEachCommandThatManyStepsLate) {
     const auto speeds = std::count_if(sim.commands().begin(), sim.commands().end(), [](auto& c) {
       return c.kind == sumo::FakeSimulation::Command::Kind::kSpeed;
     });
-    EXPECT_EQ(speeds, static_cast<long>(std::max(0, k + 1 - kDelay))) << k;  // One a step once the line is full.
+    EXPECT_EQ(speeds, static_cast<long>(std::max(0, k + 1 - kDelay)))
+        << k;  // One a step once the line is full.
     if (k < kDelay) continue;
     const double sent = sim.commands().back().value;
     EXPECT_NEAR(sent, v.speed_mps + issued[static_cast<std::size_t>(k - kDelay)] * kStep,
                 kRealisedTolerance)
         << k;
-    const double change = issued[static_cast<std::size_t>(k)] - issued[static_cast<std::size_t>(k - kDelay)];
+    const double change =
+        issued[static_cast<std::size_t>(k)] - issued[static_cast<std::size_t>(k - kDelay)];
     late += std::abs(change) * kStep > kRealisedTolerance ? 1 : 0;
   }
   // Late, not the current command: the speed rises under control, so u_k differs from u_{k-d}.

@@ -97,8 +97,8 @@ TEST(CommandDelay, EachCommandIsAppliedDelayStepsLateInOrder) {
 TEST(CommandDelay, AStepWithoutACommandDeliversNoneDelayStepsLater) {
   // Commands at steps 0, 1, 3 (none at 2) with delay 2: due at 2, 3 and 5, nothing at 4.
   CommandDelay line;
-  const std::vector<std::optional<double>> issued{-1.0, -2.0, std::nullopt, -3.0,
-                                                  std::nullopt, std::nullopt};
+  const std::vector<std::optional<double>> issued{-1.0, -2.0,         std::nullopt,
+                                                  -3.0, std::nullopt, std::nullopt};
   std::vector<std::optional<double>> applied;
   for (std::int64_t k = 0; k < static_cast<std::int64_t>(issued.size()); ++k) {
     if (const auto u = issued[static_cast<std::size_t>(k)]) line.Issue(k, *u);

@@ -271,8 +271,9 @@ Table MetaTable(const BatchOutputs& b) {
 // What the differences are taken against: the first policy, or in a penetration sweep the first
 // policy at the same penetration.
 std::string BaselineText(const std::vector<batch::PolicySpec>& policies) {
-  const bool sweep = std::any_of(policies.begin(), policies.end(),
-                                 [](const batch::PolicySpec& p) { return p.penetration.has_value(); });
+  const bool sweep = std::any_of(policies.begin(), policies.end(), [](const batch::PolicySpec& p) {
+    return p.penetration.has_value();
+  });
   if (!sweep) return policies.front().label;
   return policies.front().policy_label() + " at the same penetration";
 }

@@ -105,7 +105,8 @@ OutputsWritten WriteBatchOutputs(const BatchOutputs& b, const fs::path& out_dir,
   }
   config::WriteFileAtomically((out_dir / "runs.csv").string(), config::RunsCsvText(table));
 
-  const batch::Comparison comparison = batch::Compare(results, labels, b.bootstrap, batch::BaselineIndices(b.policies));
+  const batch::Comparison comparison =
+      batch::Compare(results, labels, b.bootstrap, batch::BaselineIndices(b.policies));
   const PlotsResult plots = WritePlots(b, comparison, out_dir / "plots", err);
   written.plots_drawn = plots.drawn;
 

@@ -2,7 +2,8 @@
 // from one script, number cells, colours, the run of a seed and policy, merges.jsonl read back;
 // and the figures themselves, one source each (report_plot_merge.cpp, report_plot_metrics.cpp,
 // report_plot_mu.cpp, report_plot_demand.cpp,
-// report_plot_penetration.cpp, report_plot_time_space.cpp), which report_plots.cpp has gnuplot draw.
+// report_plot_penetration.cpp, report_plot_time_space.cpp), which report_plots.cpp has gnuplot
+// draw.
 #pragma once
 
 #include <cstddef>

@@ -156,8 +156,8 @@ std::string MergeScript(const BatchOutputs& b, const std::vector<PolicyMerge>& m
   std::ostringstream gp;
   gp << OpenLoop("merge", kPanelWidthPx * static_cast<int>(columns), 2 * kPanelHeightPx)
      << "  set multiplot layout 2," << columns << " title " << Quote(title) << "\n"
-     << "  set grid\n  set key below horizontal height 1.5\n  set xrange [" << -kBeforeMergeS
-     << ":" << kAfterMergeS << "]\n";
+     << "  set grid\n  set key below horizontal height 1.5\n  set xrange [" << -kBeforeMergeS << ":"
+     << kAfterMergeS << "]\n";
   for (int row = 0; row < 2; ++row) {
     const bool accel = row == 0;
     gp << "  set yrange [" << Num(accel ? r[0] - a_pad : r[2] - v_pad) << ":"

@@ -58,7 +58,8 @@ Figure MetricsFigure(const BatchOutputs& b, const std::vector<MainMetric>& metri
      << "  set multiplot layout " << rows << "," << columns << " title " << Quote(f.title) << "\n"
      << "  set style fill solid 0.35 border -1\n  set style boxplot outliers pointtype 7\n"
      << "  set boxwidth 0.5\n  set grid ytics\n  unset key\n  set xrange [0.4:"
-     << b.policies.size() + 0.6 << "]\n"
+     << b.policies.size() + 0.6
+     << "]\n"
      // More than three labels side by side overlap: slanted, they do not.
      << (b.policies.size() > 3 ? "  set xtics rotate by 30 right\n" : "") << "  set xtics (";
   for (std::size_t p = 0; p < b.policies.size(); ++p)
@@ -67,7 +68,8 @@ Figure MetricsFigure(const BatchOutputs& b, const std::vector<MainMetric>& metri
   for (std::size_t k = 0; k < metrics.size(); ++k) {
     const std::size_t col = k + 3;
     gp << "  set title " << Quote(metrics[k].title) << "\n  set ylabel " << Quote(metrics[k].unit)
-       << "\n" << YRange(extents[k].lo, extents[k].hi) << "  plot ";
+       << "\n"
+       << YRange(extents[k].lo, extents[k].hi) << "  plot ";
     for (std::size_t p = 0; p < b.policies.size(); ++p) {
       gp << (p ? ", \\\n       " : "") << "'metrics.dat' index " << p << " using (" << p + 1
          << "):" << col << " with boxplot lc rgb " << Quote(Colour(p));

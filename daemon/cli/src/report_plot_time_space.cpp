@@ -25,9 +25,9 @@ Figure TimeSpaceFigure(const BatchOutputs& b, std::size_t policy, const fs::path
   const std::string commands =
       WriteTimeSpace(dir, f.name, f.title, ReadMainRoadPoints(run->dir / "trajectories.csv"),
                      ReadMergeTimes(run->dir / "merges.jsonl"));
-  config::WriteFileAtomically((dir / (f.name + ".gp")).string(),
-                              OpenLoop(f.name, 2 * kPanelWidthPx, 2 * kPanelHeightPx) + commands +
-                                  kCloseLoop);
+  config::WriteFileAtomically(
+      (dir / (f.name + ".gp")).string(),
+      OpenLoop(f.name, 2 * kPanelWidthPx, 2 * kPanelHeightPx) + commands + kCloseLoop);
   f.caption =
       "Every main-road vehicle's position from the merge point (negative before it) against "
       "time, coloured by its speed; circles: the merges, at the merge point (as mergemu plot "

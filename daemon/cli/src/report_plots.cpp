@@ -124,8 +124,8 @@ std::vector<MainMetric> MainMetrics(const batch::Comparison& comparison) {
       {"throughput_vph", "the throughput through the merge", "veh/h",
        "throughput through the merge (veh/h)"},
       // Trips (docs/daemon.md, "Trips").
-      {"settle_time_median_s", "the merged vehicles' median time to settle within 1 m/s of v*",
-       "s", "median time to settle within 1 m/s of v* (s)"},
+      {"settle_time_median_s", "the merged vehicles' median time to settle within 1 m/s of v*", "s",
+       "median time to settle within 1 m/s of v* (s)"},
       {"settle_time_max_s", "the merged vehicles' longest time to settle within 1 m/s of v*", "s",
        "longest time to settle within 1 m/s of v* (s)"},
       {"unsettled_left", "the merged vehicles that left the road before settling", "1",

@@ -48,8 +48,8 @@ struct PlotsResult {
 };
 
 // The report's main metrics as present in the comparison: (metric name, what it measures as a
-// noun phrase, unit, panel title). Summaries name some with and some without a unit suffix; both are looked
-// for.
+// noun phrase, unit, panel title). Summaries name some with and some without a unit suffix; both
+// are looked for.
 struct MainMetric {
   std::string name;
   std::string subject;

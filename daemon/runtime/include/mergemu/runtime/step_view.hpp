@@ -30,8 +30,8 @@ struct TrackedVehicle {
   coordinator::RampPlanState schedule;
   bool speed_mode_sent{false};
   double speed_mode_time_s{0.0};
-  double commanded_accel_mps2{kNone};                 // Sent in the previous step.
-  CommandDelay delayed;  // Issued, not yet applied (LoopParams::command_delay_steps).
+  double commanded_accel_mps2{kNone};  // Sent in the previous step.
+  CommandDelay delayed;                // Issued, not yet applied (LoopParams::command_delay_steps).
   MergeLedger::Handle merge{MergeLedger::kNoRecord};  // Its record while the window runs.
   std::optional<sumo::Color> painted;                 // The colour last sent (ColourByRole).
   VehicleMetrics metrics;
