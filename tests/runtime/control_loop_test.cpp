@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include "mergemu/coordinator/cooperation.hpp"
 #include "mergemu/model/controller.hpp"
 #include "mergemu/runtime/mixed_traffic.hpp"
 #include "mergemu/sumo/fake_simulation.hpp"
@@ -566,6 +567,71 @@ TEST(ControlLoop, ACommandDelayAppliesEachCommandThatManyStepsLate) {
   }
   // Late, not the current command: the speed rises under control, so u_k differs from u_{k-d}.
   EXPECT_GT(late, 15);
+}
+
+// A seed of P = 0.5 that controls `controlled` and leaves `left` to SUMO.
+std::uint64_t SeedControlling(const std::string& controlled, const std::string& left) {
+  for (std::uint64_t seed = 1;; ++seed) {
+    if (DrawnControlled(0.5, seed, controlled) && !DrawnControlled(0.5, seed, left)) return seed;
+  }
+}
+
+// The first speed command the fake received for `id` (NaN: none).
+double FirstSpeedSent(const sumo::FakeSimulation& sim, const std::string& id) {
+  for (const auto& c : sim.commands()) {
+    if (c.kind == sumo::FakeSimulation::Command::Kind::kSpeed && c.id == id) return c.value;
+  }
+  return std::nan("");
+}
+
+TEST(ControlLoop, AControlledVehicleBrakesForTheSumoDrivenLeaderItClosesOn) {
+  // 30 m behind a leader SUMO drives at 20 m/s, at 30 m/s: F_i alone brakes too late for a
+  // leader that does not follow eq. (1); the braking guard toward it caps the command.
+  RuntimeParams params;
+  params.loop.penetration = 0.5;
+  params.loop.penetration_seed = SeedControlling("follow", "lead");
+  sumo::FakeSimulation sim(Bronx(), kStep);
+  ASSERT_TRUE(sim.AddVehicle(Main("lead", 320.0, 20.0)).Ok());
+  ASSERT_TRUE(sim.AddVehicle(Main("follow", 290.0, 30.0)).Ok());
+  const coordinator::FixedGainPolicy policy;
+  ControlLoop loop(params, sim, policy, nullptr);
+  ASSERT_TRUE(loop.Initialise().Ok());
+  ASSERT_TRUE(loop.StepOnce().Ok());
+  const double force = model::CruiseAcceleration(params.controller, 30.0, params.loop.initial_mu,
+                                                 30.0, model::kNoNeighbour);
+  const double guard = coordinator::BrakingGuardAcceleration(
+      params.controller, params.coordinator.cooperation, 30.0, 30.0, 20.0, 0.0);
+  EXPECT_LT(guard, force);  // The guard acts.
+  EXPECT_NEAR(FirstSpeedSent(sim, "follow"), 30.0 + guard * kStep, kRealisedTolerance);
+  EXPECT_TRUE(std::isnan(FirstSpeedSent(sim, "lead")));  // SUMO's.
+}
+
+TEST(ControlLoop, AControlledVehicleYieldsToARampVehicleSumoMergesFirst) {
+  // 60 m before the merge point at 30 m/s (there in 2 s), a ramp vehicle SUMO drives 30 m
+  // before it at 25 m/s (there in 1.2 s): the main-road vehicle brakes for it as for a leader
+  // 30 m ahead. Standing at the same place (it waits for a gap) it is no leader.
+  for (const double ramp_speed : {25.0, 0.0}) {
+    RuntimeParams params;
+    params.loop.penetration = 0.5;
+    params.loop.penetration_seed = SeedControlling("m", "r");
+    sumo::FakeSimulation sim(Bronx(), kStep);
+    ASSERT_TRUE(sim.AddVehicle(Main("m", 540.0, 30.0)).Ok());
+    ASSERT_TRUE(sim.AddVehicle(Ramp("r", 220.0, ramp_speed, 0.0)).Ok());
+    const coordinator::FixedGainPolicy policy;
+    ControlLoop loop(params, sim, policy, nullptr);
+    ASSERT_TRUE(loop.Initialise().Ok());
+    ASSERT_TRUE(loop.StepOnce().Ok());
+    const double force = model::CruiseAcceleration(params.controller, 30.0, params.loop.initial_mu,
+                                                   model::kNoNeighbour, model::kNoNeighbour);
+    const double guard = coordinator::BrakingGuardAcceleration(
+        params.controller, params.coordinator.cooperation, 30.0, 30.0, ramp_speed, 0.0);
+    const double expected = ramp_speed > 0.0 ? std::min(force, guard) : force;
+    if (ramp_speed > 0.0) {
+      EXPECT_LT(guard, force);
+    }
+    EXPECT_NEAR(FirstSpeedSent(sim, "m"), 30.0 + expected * kStep, kRealisedTolerance)
+        << ramp_speed;
+  }
 }
 
 // A dense main road (3 s headway at v*, 0.33 veh/s) leaves no natural gap of t_min on both

@@ -6,6 +6,7 @@
 #include <span>
 #include <utility>
 
+#include "mergemu/coordinator/cooperation.hpp"
 #include "mergemu/coordinator/road_control.hpp"
 #include "mergemu/coordinator/zone.hpp"
 #include "mergemu/runtime/describe_roads.hpp"
@@ -230,8 +231,60 @@ void ControlLoop::MainRoadControl() {
     TrackedVehicle& t = *s.vehicle;
     if (!t.controlled) continue;  // A neighbour of the others, driven by SUMO.
     if (std::isnan(t.mu)) t.mu = params_.loop.initial_mu;
-    commands_.push_back({&s, accel_(static_cast<Eigen::Index>(i))});
+    double a = accel_(static_cast<Eigen::Index>(i));
+    if (i > 0 && !view_.main[i - 1].vehicle->controlled) {
+      a = BehindSumoDriven(a, view_.main[i - 1], s);
+    }
+    if (const RoadSlot* merging = SumoMergingAhead(s)) {
+      a = BehindSumoDriven(a, *merging, s);
+    }
+    commands_.push_back({&s, a});
   }
+}
+
+// The ramp vehicle SUMO drives that is nearest ahead of main-road vehicle `self` before the
+// merge point (both measured to it) and would reach it first at their speeds, or null: SUMO
+// merges it by its own rules, so a controlled vehicle yields to it (not to one that waits).
+const RoadSlot* ControlLoop::SumoMergingAhead(const RoadSlot& self) const {
+  if (self.position_m >= 0.0) return nullptr;
+  // When each reaches the merge point at its speed (never, standing).
+  const auto arrival = [](const RoadSlot& s) {
+    return s.speed_mps > 0.0 ? -s.position_m / s.speed_mps
+                             : std::numeric_limits<double>::infinity();
+  };
+  const RoadSlot* nearest = nullptr;
+  for (const RoadSlot& r : view_.ramp) {  // Most downstream first: the last one ahead is nearest.
+    if (r.position_m <= self.position_m) break;
+    if (!r.vehicle->controlled && arrival(r) < arrival(self)) nearest = &r;
+  }
+  return nearest;
+}
+
+// The main-road vehicle nearest ahead of `position_m` (the one the first ramp vehicle follows
+// once it crosses the merge point), or null.
+const RoadSlot* ControlLoop::MainRoadVehicleAhead(double position_m) const {
+  const RoadSlot* nearest = nullptr;
+  for (const RoadSlot& m : view_.main) {  // Leader first: the last one ahead is the nearest.
+    if (m.position_m <= position_m) break;
+    nearest = &m;
+  }
+  return nearest;
+}
+
+// F_i of a controlled vehicle whose leader SUMO drives (mixed traffic), under the braking guard
+// toward that leader (coordinator::BrakingGuardAcceleration with the leader's realised
+// acceleration) and no harder than the fallback deceleration: the leader does not follow eq.
+// (1), so F_i's interaction term alone does not keep the gap, and diverges as the gap nears L.
+double ControlLoop::BehindSumoDriven(double accel_mps2, const RoadSlot& leader,
+                                     const RoadSlot& self) const {
+  const double leader_a =
+      std::isfinite(leader.reading->accel_mps2) ? leader.reading->accel_mps2 : 0.0;
+  const double guard = coordinator::BrakingGuardAcceleration(
+      params_.controller, params_.coordinator.cooperation, leader.position_m - self.position_m,
+      self.speed_mps, leader.speed_mps, leader_a);
+  // A force that is not finite (a gap at or below L) is the fallback's, as CheckCommand has it.
+  if (!std::isfinite(accel_mps2)) return params_.loop.fallback_decel_mps2;
+  return std::min(accel_mps2, guard);
 }
 
 // Every controlled ramp vehicle its cubic's speed or, unplanned in the zone, the hold law.
@@ -239,13 +292,20 @@ void ControlLoop::RampControl() {
   const coordinator::HoldLine hold{params_.loop.hold_distance_m, params_.loop.hold_margin_m};
   double ahead_m = std::numeric_limits<double>::infinity();  // The ramp vehicle ahead's position.
   std::int64_t held = 0;
+  const RoadSlot* ahead = nullptr;  // The ramp vehicle ahead.
   for (const RoadSlot& s : view_.ramp) {
     const double ahead_position_m = std::exchange(ahead_m, s.position_m);
+    const RoadSlot* leader = std::exchange(ahead, &s);
     if (!s.vehicle->controlled) continue;
     const coordinator::RampCommand c = coordinator::RampAcceleration(
         params_.coordinator.planner, hold, s.vehicle->schedule, s.position_m, s.speed_mps,
         ahead_position_m, time_s_, view_.step_s);
-    if (c.accel_mps2) commands_.push_back({&s, *c.accel_mps2});
+    if (leader == nullptr) leader = MainRoadVehicleAhead(s.position_m);
+    if (c.accel_mps2) {
+      const bool sumo_ahead = leader != nullptr && !leader->vehicle->controlled;
+      commands_.push_back(
+          {&s, sumo_ahead ? BehindSumoDriven(*c.accel_mps2, *leader, s) : *c.accel_mps2});
+    }
     held += c.held ? 1 : 0;
   }
   metrics_.held_vehicle_steps += held;

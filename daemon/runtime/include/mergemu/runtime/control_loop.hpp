@@ -109,6 +109,10 @@ class ControlLoop {
   void MainRoadControl();
   void RampControl();
   void DelayCommands();
+  [[nodiscard]] const RoadSlot* MainRoadVehicleAhead(double position_m) const;
+  [[nodiscard]] const RoadSlot* SumoMergingAhead(const RoadSlot& self) const;
+  [[nodiscard]] double BehindSumoDriven(double accel_mps2, const RoadSlot& leader,
+                                        const RoadSlot& self) const;
   void CopyTimes();
   template <class Body>
   void Timed(Phase phase, Body&& body) {
