@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -608,9 +609,11 @@ TEST(ControlLoop, AControlledVehicleBrakesForTheSumoDrivenLeaderItClosesOn) {
 
 TEST(ControlLoop, AControlledVehicleYieldsToARampVehicleSumoMergesFirst) {
   // 60 m before the merge point at 30 m/s (there in 2 s), a ramp vehicle SUMO drives 30 m
-  // before it at 25 m/s (there in 1.2 s): the main-road vehicle brakes for it as for a leader
-  // 30 m ahead. Standing at the same place (it waits for a gap) it is no leader.
-  for (const double ramp_speed : {25.0, 0.0}) {
+  // before it: at 25 m/s it is there first (1.2 s), at 12 m/s within a second after (2.5 s), and
+  // the main-road vehicle brakes for it as for a leader 30 m ahead; at 9 m/s (3.3 s) it comes
+  // later, and standing (it waits for a gap) never: no leader then.
+  const std::pair<double, bool> cases[] = {{25.0, true}, {12.0, true}, {9.0, false}, {0.0, false}};
+  for (const auto& [ramp_speed, yields] : cases) {
     RuntimeParams params;
     params.loop.penetration = 0.5;
     params.loop.penetration_seed = SeedControlling("m", "r");
@@ -625,11 +628,11 @@ TEST(ControlLoop, AControlledVehicleYieldsToARampVehicleSumoMergesFirst) {
                                                    model::kNoNeighbour, model::kNoNeighbour);
     const double guard = coordinator::BrakingGuardAcceleration(
         params.controller, params.coordinator.cooperation, 30.0, 30.0, ramp_speed, 0.0);
-    const double expected = ramp_speed > 0.0 ? std::min(force, guard) : force;
-    if (ramp_speed > 0.0) {
-      EXPECT_LT(guard, force);
+    if (yields) {
+      EXPECT_LT(guard, force) << ramp_speed;  // The guard acts.
     }
-    EXPECT_NEAR(FirstSpeedSent(sim, "m"), 30.0 + expected * kStep, kRealisedTolerance)
+    EXPECT_NEAR(FirstSpeedSent(sim, "m"), 30.0 + (yields ? std::min(force, guard) : force) * kStep,
+                kRealisedTolerance)
         << ramp_speed;
   }
 }

@@ -242,9 +242,15 @@ void ControlLoop::MainRoadControl() {
   }
 }
 
+// A ramp vehicle SUMO drives that would reach the merge point up to this long after a controlled
+// main-road vehicle is yielded to as well: SUMO's junction model lets it go when the two arrive
+// together (s; measured: side-by-side collisions at the merge point without it).
+constexpr double kYieldMarginS = 1.0;
+
 // The ramp vehicle SUMO drives that is nearest ahead of main-road vehicle `self` before the
-// merge point (both measured to it) and would reach it first at their speeds, or null: SUMO
-// merges it by its own rules, so a controlled vehicle yields to it (not to one that waits).
+// merge point (both measured to it) and would reach it first at their speeds, or less than
+// kYieldMarginS after it, or null: SUMO merges it by its own rules, so a controlled vehicle
+// yields to it (not to one that waits, standing).
 const RoadSlot* ControlLoop::SumoMergingAhead(const RoadSlot& self) const {
   if (self.position_m >= 0.0) return nullptr;
   // When each reaches the merge point at its speed (never, standing).
@@ -255,7 +261,7 @@ const RoadSlot* ControlLoop::SumoMergingAhead(const RoadSlot& self) const {
   const RoadSlot* nearest = nullptr;
   for (const RoadSlot& r : view_.ramp) {  // Most downstream first: the last one ahead is nearest.
     if (r.position_m <= self.position_m) break;
-    if (!r.vehicle->controlled && arrival(r) < arrival(self)) nearest = &r;
+    if (!r.vehicle->controlled && arrival(r) < arrival(self) + kYieldMarginS) nearest = &r;
   }
   return nearest;
 }
