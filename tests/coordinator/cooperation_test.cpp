@@ -268,22 +268,35 @@ TEST(PlanCooperativeMerge, OpensAGapInADensePlatoon) {
   ExpectGapOpened(planner, p, c, r, plan);
 }
 
+// Eight vehicles at 27-33 m/s, 1.8-5 s apart, the first 10, 110 or 210 m before the merge point,
+// and a ramp vehicle at 18-25 m/s 250 m out: the same 40 scenes for every test (seed 11).
+class DenseScenes {
+ public:
+  CooperativeRequest Next(int scene) {
+    std::vector<double> x{-10.0 - 100.0 * (scene % 3)}, v{speed_(rng_)};
+    for (int k = 1; k < 8; ++k) {
+      x.push_back(x.back() - headway_(rng_) * 30.0);
+      v.push_back(speed_(rng_));
+    }
+    CooperativeRequest r = RampAt(0.0, Road(x, v));
+    r.merge.speed_mps = ramp_(rng_);
+    r.terminal_speeds_mps = Grid();
+    return r;
+  }
+
+ private:
+  std::mt19937_64 rng_{11};
+  std::uniform_real_distribution<double> headway_{1.8, 5.0}, speed_{27.0, 33.0}, ramp_{18.0, 25.0};
+};
+
 TEST(PlanCooperativeMerge, RandomScenesKeepTheInvariants) {
   const PlannerParams planner;
   const CooperationParams p = On();
   const model::ControllerParams c;
-  std::mt19937_64 rng(11);
-  std::uniform_real_distribution<double> headway(1.8, 5.0), speed(27.0, 33.0), ramp(18.0, 25.0);
+  DenseScenes scenes;
   int planned = 0;
   for (int scene = 0; scene < 40; ++scene) {
-    std::vector<double> x{-10.0 - 100.0 * (scene % 3)}, v{speed(rng)};
-    for (int k = 1; k < 8; ++k) {
-      x.push_back(x.back() - headway(rng) * 30.0);
-      v.push_back(speed(rng));
-    }
-    CooperativeRequest r = RampAt(0.0, Road(x, v));
-    r.merge.speed_mps = ramp(rng);
-    r.terminal_speeds_mps = Grid();
+    CooperativeRequest r = scenes.Next(scene);
     const CooperativePlan plan = PlanCooperativeMerge(planner, p, c, Horizon(60), r);
     if (!plan.plan.Planned()) continue;
     ++planned;
@@ -334,18 +347,10 @@ TEST(PlanCooperativeMerge, ASearchSplitOverStepsEndsInThePlanOfTheWholeSearch) {
   CooperationParams step_p = On();
   step_p.max_predictions_per_step = 1;
   const model::ControllerParams c;
-  std::mt19937_64 rng(11);
-  std::uniform_real_distribution<double> headway(1.8, 5.0), speed(27.0, 33.0), ramp(18.0, 25.0);
+  DenseScenes scenes;
   int split = 0;
   for (int scene = 0; scene < 40; ++scene) {
-    std::vector<double> x{-10.0 - 100.0 * (scene % 3)}, v{speed(rng)};
-    for (int k = 1; k < 8; ++k) {
-      x.push_back(x.back() - headway(rng) * 30.0);
-      v.push_back(speed(rng));
-    }
-    CooperativeRequest r = RampAt(0.0, Road(x, v));
-    r.merge.speed_mps = ramp(rng);
-    r.terminal_speeds_mps = Grid();
+    CooperativeRequest r = scenes.Next(scene);
     const CooperativePlan whole = PlanCooperativeMerge(planner, whole_p, c, Horizon(60), r);
     EXPECT_FALSE(whole.out_of_budget);
     CooperativePlan part;
