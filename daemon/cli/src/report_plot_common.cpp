@@ -4,9 +4,11 @@
 #include <cmath>
 #include <iomanip>
 #include <iterator>
+#include <set>
 #include <sstream>
 
 #include "mergemu/batch/report.hpp"
+#include "mergemu/config/atomic_file.hpp"
 #include "mergemu/config/bounded_file.hpp"
 #include "mergemu/config/run_json.hpp"
 
@@ -56,6 +58,24 @@ void Extent::Add(double v) {
   if (!std::isfinite(v)) return;
   lo = std::isnan(lo) ? v : std::min(lo, v);
   hi = std::isnan(hi) ? v : std::max(hi, v);
+}
+
+bool WriteLevelBlocks(const std::string& header, std::vector<LevelBlock> blocks,
+                      const std::filesystem::path& file) {
+  std::ostringstream data;
+  data << header << "\n";
+  std::set<double> levels;
+  for (std::size_t n = 0; n < blocks.size(); ++n) {
+    data << (n ? "\n\n" : "") << "# " << blocks[n].name << "\n";
+    auto& rows = blocks[n].rows;
+    for (const auto& row : rows) levels.insert(row.first);
+    std::stable_sort(rows.begin(), rows.end(),
+                     [](const auto& l, const auto& r) { return l.first < r.first; });
+    for (const auto& row : rows) data << row.second << "\n";
+  }
+  if (levels.size() < 2) return false;
+  config::WriteFileAtomically(file.string(), data.str());
+  return true;
 }
 
 std::string Colour(std::size_t i) { return kColours[i % std::size(kColours)]; }

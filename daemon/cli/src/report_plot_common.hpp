@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <limits>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -42,6 +43,17 @@ struct Extent {
   double hi{std::numeric_limits<double>::quiet_NaN()};
   void Add(double v);
 };
+// One block of a data file drawn against a level (demand, penetration): its name and its rows,
+// each with the level it is drawn at.
+struct LevelBlock {
+  std::string name;
+  std::vector<std::pair<double, std::string>> rows;
+};
+// Writes `header` (a comment line), then each block as "# name" and its rows sorted by level
+// (gnuplot's "smooth unique", the mean per level, wants them so), blocks two lines apart, into
+// `file` atomically. Writes nothing and returns false when the rows span fewer than two levels.
+bool WriteLevelBlocks(const std::string& header, std::vector<LevelBlock> blocks,
+                      const std::filesystem::path& file);
 // The colour of the i-th policy (or vehicle) of a figure.
 [[nodiscard]] std::string Colour(std::size_t i);
 

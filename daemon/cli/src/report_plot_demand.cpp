@@ -21,36 +21,27 @@ constexpr const char* kDemandColumns[] = {"main_flow_vps", "throughput_vph", "ra
                                           "ramp_delay_p95_s", "ramp_served_fraction"};
 
 bool WriteDemandData(const BatchOutputs& b, const fs::path& file) {
-  std::ostringstream data;
-  data << "# policy index (1 = " << b.policies.front().label << "), seed";
-  for (const char* c : kDemandColumns) data << ", " << c;
-  data << "\n";
-  std::set<double> levels;
+  std::ostringstream header;
+  header << "# policy index (1 = " << b.policies.front().label << "), seed";
+  for (const char* c : kDemandColumns) header << ", " << c;
+  std::vector<LevelBlock> blocks;
   for (std::size_t p = 0; p < b.policies.size(); ++p) {
-    data << (p ? "\n\n" : "") << "# " << b.policies[p].label << "\n";
-    std::vector<std::pair<double, std::string>> rows;
+    LevelBlock& block = blocks.emplace_back(LevelBlock{b.policies[p].label, {}});
     for (const BatchRun& run : b.runs) {
       if (!run.summary || run.policy != p) continue;
       const json& values = (*run.summary)["metrics"];
       const auto flow = values.find("main_flow_vps");
       if (flow == values.end() || !flow->is_number()) continue;
-      levels.insert(flow->get<double>());
       std::ostringstream row;
       row << run.policy + 1 << " " << run.seed;
       for (const char* c : kDemandColumns) {
         const auto it = values.find(c);
         row << " " << (it != values.end() && it->is_number() ? Num(it->get<double>()) : "?");
       }
-      rows.emplace_back(flow->get<double>(), row.str());
+      block.rows.emplace_back(flow->get<double>(), row.str());
     }
-    // gnuplot's "smooth unique" (the mean per demand level) wants them by demand.
-    std::stable_sort(rows.begin(), rows.end(),
-                     [](const auto& l, const auto& r) { return l.first < r.first; });
-    for (const auto& row : rows) data << row.second << "\n";
   }
-  if (levels.size() < 2) return false;
-  config::WriteFileAtomically(file.string(), data.str());
-  return true;
+  return WriteLevelBlocks(header.str(), std::move(blocks), file);
 }
 
 }  // namespace

@@ -59,29 +59,19 @@ std::string Row(const BatchRun& run, double penetration, std::vector<Extent>& ex
 // records its penetration, sorted by it. False when the runs share one penetration.
 bool WritePenetrationData(const BatchOutputs& b, const std::vector<std::string>& names,
                           const fs::path& file, std::vector<Extent>& extents) {
-  std::ostringstream data;
-  data << "# seed, penetration";
-  for (const Panel& p : kPanels) data << ", " << p.metric;
-  data << "\n";
-  std::set<double> levels;
-  for (std::size_t n = 0; n < names.size(); ++n) {
-    data << (n ? "\n\n" : "") << "# " << names[n] << "\n";
-    std::vector<std::pair<double, std::string>> rows;
+  std::string header = "# seed, penetration";
+  for (const Panel& p : kPanels) header += std::string(", ") + p.metric;
+  std::vector<LevelBlock> blocks;
+  for (const std::string& name : names) {
+    LevelBlock& block = blocks.emplace_back(LevelBlock{name, {}});
     for (const BatchRun& run : b.runs) {
-      if (!run.summary || b.policies[run.policy].policy_label() != names[n]) continue;
+      if (!run.summary || b.policies[run.policy].policy_label() != name) continue;
       const auto share = (*run.summary)["metrics"].find("penetration");
       if (share == (*run.summary)["metrics"].end() || !share->is_number()) continue;
-      levels.insert(share->get<double>());
-      rows.emplace_back(share->get<double>(), Row(run, share->get<double>(), extents));
+      block.rows.emplace_back(share->get<double>(), Row(run, share->get<double>(), extents));
     }
-    // gnuplot's "smooth unique" (the mean per level) wants them by penetration.
-    std::stable_sort(rows.begin(), rows.end(),
-                     [](const auto& l, const auto& r) { return l.first < r.first; });
-    for (const auto& row : rows) data << row.second << "\n";
   }
-  if (levels.size() < 2) return false;
-  config::WriteFileAtomically(file.string(), data.str());
-  return true;
+  return WriteLevelBlocks(header, std::move(blocks), file);
 }
 
 }  // namespace
