@@ -150,6 +150,17 @@ std::string ApplyError(const json& j) {
   return "(no error)";
 }
 
+TEST(ConfigJson, TheInfeasibleRuleIsAKeyNamedByItsValues) {
+  EXPECT_EQ(ApplyError({{"optimizer", {{"infeasible_rule", "clamp"}}}}),
+            "optimizer.infeasible_rule = \"clamp\": expected one of \"least_violation\", "
+            "\"cut_loop\"");
+  Config c;
+  EXPECT_EQ(c.optimizer.infeasible_rule, model::InfeasibleRule::kLeastViolation);
+  ApplyJson({{"optimizer", {{"infeasible_rule", "cut_loop"}}}}, c);
+  EXPECT_EQ(c.optimizer.infeasible_rule, model::InfeasibleRule::kCutLoop);
+  EXPECT_EQ(ToJson(c).at("optimizer").at("infeasible_rule"), "cut_loop");
+}
+
 TEST(ConfigJson, TheIntegratorTheBatchedBackendAndTheAttachDeadlinesAreKeys) {
   Config c;
   ApplyJson({{"horizon", {{"integrator", "rk4_fixed"}}},

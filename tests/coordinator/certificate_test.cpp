@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "mergemu/coordinator/gain_policy.hpp"
+#include "mergemu/model/optimizer.hpp"
 #include "mergemu/model/sampling.hpp"
 
 namespace mergemu::coordinator {
@@ -186,6 +187,29 @@ TEST(CertifiedGainPolicy, AnEmptyZoneIsInvalidInputAndANullProposerIsRefused) {
   EXPECT_EQ(d.mu.size(), 0);
   EXPECT_EQ(d.source, GainSource::kNone);
   EXPECT_THROW(CertifiedGainPolicy(nullptr, DefaultModel()), std::invalid_argument);
+}
+
+TEST(CertifyGain, WithTheCutLoopRuleTakesTheFullSearchsAnswerWhereNoMuMeetsTheBounds) {
+  // Close, slow followers: no mu meets the bounds; the cut loop's minimiser is the answer for
+  // whatever the network proposed, as the optimal policy would give it.
+  CertificateModel m = DefaultModel();
+  m.options.infeasible_rule = model::InfeasibleRule::kCutLoop;
+  int checked = 0;
+  for (std::uint64_t i = 0; i < 12; ++i) {
+    const model::PlatoonState zone = model::SampleBox({7, 8.0, 14.0, 5.0, 25.0}, 79, i);
+    const model::MuSearchResult full =
+        model::OptimizeMu(m.controller, m.horizon, m.bounds, m.options, zone);
+    if (!full.cut_loop) continue;
+    ++checked;
+    for (const double proposed : {0.05, 0.5, 1.7, kNaN}) {
+      const CertifiedGain c = CertifyGain(m, zone, proposed);
+      EXPECT_EQ(c.status, CertificateStatus::kLeastViolation) << "zone " << i;
+      EXPECT_EQ(c.source, GainSource::kOptimiser) << "zone " << i;
+      EXPECT_EQ(c.mu, full.best.mu) << "zone " << i << " proposed " << proposed;
+      EXPECT_NE(c.message.find("cut"), std::string::npos);
+    }
+  }
+  EXPECT_GE(checked, 3);
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "mergemu/model/controller.hpp"
+#include "mergemu/model/sampling.hpp"
 #include "test_support.hpp"
 
 namespace mergemu::model {
@@ -218,6 +219,71 @@ TEST(SimulateClosedLoop, HalvingTheStepChangesCostByLessThanATenthOfAPercent) {
     const double b = SimulateClosedLoop(p, fine, s, Gains(7, 0.5)).summary.cost;
     EXPECT_NEAR(a, b, 1e-3 * b);
   }
+}
+
+// The loop's cut of its commands (command_cut): zones of close, slow followers, where the
+// uncut law asks more than the bounds of some vehicle.
+BoxDistribution CrowdedBox() { return {7, 8.0, 14.0, 5.0, 25.0}; }
+
+TEST(SimulateClosedLoop, CutLoopKeepsEveryAccelerationWithinTheCut) {
+  const ControllerParams p;
+  const AccelBounds cut;
+  for (const IntegratorKind kind : {IntegratorKind::kRk4Fixed, IntegratorKind::kDopri5}) {
+    HorizonOptions h;
+    h.integrator = kind;
+    int binding = 0;
+    for (std::uint64_t i = 0; i < 20; ++i) {
+      const PlatoonState s = SampleBox(CrowdedBox(), 77, i);
+      const RunResult uncut = SimulateClosedLoop(p, h, s, Gains(7, 0.5));
+      const RunResult r = SimulateClosedLoop(p, h, s, Gains(7, 0.5), true, cut);
+      if (uncut.summary.max_accel_mps2 > cut.max_mps2 || uncut.summary.min_accel_mps2 < cut.min_mps2) {
+        ++binding;
+      }
+      if (!r.Completed()) continue;
+      EXPECT_LE(r.summary.max_accel_mps2, cut.max_mps2) << "zone " << i;
+      EXPECT_GE(r.summary.min_accel_mps2, cut.min_mps2) << "zone " << i;
+      EXPECT_LE(r.trajectory.accel_mps2.maxCoeff(), cut.max_mps2) << "zone " << i;
+      EXPECT_GE(r.trajectory.accel_mps2.minCoeff(), cut.min_mps2) << "zone " << i;
+      EXPECT_GE(r.summary.min_speed_mps, 0.0);
+      EXPECT_LE(r.summary.max_speed_mps, p.max_speed_mps);
+      EXPECT_GT(r.summary.min_spacing_m, p.min_spacing_m);
+    }
+    EXPECT_GE(binding, 5) << "the box must hold zones where the cut binds";
+  }
+}
+
+TEST(SimulateClosedLoop, CutThatNeverBindsChangesNothing) {
+  // Sparse traffic near v*: |F| <= k |v - v*| stays far inside the bounds.
+  const PlatoonState s = Make({0, -30, -60, -100}, {29, 31, 28, 32});
+  for (const IntegratorKind kind : {IntegratorKind::kRk4Fixed, IntegratorKind::kDopri5}) {
+    HorizonOptions h;
+    h.integrator = kind;
+    const RunResult uncut = SimulateClosedLoop({}, h, s, Gains(4, 0.7));
+    const RunResult cut = SimulateClosedLoop({}, h, s, Gains(4, 0.7), false, AccelBounds{});
+    ASSERT_TRUE(uncut.Completed());
+    ASSERT_TRUE(cut.Completed());
+    EXPECT_EQ(cut.summary.cost, uncut.summary.cost);
+    EXPECT_EQ(cut.summary.max_accel_mps2, uncut.summary.max_accel_mps2);
+  }
+}
+
+TEST(SimulateClosedLoop, CutLoopsOfBothIntegratorsAgree) {
+  // The cut makes F continuous but not smooth; both integrators still resolve J. Tolerance: ten
+  // times the largest difference measured on these zones (8e-6 relative).
+  constexpr double kRelative = 1e-4;
+  HorizonOptions rk4;
+  rk4.integrator = IntegratorKind::kRk4Fixed;
+  const HorizonOptions dopri5;
+  int compared = 0;
+  for (std::uint64_t i = 0; i < 40; ++i) {
+    const PlatoonState s = SampleBox(CrowdedBox(), 78, i);
+    const RunResult a = SimulateClosedLoop({}, rk4, s, Gains(7, 0.3), false, AccelBounds{});
+    const RunResult b = SimulateClosedLoop({}, dopri5, s, Gains(7, 0.3), false, AccelBounds{});
+    if (!a.Completed() || !b.Completed()) continue;
+    ++compared;
+    EXPECT_NEAR(b.summary.cost, a.summary.cost, kRelative * a.summary.cost) << "zone " << i;
+  }
+  EXPECT_GE(compared, 5);
 }
 
 }  // namespace

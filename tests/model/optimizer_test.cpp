@@ -140,5 +140,63 @@ TEST(EvaluateCost, ViolationIsZeroExactlyWhenWithinBounds) {
   EXPECT_NEAR(tight.violation_mps2, tight.max_accel_mps2 - 0.1, 1e-12);
 }
 
+// InfeasibleRule::kCutLoop: zones of close, slow followers, where no mu meets the bounds.
+BoxDistribution CrowdedBox() { return {7, 8.0, 14.0, 5.0, 25.0}; }
+
+OptimizerOptions CutLoopRule() {
+  OptimizerOptions o;
+  o.infeasible_rule = InfeasibleRule::kCutLoop;
+  return o;
+}
+
+TEST(OptimizeMu, CutLoopRuleMinimisesTheCutLoopsJWhereNoMuMeetsTheBounds) {
+  // The grid is screened at dopri5's coarse tolerance (1.6e-3 relative in J, docs/model.md);
+  // the answer is compared with full-accuracy cut runs at every grid point.
+  constexpr double kScreenRelative = 4e-3;
+  const ControllerParams p;
+  const HorizonOptions h;
+  const AccelBounds b;
+  const OptimizerOptions o = CutLoopRule();
+  int checked = 0;
+  for (std::uint64_t i = 0; i < 12; ++i) {
+    const PlatoonState s = SampleBox(CrowdedBox(), 79, i);
+    const MuSearchResult least = OptimizeMu(p, h, b, {}, s);
+    const MuSearchResult r = OptimizeMu(p, h, b, o, s);
+    ASSERT_EQ(r.status, least.status) << "zone " << i;
+    if (r.status != MuStatus::kInfeasible || !r.cut_loop) continue;
+    ++checked;
+    EXPECT_NE(r.message.find("cut"), std::string::npos);
+    EXPECT_EQ(r.best.mu, r.cut_loop->mu);
+    EXPECT_FALSE(r.best.feasible);
+    EXPECT_LE(r.cut_loop->max_accel_mps2, b.max_mps2);
+    EXPECT_GE(r.cut_loop->min_accel_mps2, b.min_mps2);
+    for (int g = 0; g < o.grid_points; ++g) {
+      const double mu = o.mu_min + g * (o.mu_max - o.mu_min) / (o.grid_points - 1);
+      const RunResult run = SimulateClosedLoop(p, h, s, Eigen::VectorXd::Constant(7, mu), false, b);
+      if (!run.Completed()) continue;
+      EXPECT_LE(r.cut_loop->cost, run.summary.cost * (1.0 + kScreenRelative))
+          << "zone " << i << " grid mu " << mu;
+    }
+  }
+  EXPECT_GE(checked, 3) << "the box must hold infeasible zones whose cut loop completes";
+}
+
+TEST(OptimizeMu, InfeasibleRuleChangesNothingWhereSomeMuMeetsTheBounds) {
+  int feasible = 0;
+  for (std::uint64_t i = 0; i < 12; ++i) {
+    const PlatoonState s = SampleBox({}, 80, i);
+    const MuSearchResult least = OptimizeMu({}, {}, {}, {}, s);
+    const MuSearchResult cut = OptimizeMu({}, {}, {}, CutLoopRule(), s);
+    if (least.status != MuStatus::kOptimal) continue;
+    ++feasible;
+    EXPECT_EQ(cut.status, MuStatus::kOptimal);
+    EXPECT_EQ(cut.best.mu, least.best.mu);
+    EXPECT_EQ(cut.best.cost, least.best.cost);
+    EXPECT_EQ(cut.evaluations, least.evaluations);
+    EXPECT_FALSE(cut.cut_loop.has_value());
+  }
+  EXPECT_GE(feasible, 5);
+}
+
 }  // namespace
 }  // namespace mergemu::model

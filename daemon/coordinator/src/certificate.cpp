@@ -116,15 +116,19 @@ CertifiedGain CertifyGain(const CertificateModel& m, const model::PlatoonState& 
   const model::MuSearchResult full =
       model::OptimizeMu(m.controller, m.horizon, m.bounds, m.options, zone);
   out.evaluations += full.evaluations;
-  if (full.status != model::MuStatus::kInvalidInput && Better(full.best, out.at_baseline)) {
+  // With the cut-loop rule the full search's answer minimises the cut loop's J over the whole
+  // range, the baseline included, so it is taken as it is.
+  if (full.status != model::MuStatus::kInvalidInput &&
+      (full.cut_loop || Better(full.best, out.at_baseline))) {
     Take(out, GainSource::kOptimiser, full.best);
   } else {
     Take(out, GainSource::kBaseline, out.at_baseline);
   }
   if (out.status == CertificateStatus::kLeastViolation) {
-    out.message =
-        "no mu in [mu_min, mu_max] keeps every acceleration within the bounds; "
-        "mu minimises the violation";
+    out.message = full.cut_loop && out.source == GainSource::kOptimiser
+                      ? full.message
+                      : "no mu in [mu_min, mu_max] keeps every acceleration within the bounds; "
+                        "mu minimises the violation";
   }
   return out;
 }

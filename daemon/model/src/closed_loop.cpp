@@ -54,9 +54,11 @@ namespace {
 class Integrator {
  public:
   Integrator(const ControllerParams& p, const Eigen::VectorXd& mu, int max_halvings,
-             CostRule cost_rule, const PlatoonState& initial)
+             CostRule cost_rule, const PlatoonState& initial,
+             const std::optional<AccelBounds>& cut)
       : p_(p),
         mu_(mu),
+        cut_(cut),
         max_halvings_(max_halvings),
         cost_rule_(cost_rule),
         x_(initial.position_m),
@@ -66,7 +68,7 @@ class Integrator {
          {&a_, &x2_, &v2_, &a2_, &x3_, &v3_, &a3_, &x4_, &v4_, &a4_, &xn_, &vn_, &an_}) {
       w->resize(n);
     }
-    PlatoonAccelerations(p_, x_, v_, mu_, a_);
+    Forces(x_, v_, a_);
     Observe(x_, v_, a_);
   }
 
@@ -96,17 +98,27 @@ class Integrator {
   }
 
  private:
+  // F, cut where the loop cuts it; a non-finite F (a gap at or below L) is kept, so the step
+  // that produced it is still refused.
+  void Forces(const Eigen::VectorXd& x, const Eigen::VectorXd& v, Eigen::VectorXd& a) const {
+    PlatoonAccelerations(p_, x, v, mu_, a);
+    if (!cut_) return;
+    for (Eigen::Index i = 0; i < a.size(); ++i) {
+      if (std::isfinite(a(i))) a(i) = std::clamp(a(i), cut_->min_mps2, cut_->max_mps2);
+    }
+  }
+
   bool TryStep(double h) {
     const double hh = 0.5 * h;
     x2_ = x_ + hh * v_;
     v2_ = v_ + hh * a_;
-    PlatoonAccelerations(p_, x2_, v2_, mu_, a2_);
+    Forces(x2_, v2_, a2_);
     x3_ = x_ + hh * v2_;
     v3_ = v_ + hh * a2_;
-    PlatoonAccelerations(p_, x3_, v3_, mu_, a3_);
+    Forces(x3_, v3_, a3_);
     x4_ = x_ + h * v3_;
     v4_ = v_ + h * a3_;
-    PlatoonAccelerations(p_, x4_, v4_, mu_, a4_);
+    Forces(x4_, v4_, a4_);
     const double h6 = h / 6.0;
     xn_ = x_ + h6 * (v_ + 2.0 * v2_ + 2.0 * v3_ + v4_);
     vn_ = v_ + h6 * (a_ + 2.0 * a2_ + 2.0 * a3_ + a4_);
@@ -117,7 +129,7 @@ class Integrator {
     for (Eigen::Index i = 1; i < n; ++i) {
       if (!(xn_(i - 1) - xn_(i) > p_.min_spacing_m)) return false;
     }
-    PlatoonAccelerations(p_, xn_, vn_, mu_, an_);
+    Forces(xn_, vn_, an_);
     return an_.allFinite();
   }
 
@@ -145,6 +157,7 @@ class Integrator {
 
   const ControllerParams& p_;
   const Eigen::VectorXd& mu_;
+  std::optional<AccelBounds> cut_;
   int max_halvings_;
   CostRule cost_rule_;
   Eigen::VectorXd x_, v_, a_;
@@ -169,7 +182,8 @@ void Record(Trajectory& t, long row, double time_s, const Integrator& in) {
 
 RunResult SimulateClosedLoop(const ControllerParams& p, const HorizonOptions& horizon,
                              const PlatoonState& initial, const Eigen::VectorXd& mu,
-                             bool record_trajectory) {
+                             bool record_trajectory,
+                             const std::optional<AccelBounds>& command_cut) {
   RunResult result;
   if (const StateProblem problem = CheckState(p, initial); !problem.Ok()) {
     std::ostringstream out;
@@ -186,13 +200,15 @@ RunResult SimulateClosedLoop(const ControllerParams& p, const HorizonOptions& ho
   }
 
   if (horizon.integrator == IntegratorKind::kDopri5) {
-    detail::SimulateDopri5(p, horizon, initial, mu, record_trajectory, result);
+    detail::SimulateDopri5(p, horizon, initial, mu, record_trajectory, result, {}, {},
+                           command_cut);
     return result;
   }
   // The last step is shortened when T is not a multiple of dt, so the run ends at T exactly.
   const double dt = horizon.time_step_s;
   const long steps = std::max(1L, static_cast<long>(std::ceil(horizon.horizon_s / dt - 1e-9)));
-  Integrator integrator(p, mu, horizon.max_step_halvings, horizon.cost_rule, initial);
+  Integrator integrator(p, mu, horizon.max_step_halvings, horizon.cost_rule, initial,
+                        command_cut);
   if (record_trajectory) {
     Trajectory& t = result.trajectory;
     t.time_s.resize(static_cast<std::size_t>(steps + 1));

@@ -62,9 +62,11 @@ class Dopri5 {
  public:
   Dopri5(const ControllerParams& p, const HorizonOptions& horizon, const PlatoonState& initial,
          const Eigen::VectorXd& mu, bool record, RunResult& result,
-         const Dopri5Tolerance& tolerance, const Dopri5Cutoff& cutoff)
+         const Dopri5Tolerance& tolerance, const Dopri5Cutoff& cutoff,
+         const std::optional<AccelBounds>& cut)
       : p_(p),
         terms_(p),
+        cut_(cut),
         horizon_(horizon),
         mu_(mu),
         record_(record),
@@ -72,6 +74,7 @@ class Dopri5 {
         per_position_(1.0 / tolerance.position_m),
         per_speed_(1.0 / tolerance.speed_mps),
         cutoff_(cutoff) {
+    if (cut_) terms_.SetCut(cut_->min_mps2, cut_->max_mps2);
     n_ = static_cast<int>(initial.position_m.size());
     m_ = 2 * n_;
     buffer_.assign(static_cast<std::size_t>(m_) * 11 + static_cast<std::size_t>(n_) * 2, 0.0);
@@ -128,6 +131,7 @@ class Dopri5 {
 
   const ControllerParams& p_;
   ForceTerms terms_;
+  std::optional<AccelBounds> cut_;
   const HorizonOptions& horizon_;
   const Eigen::VectorXd& mu_;
   bool record_;
@@ -449,6 +453,14 @@ bool Dopri5::TrySettle(double t) {
   for (int i = 1; i < n_; ++i) {
     if (!(y_[i - 1] - y_[i] >= terms_.interaction_range_m())) return false;
   }
+  // The closed form is the uncut law's; as each |F_i| only decays from here, it is the cut
+  // loop's too once every F_i lies strictly inside the cut.
+  if (cut_) {
+    for (int i = 0; i < n_; ++i) {
+      const double f = k_[0][n_ + i];
+      if (!(f > cut_->min_mps2 && f < cut_->max_mps2)) return false;
+    }
+  }
   const Eigen::Map<const Eigen::VectorXd> x(y_, n_), v(y_ + n_, n_);
   const SettledTail tail = SettledTailFrom(p_, x, v, mu_, T - t);
   if (!tail.applies) return false;
@@ -506,8 +518,8 @@ void Dopri5::Finish(double t) {
 void SimulateDopri5(const ControllerParams& p, const HorizonOptions& horizon,
                     const PlatoonState& initial, const Eigen::VectorXd& mu, bool record_trajectory,
                     RunResult& result, const Dopri5Tolerance& tolerance,
-                    const Dopri5Cutoff& cutoff) {
-  Dopri5 run(p, horizon, initial, mu, record_trajectory, result, tolerance, cutoff);
+                    const Dopri5Cutoff& cutoff, const std::optional<AccelBounds>& command_cut) {
+  Dopri5 run(p, horizon, initial, mu, record_trajectory, result, tolerance, cutoff, command_cut);
   run.Run();
 }
 

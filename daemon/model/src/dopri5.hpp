@@ -3,6 +3,7 @@
 #pragma once
 
 #include <limits>
+#include <optional>
 
 #include <Eigen/Core>
 
@@ -37,10 +38,11 @@ struct Dopri5Cutoff {
   double violation_mps2{std::numeric_limits<double>::infinity()};
 };
 
-// `initial` and `mu` already checked (SimulateClosedLoop's checks).
+// `initial` and `mu` already checked (SimulateClosedLoop's checks); `command_cut` as there.
 void SimulateDopri5(const ControllerParams& p, const HorizonOptions& horizon,
                     const PlatoonState& initial, const Eigen::VectorXd& mu, bool record_trajectory,
                     RunResult& result, const Dopri5Tolerance& tolerance = {},
-                    const Dopri5Cutoff& cutoff = {});
+                    const Dopri5Cutoff& cutoff = {},
+                    const std::optional<AccelBounds>& command_cut = {});
 
 }  // namespace mergemu::model::detail

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <vector>
 
 #include <boost/math/tools/minima.hpp>
@@ -91,6 +92,19 @@ struct Search {
   CostEvaluation Screen(double mu, double stop_violation_mps2) const {
     ++result.evaluations;
     return ScreenCost(p, horizon, bounds, initial, mu, stop_violation_mps2);
+  }
+  // The loop with its commands cut at the bounds; `screen`: dopri5 at the screen tolerance.
+  CostEvaluation EvaluateCut(double mu, bool screen) const {
+    ++result.evaluations;
+    const Eigen::VectorXd gains = Eigen::VectorXd::Constant(initial.position_m.size(), mu);
+    RunResult run;
+    if (screen && horizon.integrator == IntegratorKind::kDopri5) {
+      detail::SimulateDopri5(p, horizon, initial, gains, false, run, detail::kScreenTolerance, {},
+                             bounds);
+    } else {
+      run = SimulateClosedLoop(p, horizon, initial, gains, false, bounds);
+    }
+    return FromRun(run, bounds, mu);
   }
 };
 
@@ -193,6 +207,39 @@ CostEvaluation RefineWithBrent(const Search& s, double lo, double hi, const Cost
   return refined;
 }
 
+// InfeasibleRule::kCutLoop: the grid (screened with dopri5) over the cut loop's J, among the
+// gains whose cut loop stays in Omega, then Brent at full accuracy on the best point's
+// neighbours. The cut loop's extremes lie within the bounds by construction, so every completed
+// run counts as feasible there. Empty when every grid point left Omega.
+std::optional<CostEvaluation> SearchCutLoop(const Search& s) {
+  const OptimizerOptions& o = s.options;
+  const int m = o.grid_points;
+  const double step = (o.mu_max - o.mu_min) / (m - 1);
+  std::vector<CostEvaluation> grid;
+  grid.reserve(static_cast<std::size_t>(m));
+  for (int i = 0; i < m; ++i) {
+    grid.push_back(s.EvaluateCut(i + 1 == m ? o.mu_max : o.mu_min + i * step, /*screen=*/true));
+  }
+  const auto best_it = std::min_element(grid.begin(), grid.end(), Better);
+  if (!best_it->feasible) return std::nullopt;
+  const auto k = static_cast<int>(best_it - grid.begin());
+  CostEvaluation best = s.EvaluateCut(best_it->mu, /*screen=*/false);
+  double worst = 0.0;
+  for (const CostEvaluation& e : grid) worst = std::max(worst, e.feasible ? e.cost : 0.0);
+  if (o.brent_max_iterations > 0) {
+    const double lo = grid[static_cast<std::size_t>(std::max(0, k - 1))].mu;
+    const double hi = grid[static_cast<std::size_t>(std::min(m - 1, k + 1))].mu;
+    auto objective = [&](double mu) {
+      const CostEvaluation e = s.EvaluateCut(mu, /*screen=*/false);
+      if (Better(e, best)) best = e;
+      return e.feasible ? e.cost : 2.0 * worst + 1.0;
+    };
+    std::uintmax_t iterations = static_cast<std::uintmax_t>(o.brent_max_iterations);
+    (void)boost::math::tools::brent_find_minima(objective, lo, hi, o.brent_bits, iterations);
+  }
+  return best.feasible ? std::optional<CostEvaluation>(best) : std::nullopt;
+}
+
 void Conclude(MuSearchResult& result, const CostEvaluation& best) {
   result.best = best;
   if (best.feasible) {
@@ -200,8 +247,11 @@ void Conclude(MuSearchResult& result, const CostEvaluation& best) {
   } else {
     result.status = MuStatus::kInfeasible;
     result.message =
-        "no mu in [mu_min, mu_max] keeps every acceleration within the bounds; "
-        "mu minimises the violation";
+        result.cut_loop
+            ? "no mu in [mu_min, mu_max] keeps every acceleration within the bounds; "
+              "mu minimises J of the loop with its commands cut at the bounds"
+            : "no mu in [mu_min, mu_max] keeps every acceleration within the bounds; "
+              "mu minimises the violation";
   }
 }
 
@@ -230,6 +280,10 @@ MuSearchResult OptimizeMu(const ControllerParams& p, const HorizonOptions& horiz
       if (e.feasible) worst_feasible_cost = std::max(worst_feasible_cost, e.cost);
     }
     best = RefineWithBrent(s, lo, hi, best, 2.0 * worst_feasible_cost + 1.0);
+  }
+  if (!best.feasible && options.infeasible_rule == InfeasibleRule::kCutLoop) {
+    result.cut_loop = SearchCutLoop(s);
+    if (result.cut_loop) best = s.Evaluate(result.cut_loop->mu);
   }
   Conclude(result, best);
   return result;

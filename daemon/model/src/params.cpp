@@ -9,6 +9,11 @@ const char* ToString(CostRule rule) {
   return name != nullptr ? name : "unknown";
 }
 
+const char* ToString(InfeasibleRule rule) {
+  const char* name = common::NameOf(rule);
+  return name != nullptr ? name : "unknown";
+}
+
 std::optional<common::FieldError> ControllerParams::Validate() const {
   if (!std::isfinite(min_spacing_m) || min_spacing_m <= 0.0) {
     return common::Invalid("min_spacing_m", min_spacing_m, "a finite value > 0");

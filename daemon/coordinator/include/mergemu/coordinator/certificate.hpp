@@ -81,7 +81,8 @@ struct CertificateModel {
 enum class CertificateStatus {
   kCertified,       // `mu` meets the acceleration bounds and is no worse than the baseline.
   kLeastViolation,  // No mu in [mu_min, mu_max] met the bounds in the full search; `mu` is the
-                    // least violation of the candidates (seed Remark 2).
+                    // least violation of the candidates (seed Remark 2), or with the cut-loop
+                    // rule the full search's minimiser of the cut loop's J.
   kInvalidInput,    // The zone or the parameters were unusable; see the message.
 };
 

@@ -18,7 +18,8 @@ namespace mergemu::coordinator {
 enum class GainStatus {
   kAssigned,        // mu is the policy's answer.
   kLeastViolation,  // The optimiser found no mu meeting the acceleration bounds (seed Remark 2);
-                    // mu minimises the violation instead.
+                    // mu minimises the violation instead, or the cut loop's J
+                    // (optimizer.infeasible_rule = cut_loop; the message says which).
   kInvalidInput,    // The zone's state was unusable (empty, outside seed eq. (7)); mu is empty.
 };
 

@@ -6,6 +6,7 @@
 // stays in Omega too.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -71,8 +72,12 @@ struct RunResult {
 };
 
 // Integrates the platoon from `initial` with one gain per vehicle (mu.size() == n, all > 0).
+// With `command_cut`, the loop as the daemon runs it with cooperation on: every F_i is cut to
+// [min_mps2, max_mps2] before it acts (v_i' = clamp(F_i)) and J integrates clamp(F_i)^2, so
+// the run's extremes never leave the cut; without it, seed eq. (1)-(2) as printed.
 [[nodiscard]] RunResult SimulateClosedLoop(const ControllerParams& p, const HorizonOptions& horizon,
                                            const PlatoonState& initial, const Eigen::VectorXd& mu,
-                                           bool record_trajectory = false);
+                                           bool record_trajectory = false,
+                                           const std::optional<AccelBounds>& command_cut = {});
 
 }  // namespace mergemu::model

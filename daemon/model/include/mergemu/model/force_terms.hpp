@@ -5,8 +5,13 @@
 //   V'(s) = -(lambda - s)^2 (2 s + lambda - 3 L) / (s - L)^2   on (L, lambda), 0 beyond,
 //   g(x)  = c_f f(x) - x / v*,  c_f = v_max / (v* (v_max - v*)),
 //   F_i   = -(mu_i + g(x_i)) (v_i - v*) + x_i,  x_i = V'(s_i) - V'(s_{i+1}).
+//
+// With a command cut (SetCut) every finite F_i is replaced by clamp(F_i, min, max), the loop's
+// cut of its commands (docs/model.md, "The loop's cuts"); a non-finite F_i (a gap at or below L)
+// stays non-finite, so a crossing still shows.
 #pragma once
 
+#include <algorithm>
 #include <limits>
 
 #include "mergemu/model/params.hpp"
@@ -24,6 +29,11 @@ class ForceTerms {
         inv_2eps_(1.0 / (2.0 * p.smoothing_mps2)),
         gain_f_(p.max_speed_mps / (p.desired_speed_mps * (p.max_speed_mps - p.desired_speed_mps))),
         inv_v_star_(1.0 / p.desired_speed_mps) {}
+
+  void SetCut(double min_mps2, double max_mps2) {
+    cut_min_ = min_mps2;
+    cut_max_ = max_mps2;
+  }
 
   // V'(s); -inf at or below L (and for NaN), so a crossing shows as a non-finite force.
   [[nodiscard]] double Slope(double s) const {
@@ -53,7 +63,7 @@ class ForceTerms {
     for (int i = 0; i < n; ++i) {
       const double slope_behind = (i + 1 < n) ? Slope(x[i] - x[i + 1]) : 0.0;
       const double xi = slope_ahead - slope_behind;
-      const double f = -(mu[i] + Gain(xi)) * (v[i] - v_star_) + xi;
+      const double f = Cut(-(mu[i] + Gain(xi)) * (v[i] - v_star_) + xi);
       a[i] = f;
       sum_sq += f * f;
       slope_ahead = slope_behind;
@@ -85,7 +95,7 @@ class ForceTerms {
       const double above = 0.5 * eps_ + xi;
       const double f = xi >= 0.0 ? above : (xi > -eps_ ? smooth : 0.0);
       const double g = gain_f_ * f - xi * inv_v_star_;
-      const double force = -(mu[i] + g) * (v[i] - v_star_) + xi;
+      const double force = Cut(-(mu[i] + g) * (v[i] - v_star_) + xi);
       a[i] = force;
       sum_sq += force * force;
     }
@@ -98,7 +108,15 @@ class ForceTerms {
   [[nodiscard]] double GainAtRest() const { return Gain(0.0); }
 
  private:
+  // Without a cut the bounds are infinite and this is the identity; f - f is 0 only for finite f.
+  [[nodiscard]] double Cut(double f) const {
+    const double c = std::min(std::max(f, cut_min_), cut_max_);
+    return f - f == 0.0 ? c : f;
+  }
+
   double lambda_, l_, lambda_minus_3l_, v_star_, eps_, inv_2eps_, gain_f_, inv_v_star_;
+  double cut_min_{-std::numeric_limits<double>::infinity()};
+  double cut_max_{std::numeric_limits<double>::infinity()};
 };
 
 }  // namespace mergemu::model

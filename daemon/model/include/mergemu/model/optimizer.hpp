@@ -7,9 +7,12 @@
 // feasible set may be an interval, several pieces or empty, so the search scans a grid first and
 // then refines with Brent's method around the best grid point. When no mu meets the bounds
 // (seed Remark 2) the result is marked infeasible and carries the mu that minimises the violation
-// max(0, max F - a_max) + max(0, a_min - min F).
+// max(0, max F - a_max) + max(0, a_min - min F), or with InfeasibleRule::kCutLoop the mu that
+// minimises J of the loop with its commands cut at the bounds (the loop the daemon runs with
+// cooperation on), found by the same grid (screened) and Brent over that loop.
 #pragma once
 
+#include <optional>
 #include <string>
 
 #include "mergemu/model/closed_loop.hpp"
@@ -34,7 +37,8 @@ struct CostEvaluation {
 
 enum class MuStatus {
   kOptimal,       // The best feasible mu found; `mu` meets the acceleration bounds.
-  kInfeasible,    // No mu met the bounds; `mu` minimises the violation instead.
+  kInfeasible,    // No mu met the bounds; `mu` minimises the violation instead, or with
+                  // InfeasibleRule::kCutLoop the cut loop's J (then cut_loop is set).
   kInvalidInput,  // The state or the options were unusable; see the message.
 };
 
@@ -43,7 +47,11 @@ enum class MuStatus {
 struct MuSearchResult {
   MuStatus status{MuStatus::kInvalidInput};
   std::string message;
-  CostEvaluation best;          // At the returned mu.
+  CostEvaluation best;          // At the returned mu, in the uncut loop of seed eq. (1)-(2).
+  // InfeasibleRule::kCutLoop where no mu met the bounds: the cut loop at the returned mu (its J
+  // is what was minimised). Empty otherwise, and when the cut loop left the state space at
+  // every gain (then `mu` is the least violation's).
+  std::optional<CostEvaluation> cut_loop;
   int evaluations{0};           // Closed-loop runs spent (grid plus Brent).
   int feasible_grid_points{0};  // OptimizeMuNear: 1 when mu_guess itself is feasible.
 };
@@ -57,8 +65,8 @@ struct MuSearchResult {
 
 // The warm start: Brent on [mu_guess - half_width, mu_guess + half_width] clipped to
 // [mu_min, mu_max], from the evaluation at mu_guess, without the grid. kOptimal when some probe
-// is feasible (the best feasible probe), else kInfeasible with the least-violation probe. A local
-// answer: it does not look outside the bracket.
+// is feasible (the best feasible probe), else kInfeasible with the least-violation probe (the
+// infeasible rule does not apply here). A local answer: it does not look outside the bracket.
 [[nodiscard]] MuSearchResult OptimizeMuNear(const ControllerParams& p,
                                             const HorizonOptions& horizon,
                                             const AccelBounds& bounds,

@@ -110,6 +110,23 @@ struct AccelBounds {
   [[nodiscard]] std::optional<common::FieldError> Validate() const;
 };
 
+// What the search returns where no mu in [mu_min, mu_max] meets the acceleration bounds.
+enum class InfeasibleRule {
+  // Seed Remark 2: the mu of least violation max(0, max F - a_max) + max(0, a_min - min F).
+  kLeastViolation,
+  // The mu that minimises J of the loop that cuts every command to the bounds (closed_loop.hpp,
+  // command_cut), over the gains whose cut loop stays in the state space: the loop the daemon
+  // runs with cooperation on (docs/model.md, "The loop's cuts").
+  kCutLoop,
+};
+// Config spelling: "least_violation", "cut_loop".
+inline constexpr common::EnumName<InfeasibleRule> kInfeasibleRuleNames[] = {
+    {InfeasibleRule::kLeastViolation, "least_violation"}, {InfeasibleRule::kCutLoop, "cut_loop"}};
+constexpr std::span<const common::EnumName<InfeasibleRule>> EnumNames(InfeasibleRule) {
+  return kInfeasibleRuleNames;
+}
+[[nodiscard]] const char* ToString(InfeasibleRule rule);
+
 // The 1-D search of seed eq. (8): a grid over [mu_min, mu_max], then Brent.
 struct OptimizerOptions {
   double mu_min{0.05};  // The seed's open bound 0 < mu needs a positive floor in practice.
@@ -119,6 +136,7 @@ struct OptimizerOptions {
   // Brent stops at a relative width of about 2^(1 - bits): 14 puts mu within about 1e-4 of the
   // minimiser, where J is flat to far below the 1e-3 its callers resolve (docs/model.md).
   int brent_bits{14};
+  InfeasibleRule infeasible_rule{InfeasibleRule::kLeastViolation};
 
   template <class Archive>
   void Serialize(Archive* a) {
@@ -127,6 +145,7 @@ struct OptimizerOptions {
     a->Visit(MERGEMU_NVP(grid_points));
     a->Visit(MERGEMU_NVP(brent_max_iterations));
     a->Visit(MERGEMU_NVP(brent_bits));
+    a->Visit(MERGEMU_NVP(infeasible_rule));
   }
   [[nodiscard]] std::optional<common::FieldError> Validate() const;
 };
