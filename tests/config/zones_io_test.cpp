@@ -124,6 +124,7 @@ TEST_F(ZonesIoTest, WhatARunWritesReadsBackZoneForZone) {
   with_zone.vehicle = "ramp.1";
   with_zone.policy = "optimal";
   with_zone.assigned_vehicles = {"main.1", "ramp.1"};
+  with_zone.zone_vehicles = with_zone.assigned_vehicles;
   with_zone.assigned_mu = {0.05, 0.05};
   with_zone.zone_position_m = {25.0, -3.5};
   with_zone.zone_speed_mps = {30.5, 27.25};
@@ -142,7 +143,7 @@ TEST_F(ZonesIoTest, WhatARunWritesReadsBackZoneForZone) {
   ASSERT_EQ(read.zones.size(), 1u);
   const RecordedZone& z = read.zones[0];
   EXPECT_EQ(z.merged_vehicle, "ramp.1");
-  EXPECT_EQ(z.vehicles, with_zone.assigned_vehicles);
+  EXPECT_EQ(z.vehicles, with_zone.zone_vehicles);
   EXPECT_DOUBLE_EQ(z.time_s, 61.3);
   EXPECT_DOUBLE_EQ(z.mu, 0.05);
   ASSERT_EQ(z.state.position_m.size(), 2);

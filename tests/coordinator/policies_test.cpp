@@ -144,6 +144,61 @@ TEST(SelectZone, TieGoesToTheDownstreamVehicle) {
   EXPECT_EQ(s.indices, (std::vector<int>{0}));
 }
 
+TEST(SelectZoneWithPlanned, LeavesOutAPlannedVehicleNotInLineOrOutsideTheSpeedRange) {
+  const auto road = Road({60.0, 0.0, -60.0}, {30, 30, 30});
+  const model::ControllerParams c;
+  const double near = c.min_spacing_m + kInLineSpacingMargin_m - 0.5;  // Just short of in line.
+  const std::vector<PlannedRampVehicle> planned = {
+      {-60.0 + near, 28.0},  // Beside the last road vehicle: the gap is still opening.
+      {-150.0, c.max_speed_mps + 1.0},  // Faster than v_max: outside seed eq. (7).
+      {-160.0, -0.5}};
+  const ZoneSelection s = SelectZoneWithPlanned(road, planned, ZoneParams{}, c);
+  const ZoneSelection alone = SelectZone(road, ZoneParams{});
+  EXPECT_EQ(s.indices, alone.indices);
+  EXPECT_EQ(s.state.position_m, alone.state.position_m);
+  const ZoneSelection none = SelectZoneWithPlanned(road, {}, ZoneParams{}, c);
+  EXPECT_EQ(none.indices, alone.indices);
+}
+
+TEST(SelectZoneWithPlanned, PlacesPlannedVehiclesInLineAndKeepsTheZoneInTheStateSpace) {
+  // Random roads and planned vehicles: every zone is ordered leader first with every spacing
+  // above L, holds each planned vehicle at its own position and speed, and marks it -(j + 1).
+  const model::ControllerParams c;
+  ZoneParams zone;
+  model::SplitMix64 rng(17);
+  int placed = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    std::vector<double> x(8), v(8);
+    x[0] = rng.Uniform(-50.0, 250.0);
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      if (i > 0) x[i] = x[i - 1] - rng.Uniform(6.0, 90.0);
+      v[i] = rng.Uniform(10.0, 34.0);
+    }
+    std::vector<PlannedRampVehicle> planned(2);
+    for (PlannedRampVehicle& p : planned) p = {rng.Uniform(-300.0, 0.0), rng.Uniform(0.0, 36.0)};
+    const ZoneSelection s = SelectZoneWithPlanned(Road(x, v), planned, zone, c);
+    ASSERT_EQ(s.state.position_m.size(), static_cast<Eigen::Index>(s.indices.size()));
+    ASSERT_LE(s.indices.size(), static_cast<std::size_t>(zone.max_vehicles));
+    for (std::size_t k = 0; k < s.indices.size(); ++k) {
+      const auto e = static_cast<Eigen::Index>(k);
+      if (k > 0) {
+        EXPECT_GT(s.state.position_m(e - 1) - s.state.position_m(e), c.min_spacing_m);
+      }
+      const int i = s.indices[k];
+      if (i >= 0) {
+        EXPECT_EQ(s.state.position_m(e), x[static_cast<std::size_t>(i)]);
+        continue;
+      }
+      ++placed;
+      const PlannedRampVehicle& p = planned[static_cast<std::size_t>(-i - 1)];
+      EXPECT_EQ(s.state.position_m(e), p.position_m);
+      EXPECT_EQ(s.state.speed_mps(e), p.speed_mps);
+      EXPECT_LE(p.speed_mps, c.max_speed_mps);
+    }
+  }
+  EXPECT_GE(placed, 50);
+}
+
 TEST(FixedGainPolicy, RejectsAnEmptyZoneAndGivesEveryoneTheSameMu) {
   const FixedGainPolicy fixed;
   EXPECT_EQ(fixed.Assign(model::PlatoonState{}).status, GainStatus::kInvalidInput);

@@ -35,7 +35,7 @@ json ZoneJson(const ZonesHeader& h, const runtime::MergeRecord& r) {
   const double mu = r.assigned_mu.empty() ? runtime::kNone : r.assigned_mu.front();
   return {{"scenario", h.scenario},          {"seed", h.seed},
           {"time_s", r.gain_time_s},         {"merged_vehicle", r.vehicle},
-          {"vehicles", r.assigned_vehicles}, {"position_m", r.zone_position_m},
+          {"vehicles", r.zone_vehicles}, {"position_m", r.zone_position_m},
           {"speed_mps", r.zone_speed_mps},   {"policy", r.policy},
           {"mu", NumberOrNull(mu)}};
 }

@@ -132,9 +132,36 @@ void ControlLoop::CompleteMerges() {
   RefreshGains();
 }
 
+// The zone a gain decision sees: with cooperation on, the planned ramp vehicles not yet merged
+// are placed in it, as the model's vehicles they will be (coordinator/zone.hpp).
+coordinator::ZoneSelection ControlLoop::GainZone() const {
+  const coordinator::ZoneParams& params = params_.coordinator.zone;
+  if (!Cooperating() || !params.planned_ramp_vehicles) {
+    return coordinator::SelectZone(view_.main_road, params);
+  }
+  std::vector<coordinator::PlannedRampVehicle> planned;
+  for (const coordinator::RampVehicle& v : view_.ramp_vehicles) {
+    if (v.state == nullptr || !v.state->plan) continue;
+    planned.push_back({v.position_m, v.speed_mps});
+  }
+  return coordinator::SelectZoneWithPlanned(view_.main_road, planned, params, params_.controller);
+}
+
+// The id of zone member `index` (coordinator::ZoneSelection::indices).
+const std::string& ControlLoop::ZoneMemberId(int index) const {
+  if (index >= 0) return *view_.main[static_cast<std::size_t>(index)].id;
+  int planned = -index - 1;
+  for (std::size_t k = 0; k < view_.ramp_vehicles.size(); ++k) {
+    const coordinator::RampVehicle& v = view_.ramp_vehicles[k];
+    if (v.state == nullptr || !v.state->plan) continue;
+    if (planned-- == 0) return *view_.ramp[k].id;
+  }
+  static const std::string kUnknown = "?";
+  return kUnknown;
+}
+
 void ControlLoop::ReassignGains(TrackedVehicle& merged) {
-  const coordinator::ZoneSelection zone =
-      coordinator::SelectZone(view_.main_road, params_.coordinator.zone);
+  const coordinator::ZoneSelection zone = GainZone();
   MergeRecord* r = ledger_.Find(merged.merge);
   if (r == nullptr) return;
   if (zone.indices.empty()) {
@@ -149,8 +176,10 @@ void ControlLoop::ReassignGains(TrackedVehicle& merged) {
   r->gain_message = d.message;
   r->gain_decision = coordinator::ToString(d.source);
   r->policy_latency_s = d.compute_time_s;
+  for (const int i : zone.indices) r->zone_vehicles.push_back(ZoneMemberId(i));
   if (d.mu.size() != static_cast<Eigen::Index>(zone.indices.size())) return;
   for (std::size_t k = 0; k < zone.indices.size(); ++k) {
+    if (zone.indices[k] < 0) continue;  // A planned ramp vehicle: its gain comes at its merge.
     const RoadSlot& s = view_.main[static_cast<std::size_t>(zone.indices[k])];
     const double mu = d.mu(static_cast<Eigen::Index>(k));
     s.vehicle->mu = mu;

@@ -55,12 +55,17 @@ struct ZoneParams {
   double upstream_m{300.0};    // Zone starts this far before the merge point.
   double downstream_m{300.0};  // ... and ends this far past it.
   int max_vehicles{7};         // The nearest this many to the merge point (n = 7 of the network).
+  // With cooperation on, the planned ramp vehicles not yet merged are in the zone the gain
+  // policies see, each where it is, as the vehicle it will be (zone.hpp, SelectZoneWithPlanned);
+  // they get no gain there (theirs is assigned at their own merge).
+  bool planned_ramp_vehicles{true};
 
   template <class Archive>
   void Serialize(Archive* a) {
     a->Visit(MERGEMU_NVP(upstream_m));
     a->Visit(MERGEMU_NVP(downstream_m));
     a->Visit(MERGEMU_NVP(max_vehicles));
+    a->Visit(MERGEMU_NVP(planned_ramp_vehicles));
   }
   [[nodiscard]] std::optional<common::FieldError> Validate() const;
 };

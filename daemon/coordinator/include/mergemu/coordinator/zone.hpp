@@ -2,6 +2,7 @@
 // coordinator reaches only its control zone).
 #pragma once
 
+#include <span>
 #include <vector>
 
 #include "mergemu/coordinator/params.hpp"
@@ -21,5 +22,27 @@ struct ZoneSelection {
 // controller's neighbour terms of the selected vehicles see the same leaders and followers as on
 // the road, except at the selection's two ends. Empty when nobody is in the zone.
 [[nodiscard]] ZoneSelection SelectZone(const model::PlatoonState& road, const ZoneParams& zone);
+
+// A planned ramp vehicle that has not merged yet, where it is now (m from the merge point along
+// the ramp, negative before it; m/s). With cooperation on, its virtual vehicle already sits in
+// the main road's interaction terms (cooperation.hpp).
+struct PlannedRampVehicle {
+  double position_m{0.0};
+  double speed_mps{0.0};
+};
+
+// How much more than L a planned vehicle's gap to each neighbour must be for it to count as in
+// line (m): a smaller one is still beside the gap being opened for it.
+inline constexpr double kInLineSpacingMargin_m = 5.0;
+
+// The zone the gain policies see with cooperation on (docs/coordinator.md, "What the gain
+// policies see"): SelectZone over the road with each planned ramp vehicle placed in it by
+// position, as the vehicle it will be once merged. One whose gap to a neighbour would be below
+// L + kInLineSpacingMargin_m, or whose speed lies outside [0, v_max], is left out, so the zone
+// stays in seed eq. (7)'s state space. indices[k] >= 0 is a road vehicle; -(j + 1) is planned[j].
+[[nodiscard]] ZoneSelection SelectZoneWithPlanned(const model::PlatoonState& road,
+                                                  std::span<const PlannedRampVehicle> planned,
+                                                  const ZoneParams& zone,
+                                                  const model::ControllerParams& controller);
 
 }  // namespace mergemu::coordinator

@@ -31,6 +31,7 @@
 
 #include "mergemu/coordinator/gain_policy.hpp"
 #include "mergemu/coordinator/ramp_scheduler.hpp"
+#include "mergemu/coordinator/zone.hpp"
 #include "mergemu/runtime/command.hpp"
 #include "mergemu/runtime/fleet.hpp"
 #include "mergemu/runtime/main_prediction.hpp"
@@ -104,6 +105,8 @@ class ControlLoop {
   void Report();
 
   void ReassignGains(TrackedVehicle& merged);
+  [[nodiscard]] coordinator::ZoneSelection GainZone() const;
+  [[nodiscard]] const std::string& ZoneMemberId(int index) const;
   void RefreshGains();
   [[nodiscard]] bool Cooperating() const;
   void MainRoadControl();

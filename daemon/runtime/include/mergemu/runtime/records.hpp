@@ -71,6 +71,9 @@ struct MergeRecord {
   // m; speeds as measured, m/s), and the time it was taken: `run --record-zones`.
   std::vector<double> zone_position_m;
   std::vector<double> zone_speed_mps;
+  // The zone's vehicles in the same order: assigned_vehicles, and with cooperation on the
+  // planned ramp vehicles the policy saw in it (coordinator/zone.hpp), which get no gain there.
+  std::vector<std::string> zone_vehicles;
   double gain_time_s{kNone};
   double policy_latency_s{0.0};
   // Realised acceleration of the merged vehicle from its merge over the window.
