@@ -17,6 +17,7 @@
 #include "cli_support.hpp"
 #include "mergemu/cli/cli.hpp"
 #include "mergemu/config/runs_csv.hpp"
+#include "mergemu/model/params.hpp"
 
 namespace mergemu::cli {
 namespace {
@@ -183,6 +184,57 @@ TEST_F(DemandRunTest, PeakPresetServesMoreOfTheRampSoonerWithoutACollision) {
   constexpr double kGapTolerance = 1e-3;  // s: crossings are interpolated within a 0.1 s step.
   EXPECT_GE(a["min_merge_time_gap_s"].get<double>(), 2.0 - kGapTolerance);
   EXPECT_GT(a["min_spacing_m"].get<double>(), 5.0);  // L.
+}
+
+TEST_F(DemandRunTest, AtPeakTheGainPoliciesSeeThePlannedRampVehiclesAndTheLoopsCuts) {
+  // The peak preset (cooperation on, optimizer.infeasible_rule = cut_loop) with the optimal
+  // policy: zones hold planned ramp vehicles that get no gain there, every zone stays in the
+  // state space, and where no gain meets the bounds the cut loop's minimiser is the answer (in
+  // this run from 400 s on, when the ramp queue has grown).
+  const fs::path zones = dir_ / "zones.jsonl";
+  const Outcome r = RunWith(
+      {"run", "--config", std::string(MERGEMU_SOURCE_DIR) + "/config/bronx_river_parkway_peak.json",
+       "--policy", "optimal", "--duration", "600", "--seed", "3", "--out", (dir_ / "run").string(),
+       "--record-zones", zones.string(), "--quiet", "--no-trajectories"});
+  ASSERT_EQ(r.code, kExitOk) << r.err;
+  std::map<std::string, json> merges;
+  int cut_answers = 0;
+  std::istringstream ml(Text(dir_ / "run" / "merges.jsonl"));
+  for (std::string line; std::getline(ml, line);) {
+    const json m = json::parse(line);
+    merges[m["vehicle"].get<std::string>()] = m;
+    if (m["gain_message"].get<std::string>().find("cut at the bounds") != std::string::npos) {
+      ++cut_answers;
+    }
+  }
+  const model::ControllerParams p;
+  int planned_members = 0;
+  std::istringstream zl(Text(zones));
+  std::string line;
+  std::getline(zl, line);  // The header.
+  for (; std::getline(zl, line);) {
+    const json z = json::parse(line);
+    const json& m = merges.at(z["merged_vehicle"].get<std::string>());
+    const auto& assigned = m["assigned_vehicles"];
+    const auto& x = z["position_m"];
+    ASSERT_EQ(z["vehicles"].size(), x.size());
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      const std::string id = z["vehicles"][i].get<std::string>();
+      const bool given = std::find(assigned.begin(), assigned.end(), id) != assigned.end();
+      if (!given) {
+        ++planned_members;
+        EXPECT_EQ(id.rfind("ramp", 0), 0u) << id;  // Only a ramp vehicle goes without a gain.
+      }
+      EXPECT_GE(z["speed_mps"][i].get<double>(), 0.0);
+      EXPECT_LE(z["speed_mps"][i].get<double>(), p.max_speed_mps);
+      if (i > 0) {
+        EXPECT_GT(x[i - 1].get<double>() - x[i].get<double>(), p.min_spacing_m);
+      }
+    }
+  }
+  EXPECT_GT(planned_members, 0);
+  EXPECT_GT(cut_answers, 0);
+  EXPECT_EQ(Summary("run")["metrics"]["collisions"].get<int>(), 0);
 }
 
 }  // namespace
