@@ -85,6 +85,31 @@ BENCHMARK(BM_OptimizeMu)
     ->ArgsProduct({{0, 1}, {0, 1}})
     ->Unit(benchmark::kMillisecond);
 
+// Where no mu meets the bounds: crowded zones of close, slow followers (s in (8, 14) m, v in
+// (5, 25) m/s) whose printed law breaks the bounds at every gain but whose cut loop stays in
+// Omega at some gain. Argument: infeasible_rule (0 least_violation, 1 cut_loop).
+void BM_OptimizeMuInfeasible(benchmark::State& state) {
+  OptimizerOptions o;
+  OptimizerOptions cut = o;
+  cut.infeasible_rule = InfeasibleRule::kCutLoop;
+  std::vector<PlatoonState> zones;
+  for (std::uint64_t i = 0; zones.size() < 16 && i < 400; ++i) {
+    const PlatoonState s = SampleBox({7, 8.0, 14.0, 5.0, 25.0}, 3, i);
+    if (OptimizeMu({}, {}, {}, cut, s).cut_loop) zones.push_back(s);
+  }
+  if (state.range(0) == 1) o = cut;
+  std::size_t i = 0;
+  long evaluations = 0;
+  for (auto _ : state) {
+    const MuSearchResult r = OptimizeMu({}, {}, {}, o, zones[i++ % zones.size()]);
+    evaluations += r.evaluations;
+    benchmark::DoNotOptimize(r.best.mu);
+  }
+  state.counters["evaluations"] =
+      benchmark::Counter(static_cast<double>(evaluations), benchmark::Counter::kAvgIterations);
+}
+BENCHMARK(BM_OptimizeMuInfeasible)->ArgName("cut_loop")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
 }  // namespace
 }  // namespace mergemu::model
 

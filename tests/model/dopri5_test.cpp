@@ -196,6 +196,29 @@ TEST(Dopri5Cutoff, StopsOnceTheViolationExceedsTheLimitAndKeepsTheFiguresSoFar) 
   EXPECT_GT(stopped, 10);
 }
 
+TEST(Dopri5Cutoff, StopsOnceJExceedsTheCostLimitWithJSoFarBetweenTheLimitAndTheFullJ) {
+  const ControllerParams p;
+  const HorizonOptions h;
+  int stopped = 0;
+  for (std::uint64_t i = 0; i < 20; ++i) {
+    const PlatoonState s = SampleBox({}, 1404, i);
+    const Eigen::VectorXd mu = Gains(7, 0.5);
+    RunResult full, cut;
+    detail::SimulateDopri5(p, h, s, mu, false, full, detail::kScreenTolerance);
+    ASSERT_TRUE(full.Completed());
+    detail::Dopri5Cutoff cutoff;
+    cutoff.cost = 0.5 * full.summary.cost;  // Half-way: every run has to stop.
+    detail::SimulateDopri5(p, h, s, mu, false, cut, detail::kScreenTolerance, cutoff);
+    ASSERT_TRUE(cut.Completed()) << "zone " << i;
+    if (full.summary.cost <= 0.0) continue;
+    ++stopped;
+    EXPECT_LT(cut.summary.reached_time_s, h.horizon_s) << "zone " << i;
+    EXPECT_GT(cut.summary.cost, cutoff.cost) << "zone " << i;
+    EXPECT_LE(cut.summary.cost, full.summary.cost) << "zone " << i;
+  }
+  EXPECT_EQ(stopped, 20);
+}
+
 // The accuracy the optimiser relies on, on fresh zones of both data-set distributions (the
 // values of config/distributions.json are the structs' defaults), at mu = 0.5 and at a gain
 // drawn over [0.05, 2].

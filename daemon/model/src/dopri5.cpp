@@ -486,6 +486,7 @@ bool Dopri5::TrySettle(double t) {
 }
 
 bool Dopri5::PastCutoff() const {
+  if (cost_ > cutoff_.cost) return true;  // J only grows: the run cannot come back under it.
   if (!(cutoff_.violation_mps2 < std::numeric_limits<double>::infinity())) return false;
   const double violation =
       std::max(0.0, max_a_ - cutoff_.max_mps2) + std::max(0.0, cutoff_.min_mps2 - min_a_);

@@ -32,10 +32,13 @@ inline constexpr Dopri5Tolerance kScreenTolerance{1e-4, 1e-4};
 // violation_mps2: the violation only grows, so such a run is known to be worse than that.
 // It then reports RunStatus::kCompleted with reached_time_s < T and the figures so far
 // (J up to then, the extremes so far). +inf: never stop.
+// A run may also stop once its J so far exceeds `cost` ((m/s^2)^2 s): J's integrand is a sum
+// of squares, so the run's J is known to be above it (the cut loop's grid, optimizer.cpp).
 struct Dopri5Cutoff {
   double max_mps2{0.0};
   double min_mps2{0.0};
   double violation_mps2{std::numeric_limits<double>::infinity()};
+  double cost{std::numeric_limits<double>::infinity()};
 };
 
 // `initial` and `mu` already checked (SimulateClosedLoop's checks); `command_cut` as there.

@@ -93,14 +93,18 @@ struct Search {
     ++result.evaluations;
     return ScreenCost(p, horizon, bounds, initial, mu, stop_violation_mps2);
   }
-  // The loop with its commands cut at the bounds; `screen`: dopri5 at the screen tolerance.
-  CostEvaluation EvaluateCut(double mu, bool screen) const {
+  // The loop with its commands cut at the bounds; `screen`: dopri5 at the screen tolerance,
+  // stopped once its J exceeds stop_cost (then completed, with J so far).
+  CostEvaluation EvaluateCut(double mu, bool screen,
+                             double stop_cost = std::numeric_limits<double>::infinity()) const {
     ++result.evaluations;
     const Eigen::VectorXd gains = Eigen::VectorXd::Constant(initial.position_m.size(), mu);
     RunResult run;
     if (screen && horizon.integrator == IntegratorKind::kDopri5) {
-      detail::SimulateDopri5(p, horizon, initial, gains, false, run, detail::kScreenTolerance, {},
-                             bounds);
+      detail::Dopri5Cutoff cutoff;
+      cutoff.cost = stop_cost;
+      detail::SimulateDopri5(p, horizon, initial, gains, false, run, detail::kScreenTolerance,
+                             cutoff, bounds);
     } else {
       run = SimulateClosedLoop(p, horizon, initial, gains, false, bounds);
     }
@@ -207,37 +211,51 @@ CostEvaluation RefineWithBrent(const Search& s, double lo, double hi, const Cost
   return refined;
 }
 
-// InfeasibleRule::kCutLoop: the grid (screened with dopri5) over the cut loop's J, among the
-// gains whose cut loop stays in Omega, then Brent at full accuracy on the best point's
-// neighbours. The cut loop's extremes lie within the bounds by construction, so every completed
+// InfeasibleRule::kCutLoop: the grid over the cut loop's J, among the gains whose cut loop stays
+// in Omega, then Brent on the best point's neighbours, both at dopri5's screen tolerance (its J
+// is within about 2e-3 relative, and J is flat at its minimiser), then the answer at full
+// accuracy. The cut loop's extremes lie within the bounds by construction, so every completed
 // run counts as feasible there. Empty when every grid point left Omega.
+// The cut loop's grid is this many times coarser than grid_points (10 points by default): on
+// crowded zones its answer's J came within 1.2e-3 relative of the full grid's best point (15
+// zones), for 25 fewer runs; the cut loop's J varies slowly in mu where the cut binds.
+constexpr int kCutLoopGridDivisor = 4;
+
 std::optional<CostEvaluation> SearchCutLoop(const Search& s) {
   const OptimizerOptions& o = s.options;
-  const int m = o.grid_points;
+  const int m = std::max(3, o.grid_points / kCutLoopGridDivisor);
   const double step = (o.mu_max - o.mu_min) / (m - 1);
   std::vector<CostEvaluation> grid;
   grid.reserve(static_cast<std::size_t>(m));
+  // A screen run stops once its J exceeds the best so far by more than the screen's error: it
+  // can then be neither the best nor within the margin of it; its J so far is a lower bound.
+  double stop = std::numeric_limits<double>::infinity();
   for (int i = 0; i < m; ++i) {
-    grid.push_back(s.EvaluateCut(i + 1 == m ? o.mu_max : o.mu_min + i * step, /*screen=*/true));
+    const double mu = i + 1 == m ? o.mu_max : o.mu_min + i * step;
+    const CostEvaluation& e = grid.emplace_back(s.EvaluateCut(mu, /*screen=*/true, stop));
+    if (e.feasible) stop = std::min(stop, e.cost * (1.0 + kScreenCostMargin));
   }
   const auto best_it = std::min_element(grid.begin(), grid.end(), Better);
   if (!best_it->feasible) return std::nullopt;
   const auto k = static_cast<int>(best_it - grid.begin());
-  CostEvaluation best = s.EvaluateCut(best_it->mu, /*screen=*/false);
+  CostEvaluation best = *best_it;
+  // Brent's penalty for a probe that leaves Omega: above every J it can meet in the bracket.
   double worst = 0.0;
   for (const CostEvaluation& e : grid) worst = std::max(worst, e.feasible ? e.cost : 0.0);
   if (o.brent_max_iterations > 0) {
     const double lo = grid[static_cast<std::size_t>(std::max(0, k - 1))].mu;
     const double hi = grid[static_cast<std::size_t>(std::min(m - 1, k + 1))].mu;
     auto objective = [&](double mu) {
-      const CostEvaluation e = s.EvaluateCut(mu, /*screen=*/false);
+      const CostEvaluation e = s.EvaluateCut(mu, /*screen=*/true);
       if (Better(e, best)) best = e;
       return e.feasible ? e.cost : 2.0 * worst + 1.0;
     };
     std::uintmax_t iterations = static_cast<std::uintmax_t>(o.brent_max_iterations);
     (void)boost::math::tools::brent_find_minima(objective, lo, hi, o.brent_bits, iterations);
   }
-  return best.feasible ? std::optional<CostEvaluation>(best) : std::nullopt;
+  // The answer's own figures at full accuracy (the search ran at the screen's).
+  const CostEvaluation at_best = s.EvaluateCut(best.mu, /*screen=*/false);
+  return at_best.feasible ? std::optional<CostEvaluation>(at_best) : std::nullopt;
 }
 
 void Conclude(MuSearchResult& result, const CostEvaluation& best) {
