@@ -139,10 +139,16 @@ coordinator::ZoneSelection ControlLoop::GainZone() const {
   if (!Cooperating() || !params.planned_ramp_vehicles) {
     return coordinator::SelectZone(view_.main_road, params);
   }
+  // Each where its plan's merge puts it on the main road's terms: at v_f, v_f (t_f - t) before
+  // the merge point, the point its follower's guard tracks. Its own position and speed on the
+  // ramp (a vehicle still at 20 m/s, 150 m out) would have the model's followers close on a slow
+  // vehicle that is about to accelerate to v_f.
   std::vector<coordinator::PlannedRampVehicle> planned;
   for (const coordinator::RampVehicle& v : view_.ramp_vehicles) {
     if (v.state == nullptr || !v.state->plan) continue;
-    planned.push_back({v.position_m, v.speed_mps});
+    const coordinator::CubicTrajectory& plan = *v.state->plan;
+    const double v_f = plan.Speed(plan.end_time_s());
+    planned.push_back({-v_f * std::max(0.0, plan.end_time_s() - time_s_), v_f});
   }
   return coordinator::SelectZoneWithPlanned(view_.main_road, planned, params, params_.controller);
 }

@@ -23,9 +23,10 @@ struct ZoneSelection {
 // the road, except at the selection's two ends. Empty when nobody is in the zone.
 [[nodiscard]] ZoneSelection SelectZone(const model::PlatoonState& road, const ZoneParams& zone);
 
-// A planned ramp vehicle that has not merged yet, where it is now (m from the merge point along
-// the ramp, negative before it; m/s). With cooperation on, its virtual vehicle already sits in
-// the main road's interaction terms (cooperation.hpp).
+// A planned ramp vehicle that has not merged yet, as a main-road vehicle (m from the merge point,
+// negative before it; m/s): the loop places it at v_f (t_f - t) before the merge point at v_f,
+// where its plan's merge puts it. With cooperation on, its virtual vehicle already sits in the
+// main road's interaction terms (cooperation.hpp).
 struct PlannedRampVehicle {
   double position_m{0.0};
   double speed_mps{0.0};
