@@ -262,7 +262,13 @@ TEST(PlanCooperativeMerge, OpensAGapInADensePlatoon) {
     natural.terminal_speed_mps = v_f;
     EXPECT_FALSE(PlanMerge(planner, natural).Planned()) << "no natural gap at v_f = " << v_f;
   }
-  const CooperativePlan plan = PlanCooperativeMerge(planner, p, c, Horizon(60), r);
+  // The search goes on from step to step as the loop runs it, at most max_predictions_per_step
+  // predictions each, from the first candidate after the last one tried.
+  CooperativePlan plan = PlanCooperativeMerge(planner, p, c, Horizon(60), r);
+  for (int step = 0; plan.out_of_budget && step < p.max_candidates; ++step) {
+    r.resume_after_tf_s = plan.last_tried_tf_s;
+    plan = PlanCooperativeMerge(planner, p, c, Horizon(60), r);
+  }
   ASSERT_TRUE(plan.plan.Planned()) << plan.plan.message;
   EXPECT_FALSE(plan.natural);
   ExpectGapOpened(planner, p, c, r, plan);
@@ -297,7 +303,11 @@ TEST(PlanCooperativeMerge, RandomScenesKeepTheInvariants) {
   int planned = 0;
   for (int scene = 0; scene < 40; ++scene) {
     CooperativeRequest r = scenes.Next(scene);
-    const CooperativePlan plan = PlanCooperativeMerge(planner, p, c, Horizon(60), r);
+    CooperativePlan plan = PlanCooperativeMerge(planner, p, c, Horizon(60), r);
+    for (int step = 0; plan.out_of_budget && step < p.max_candidates; ++step) {
+      r.resume_after_tf_s = plan.last_tried_tf_s;  // The next step's search, as the loop runs it.
+      plan = PlanCooperativeMerge(planner, p, c, Horizon(60), r);
+    }
     if (!plan.plan.Planned()) continue;
     ++planned;
     ExpectGapOpened(planner, p, c, r, plan);

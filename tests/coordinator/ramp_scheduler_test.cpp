@@ -169,6 +169,9 @@ TEST(ScheduleRamp, WithoutTheGridTheDrawnSpeedAloneIsTried) {
 TEST(ScheduleRamp, WithTheRoadPlansOneVehicleCooperativelyPerCall) {
   CoordinatorParams p = FixedTerminalSpeed(28.0);
   p.cooperation.enabled = true;
+  // Budget enough for this search in one call: what is tested is one plan per call (the search
+  // across calls is PlanCooperativeMerge's, tested in cooperation_test).
+  p.cooperation.max_predictions_per_step = p.cooperation.max_candidates + 1;
   const model::ControllerParams controller;
   model::PlatoonState road;
   road.position_m.resize(16);

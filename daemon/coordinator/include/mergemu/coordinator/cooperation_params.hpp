@@ -17,8 +17,10 @@ struct CooperationParams {
   double width_m{25.0};       // w: the term rises from 0 to a_c over this much gap.
   double time_margin_s{0.3};  // D = (t_min + margin) v; covers model and SUMO mismatch.
   double ramp_in_s{2.0};      // beta rises from 0 to 1 over this long after the plan.
-  // A candidate is accepted when its predicted gaps are at least t_min + this.
-  double check_margin_s{0.1};
+  // A candidate is accepted when its predicted gaps are at least t_min + this. At 0.1 s a
+  // follower yielding to two ramp vehicles of one slot crossed up to 0.2 s short of t_min
+  // (docs/results.md, "Demand"); 0.25 s kept every merge at 0.4-0.5 veh/s at t_min.
+  double check_margin_s{0.25};
   // Candidate merge times lie in [t_free, t_free + window_s]: one per slot of the main road's
   // predicted crossings, then the grid t_free + m candidate_step_s; at most max_candidates are
   // predicted (one closed-loop run each) besides the natural plan.
