@@ -144,26 +144,34 @@ coordinator::ZoneSelection ControlLoop::GainZone() const {
   // ramp (a vehicle still at 20 m/s, 150 m out) would have the model's followers close on a slow
   // vehicle that is about to accelerate to v_f.
   std::vector<coordinator::PlannedRampVehicle> planned;
-  for (const coordinator::RampVehicle& v : view_.ramp_vehicles) {
-    if (v.state == nullptr || !v.state->plan) continue;
-    const coordinator::CubicTrajectory& plan = *v.state->plan;
+  for (const std::size_t k : PlannedRampIndices()) {
+    const coordinator::CubicTrajectory& plan = *view_.ramp_vehicles[k].state->plan;
     const double v_f = plan.Speed(plan.end_time_s());
     planned.push_back({-v_f * std::max(0.0, plan.end_time_s() - time_s_), v_f});
   }
   return coordinator::SelectZoneWithPlanned(view_.main_road, planned, params, params_.controller);
 }
 
-// The id of zone member `index` (coordinator::ZoneSelection::indices).
-const std::string& ControlLoop::ZoneMemberId(int index) const {
-  if (index >= 0) return *view_.main[static_cast<std::size_t>(index)].id;
-  int planned = -index - 1;
+// The ramp vehicles with a plan (indices into view_.ramp_vehicles and view_.ramp, most downstream
+// first): GainZone's planned[j] is the j-th of them.
+std::vector<std::size_t> ControlLoop::PlannedRampIndices() const {
+  std::vector<std::size_t> out;
   for (std::size_t k = 0; k < view_.ramp_vehicles.size(); ++k) {
     const coordinator::RampVehicle& v = view_.ramp_vehicles[k];
-    if (v.state == nullptr || !v.state->plan) continue;
-    if (planned-- == 0) return *view_.ramp[k].id;
+    if (v.state != nullptr && v.state->plan) out.push_back(k);
   }
-  static const std::string kUnknown = "?";
-  return kUnknown;
+  return out;
+}
+
+// The ids of a zone's members (coordinator::ZoneSelection::indices), in its order.
+std::vector<std::string> ControlLoop::ZoneMemberIds(const std::vector<int>& indices) const {
+  const std::vector<std::size_t> planned = PlannedRampIndices();
+  std::vector<std::string> ids;
+  for (const int i : indices) {
+    ids.push_back(i >= 0 ? *view_.main[static_cast<std::size_t>(i)].id
+                         : *view_.ramp[planned[static_cast<std::size_t>(-i - 1)]].id);
+  }
+  return ids;
 }
 
 void ControlLoop::ReassignGains(TrackedVehicle& merged) {
@@ -182,7 +190,7 @@ void ControlLoop::ReassignGains(TrackedVehicle& merged) {
   r->gain_message = d.message;
   r->gain_decision = coordinator::ToString(d.source);
   r->policy_latency_s = d.compute_time_s;
-  for (const int i : zone.indices) r->zone_vehicles.push_back(ZoneMemberId(i));
+  r->zone_vehicles = ZoneMemberIds(zone.indices);
   if (d.mu.size() != static_cast<Eigen::Index>(zone.indices.size())) return;
   for (std::size_t k = 0; k < zone.indices.size(); ++k) {
     if (zone.indices[k] < 0) continue;  // A planned ramp vehicle: its gain comes at its merge.

@@ -106,7 +106,8 @@ class ControlLoop {
 
   void ReassignGains(TrackedVehicle& merged);
   [[nodiscard]] coordinator::ZoneSelection GainZone() const;
-  [[nodiscard]] const std::string& ZoneMemberId(int index) const;
+  [[nodiscard]] std::vector<std::size_t> PlannedRampIndices() const;
+  [[nodiscard]] std::vector<std::string> ZoneMemberIds(const std::vector<int>& indices) const;
   void RefreshGains();
   [[nodiscard]] bool Cooperating() const;
   void MainRoadControl();
