@@ -15,7 +15,8 @@ add_library(mergemu_coordinator
   src/terminal_speed.cpp
   src/zone.cpp
   src/gain_policy.cpp
-  src/certificate.cpp)
+  src/certificate.cpp
+  src/mixed_traffic.cpp)
 target_include_directories(mergemu_coordinator PUBLIC include)
 target_link_libraries(mergemu_coordinator
   PUBLIC mergemu_common mergemu_model Eigen3::Eigen Boost::headers

@@ -141,8 +141,8 @@ TEST_F(MixedTrafficTest, HalfPenetrationLeavesTheDrawnVehiclesToSumo) {
   EXPECT_EQ(controlled + uncontrolled, m["vehicles_seen"].get<int>());
   EXPECT_GT(controlled, 0);
   EXPECT_GT(uncontrolled, 0);
-  // Commands outside the bounds (mixed traffic is not safe yet: docs/daemon.md) are said on the
-  // terminal even with --quiet, with the summary's count; a run without any says nothing.
+  // Commands outside the bounds (emergency braking the guards ask for: docs/daemon.md) are said
+  // on the terminal even with --quiet, with the summary's count; a run without any says nothing.
   const int outside = m["accel_bound_violations"];
   const std::string warning = "mergemu run: warning: " + std::to_string(outside) +
                               " commanded accelerations outside the coordinator's bounds (worst ";
@@ -167,6 +167,30 @@ TEST_F(MixedTrafficTest, HalfPenetrationLeavesTheDrawnVehiclesToSumo) {
   }
   EXPECT_FALSE(commanded.empty());
   EXPECT_FALSE(left.empty());
+}
+
+TEST_F(MixedTrafficTest, AtEveryShareTheCommandsStayPhysicalAndNothingCollides) {
+  // Ten simulated minutes on libsumo at each share, on seeds where the seed's laws alone (with
+  // the two guards of before) collided or sent commands of hundreds of m/s^2 (docs/daemon.md,
+  // "Mixed traffic"): no collision, and every command in [loop.fallback_decel_mps2, u_max].
+  const std::pair<const char*, const char*> cases[] = {{"0.25", "3"}, {"0.25", "11"},
+                                                       {"0.5", "12"}, {"0.75", "8"}};
+  for (const auto& [share, seed] : cases) {
+    const std::string name = std::string("p") + share + "_s" + seed;
+    const Outcome o = RunWith({"run", "--config", Bronx(), "--backend", "libsumo", "--policy",
+                               "fixed", "--duration", "600", "--seed", seed, "--penetration",
+                               share, "--quiet", "--no-trajectories", "--out", Out(name)});
+    ASSERT_EQ(o.code, kExitOk) << name << ": " << o.err;
+    const nlohmann::json summary = Summary(name);
+    const nlohmann::json& m = summary["metrics"];
+    EXPECT_EQ(m["collisions"], 0) << name;
+    EXPECT_GT(m["uncontrolled_vehicles"].get<int>(), 0) << name;
+    if (m["accel_bound_violations"].get<int>() > 0) {
+      const double worst = m["accel_bound_worst"];
+      EXPECT_GE(worst, -9.0) << name;  // loop.fallback_decel_mps2's default.
+      EXPECT_LT(worst, -4.0) << name;  // Only braking beyond u_min, none above u_max.
+    }
+  }
 }
 
 TEST_F(MixedTrafficTest, AnActuationLagRunsAndIsRecorded) {

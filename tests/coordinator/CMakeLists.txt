@@ -8,5 +8,6 @@ mergemu_test(coordinator_tests
   ramp_scheduler_test.cpp
   hold_test.cpp
   road_control_test.cpp
-  certificate_test.cpp)
+  certificate_test.cpp
+  mixed_traffic_test.cpp)
 target_link_libraries(coordinator_tests PRIVATE mergemu_coordinator)

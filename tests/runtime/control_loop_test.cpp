@@ -631,10 +631,32 @@ TEST(ControlLoop, AControlledVehicleYieldsToARampVehicleSumoMergesFirst) {
     if (yields) {
       EXPECT_LT(guard, force) << ramp_speed;  // The guard acts.
     }
-    EXPECT_NEAR(FirstSpeedSent(sim, "m"), 30.0 + (yields ? std::min(force, guard) : force) * kStep,
+    // In mixed traffic nothing below the floor (loop.fallback_decel_mps2) is commanded.
+    const double yielding = std::max(std::min(force, guard), params.loop.fallback_decel_mps2);
+    EXPECT_NEAR(FirstSpeedSent(sim, "m"), 30.0 + (yields ? yielding : force) * kStep,
                 kRealisedTolerance)
         << ramp_speed;
   }
+}
+
+TEST(ControlLoop, InMixedTrafficTheForceNearLIsCutToTheLowerBound) {
+  // 6.5 m behind a leader SUMO drives at the same 30 m/s (1.5 m above L, inside L + margin):
+  // V'(s) makes F_i hundreds of m/s^2 of braking; the mixed-traffic filter sends u_min.
+  RuntimeParams params;
+  params.loop.penetration = 0.5;
+  params.loop.penetration_seed = SeedControlling("follow", "lead");
+  sumo::FakeSimulation sim(Bronx(), kStep);
+  ASSERT_TRUE(sim.AddVehicle(Main("lead", 320.0, 30.0)).Ok());
+  ASSERT_TRUE(sim.AddVehicle(Main("follow", 313.5, 30.0)).Ok());
+  const coordinator::FixedGainPolicy policy;
+  ControlLoop loop(params, sim, policy, nullptr);
+  ASSERT_TRUE(loop.Initialise().Ok());
+  ASSERT_TRUE(loop.StepOnce().Ok());
+  const double force = model::CruiseAcceleration(params.controller, 30.0, params.loop.initial_mu,
+                                                 6.5, model::kNoNeighbour);
+  ASSERT_LT(force, -100.0);  // What the seed's law alone would send.
+  const double u_min = params.coordinator.planner.min_accel_mps2;
+  EXPECT_NEAR(FirstSpeedSent(sim, "follow"), 30.0 + u_min * kStep, kRealisedTolerance);
 }
 
 // A dense main road (3 s headway at v*, 0.33 veh/s) leaves no natural gap of t_min on both

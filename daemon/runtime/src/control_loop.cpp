@@ -1,12 +1,13 @@
 #include "mergemu/runtime/control_loop.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <span>
 #include <utility>
 
-#include "mergemu/coordinator/cooperation.hpp"
+#include "mergemu/coordinator/mixed_traffic.hpp"
 #include "mergemu/coordinator/road_control.hpp"
 #include "mergemu/coordinator/zone.hpp"
 #include "mergemu/runtime/describe_roads.hpp"
@@ -275,12 +276,7 @@ void ControlLoop::MainRoadControl() {
     if (!t.controlled) continue;  // A neighbour of the others, driven by SUMO.
     if (std::isnan(t.mu)) t.mu = params_.loop.initial_mu;
     double a = accel_(static_cast<Eigen::Index>(i));
-    if (i > 0 && !view_.main[i - 1].vehicle->controlled) {
-      a = BehindSumoDriven(a, view_.main[i - 1], s);
-    }
-    if (const RoadSlot* merging = SumoMergingAhead(s)) {
-      a = BehindSumoDriven(a, *merging, s);
-    }
+    if (Mixed()) a = MixedMainRoadCommand(i, a);
     commands_.push_back({&s, a});
   }
 }
@@ -290,21 +286,45 @@ void ControlLoop::MainRoadControl() {
 // together (s; measured: side-by-side collisions at the merge point without it).
 constexpr double kYieldMarginS = 1.0;
 
+bool ControlLoop::Mixed() const { return params_.loop.penetration < 1.0; }
+
+// The vehicles controlled main-road vehicle i must stay behind (its leader, and a ramp vehicle
+// SUMO merges first), and its command filtered for them (coordinator/mixed_traffic.hpp).
+double ControlLoop::MixedMainRoadCommand(std::size_t i, double accel_mps2) const {
+  const RoadSlot& self = view_.main[i];
+  std::array<coordinator::Obstacle, 2> obstacles;
+  std::size_t n = 0;
+  if (i > 0) obstacles[n++] = ObstacleAhead(view_.main[i - 1], self);
+  if (const RoadSlot* merging = SumoMergingAhead(self)) {
+    obstacles[n++] = ObstacleAhead(*merging, self);
+  }
+  return coordinator::MixedTrafficCommand(params_.controller, params_.coordinator.cooperation,
+                                          params_.coordinator.planner,
+                                          params_.loop.fallback_decel_mps2, accel_mps2,
+                                          self.speed_mps, std::span(obstacles.data(), n));
+}
+
+coordinator::Obstacle ControlLoop::ObstacleAhead(const RoadSlot& leader, const RoadSlot& self) {
+  return {leader.position_m - self.position_m, leader.speed_mps, leader.reading->accel_mps2,
+          !leader.vehicle->controlled};
+}
+
 // The ramp vehicle SUMO drives that is nearest ahead of main-road vehicle `self` before the
-// merge point (both measured to it) and would reach it first at their speeds, or less than
-// kYieldMarginS after it, or null: SUMO merges it by its own rules, so a controlled vehicle
-// yields to it (not to one that waits, standing).
+// merge point (both measured to it) and would reach it first, or less than kYieldMarginS after
+// it, or null: SUMO merges it by its own rules, so a controlled vehicle yields to it (not to one
+// that waits, standing). The ramp vehicle's arrival counts its acceleration: SUMO's model
+// accelerates it towards a gap it has chosen, there sooner than its speed says (measured: with
+// the speed alone the yield came a second late, at spacings below L).
 const RoadSlot* ControlLoop::SumoMergingAhead(const RoadSlot& self) const {
   if (self.position_m >= 0.0) return nullptr;
-  // When each reaches the merge point at its speed (never, standing).
-  const auto arrival = [](const RoadSlot& s) {
-    return s.speed_mps > 0.0 ? -s.position_m / s.speed_mps
-                             : std::numeric_limits<double>::infinity();
-  };
+  const double own = coordinator::ArrivalTimeS(-self.position_m, self.speed_mps, 0.0);
   const RoadSlot* nearest = nullptr;
   for (const RoadSlot& r : view_.ramp) {  // Most downstream first: the last one ahead is nearest.
     if (r.position_m <= self.position_m) break;
-    if (!r.vehicle->controlled && arrival(r) < arrival(self) + kYieldMarginS) nearest = &r;
+    if (r.vehicle->controlled) continue;
+    const double arrival =
+        coordinator::ArrivalTimeS(-r.position_m, r.speed_mps, r.reading->accel_mps2);
+    if (arrival < own + kYieldMarginS) nearest = &r;
   }
   return nearest;
 }
@@ -318,22 +338,6 @@ const RoadSlot* ControlLoop::MainRoadVehicleAhead(double position_m) const {
     nearest = &m;
   }
   return nearest;
-}
-
-// F_i of a controlled vehicle whose leader SUMO drives (mixed traffic), under the braking guard
-// toward that leader (coordinator::BrakingGuardAcceleration with the leader's realised
-// acceleration) and no harder than the fallback deceleration: the leader does not follow eq.
-// (1), so F_i's interaction term alone does not keep the gap, and diverges as the gap nears L.
-double ControlLoop::BehindSumoDriven(double accel_mps2, const RoadSlot& leader,
-                                     const RoadSlot& self) const {
-  const double leader_a =
-      std::isfinite(leader.reading->accel_mps2) ? leader.reading->accel_mps2 : 0.0;
-  const double guard = coordinator::BrakingGuardAcceleration(
-      params_.controller, params_.coordinator.cooperation, leader.position_m - self.position_m,
-      self.speed_mps, leader.speed_mps, leader_a);
-  // A force that is not finite (a gap at or below L) is the fallback's, as CheckCommand has it.
-  if (!std::isfinite(accel_mps2)) return params_.loop.fallback_decel_mps2;
-  return std::min(accel_mps2, guard);
 }
 
 // Every controlled ramp vehicle its cubic's speed or, unplanned in the zone, the hold law.
@@ -351,9 +355,16 @@ void ControlLoop::RampControl() {
         ahead_position_m, time_s_, view_.step_s);
     if (leader == nullptr) leader = MainRoadVehicleAhead(s.position_m);
     if (c.accel_mps2) {
-      const bool sumo_ahead = leader != nullptr && !leader->vehicle->controlled;
-      commands_.push_back(
-          {&s, sumo_ahead ? BehindSumoDriven(*c.accel_mps2, *leader, s) : *c.accel_mps2});
+      double a = *c.accel_mps2;
+      if (Mixed()) {
+        const std::array<coordinator::Obstacle, 1> ahead{
+            leader != nullptr ? ObstacleAhead(*leader, s) : coordinator::Obstacle{}};
+        a = coordinator::MixedTrafficCommand(
+            params_.controller, params_.coordinator.cooperation, params_.coordinator.planner,
+            params_.loop.fallback_decel_mps2, a, s.speed_mps,
+            std::span(ahead.data(), leader != nullptr ? 1 : 0));
+      }
+      commands_.push_back({&s, a});
     }
     held += c.held ? 1 : 0;
   }

@@ -30,6 +30,7 @@
 #include <vector>
 
 #include "mergemu/coordinator/gain_policy.hpp"
+#include "mergemu/coordinator/mixed_traffic.hpp"
 #include "mergemu/coordinator/ramp_scheduler.hpp"
 #include "mergemu/coordinator/zone.hpp"
 #include "mergemu/runtime/command.hpp"
@@ -114,9 +115,12 @@ class ControlLoop {
   void RampControl();
   void DelayCommands();
   [[nodiscard]] const RoadSlot* MainRoadVehicleAhead(double position_m) const;
+  // Mixed traffic (loop.penetration < 1): the commands pass coordinator::MixedTrafficCommand.
+  [[nodiscard]] bool Mixed() const;
+  [[nodiscard]] double MixedMainRoadCommand(std::size_t i, double accel_mps2) const;
+  [[nodiscard]] static coordinator::Obstacle ObstacleAhead(const RoadSlot& leader,
+                                                           const RoadSlot& self);
   [[nodiscard]] const RoadSlot* SumoMergingAhead(const RoadSlot& self) const;
-  [[nodiscard]] double BehindSumoDriven(double accel_mps2, const RoadSlot& leader,
-                                        const RoadSlot& self) const;
   void CopyTimes();
   template <class Body>
   void Timed(Phase phase, Body&& body) {
