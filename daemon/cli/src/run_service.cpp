@@ -18,6 +18,7 @@ using Clock = std::chrono::steady_clock;
 constexpr std::size_t kMaxErrors = 16;         // last_errors keeps the most recent ones.
 constexpr std::size_t kRateWindowSteps = 200;  // Steps per second over the last this many.
 constexpr std::chrono::milliseconds kPausedWait{100};
+constexpr std::chrono::microseconds kPollEvery{500};  // Between polls of the endpoint and signals.
 constexpr std::chrono::milliseconds kShutdownWait{500};
 // Each stops the run in order: a terminal's Ctrl-C, kill's default, and a closed terminal or
 // SSH session (SIGHUP), which must not lose the run either.
@@ -152,9 +153,15 @@ void RunService::OnSignal(int number) {
 }
 
 bool RunService::BetweenSteps() {
-  step_times_.push_back(Clock::now());
+  const Clock::time_point now = Clock::now();
+  step_times_.push_back(now);
   if (step_times_.size() > kRateWindowSteps) step_times_.pop_front();
   NoteCounterChanges();
+  // A poll is a system call (epoll_wait, about 1.5 us measured) where a libsumo step of the
+  // loop costs about 25 us: the endpoint and the signals are served at most every kPollEvery of
+  // wall time, which no request or signal notices.
+  if (now < next_poll_ && !paused_) return !stopped();
+  next_poll_ = now + kPollEvery;
   if (server_) {
     const auto start = Clock::now();
     Apply(server_->Poll(state_fn_));
@@ -214,7 +221,6 @@ void RunService::AddError(const std::string& message) {
 void RunService::NoteCounterChanges() {
   if (!loop_) return;
   const runtime::RunMetrics& m = loop_->metrics();
-  const std::string at = At(loop_->time_s());
   const struct {
     std::int64_t now;
     std::int64_t& seen;
@@ -228,7 +234,8 @@ void RunService::NoteCounterChanges() {
   };
   for (const auto& c : counters) {
     if (c.now == c.seen) continue;
-    AddError(at + std::to_string(c.now - c.seen) + " " + c.what + " (" + std::to_string(c.now) +
+    // Formatted only for a change: every step's time as text cost more than the step's commands.
+    AddError(At(loop_->time_s()) + std::to_string(c.now - c.seen) + " " + c.what + " (" + std::to_string(c.now) +
              " so far)");
     c.seen = c.now;
   }

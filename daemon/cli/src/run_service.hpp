@@ -88,6 +88,7 @@ class RunService final : public runtime::RunObserver {
   std::deque<std::string> errors_;
   runtime::RunMetrics seen_;  // The counters already turned into errors.
   std::deque<std::chrono::steady_clock::time_point> step_times_;
+  std::chrono::steady_clock::time_point next_poll_{};  // BetweenSteps polls from then on.
 };
 
 }  // namespace mergemu::cli
