@@ -6,7 +6,8 @@
 //
 // SCALE multiplies the scenario's demand (sumo --scale) to reach a given number of vehicles.
 // SUMO's warnings are off (all checks off and a = 0 make vehicles overlap freely).
-// Prints one JSON line: backend, steps, mean vehicles per step, wall seconds, steps per second.
+// Prints one JSON line: backend, steps, mean vehicles per step, wall seconds (launch to close),
+// loop seconds (the steps alone), steps per second.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -72,6 +73,7 @@ int main(int argc, char** argv) {
     return 1;
   }
   mergemu::sumo::Simulation& sim = *opened.simulation;
+  const auto loop_start = Clock::now();  // After the launch: the loop alone.
   const double dt = sim.StepLength();
   const long steps = std::lround(seconds / dt);
   double vehicle_steps = 0.0;
@@ -86,11 +88,12 @@ int main(int argc, char** argv) {
     }
     vehicle_steps += static_cast<double>(step.vehicles.size());
   }
+  const double loop = std::chrono::duration<double>(Clock::now() - loop_start).count();
   sim.Close();
   const double wall = std::chrono::duration<double>(Clock::now() - start).count();
   std::printf(
       "{\"backend\":\"%s\",\"steps\":%ld,\"mean_vehicles\":%.1f,\"wall_s\":%.4f,"
-      "\"steps_per_s\":%.1f}\n",
-      which.c_str(), steps, vehicle_steps / steps, wall, steps / wall);
+      "\"loop_s\":%.4f,\"steps_per_s\":%.1f}\n",
+      which.c_str(), steps, vehicle_steps / steps, wall, loop, steps / wall);
   return 0;
 }

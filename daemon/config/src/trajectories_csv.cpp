@@ -1,9 +1,9 @@
 #include "mergemu/config/trajectories_csv.hpp"
 
+#include <charconv>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
-#include <iomanip>
 #include <optional>
 #include <string_view>
 
@@ -20,7 +20,7 @@ using runtime::TrajectoryRow;
 struct Column {
   const char* name;
   const char* expected;
-  void (*write)(std::ostream&, const TrajectoryRow&);
+  void (*write)(std::string&, const TrajectoryRow&);
   bool (*read)(const std::string&, TrajectoryRow*);
 };
 
@@ -33,9 +33,19 @@ bool ParseNumber(const std::string& cell, double* value) {
   return end == cell.c_str() + cell.size() && errno != ERANGE;
 }
 
+// 9 significant digits (sub-millimetre positions over 10 km, microseconds over a day), as
+// printf's %.9g writes them, through std::to_chars: an ostream's << took about 2 us a row.
+constexpr int kSignificantDigits = 9;
+void AppendNumber(std::string& out, double value) {
+  char buffer[32];
+  const std::to_chars_result r = std::to_chars(buffer, buffer + sizeof buffer, value,
+                                               std::chars_format::general, kSignificantDigits);
+  out.append(buffer, r.ptr);
+}
+
 template <double TrajectoryRow::*F>
-void PutNumber(std::ostream& out, const TrajectoryRow& row) {
-  out << row.*F;
+void PutNumber(std::string& out, const TrajectoryRow& row) {
+  AppendNumber(out, row.*F);
 }
 template <double TrajectoryRow::*F>
 bool GetNumber(const std::string& cell, TrajectoryRow* row) {
@@ -43,8 +53,8 @@ bool GetNumber(const std::string& cell, TrajectoryRow* row) {
 }
 // NaN ("none") is an empty cell.
 template <double TrajectoryRow::*F>
-void PutNumberOrNone(std::ostream& out, const TrajectoryRow& row) {
-  if (std::isfinite(row.*F)) out << row.*F;
+void PutNumberOrNone(std::string& out, const TrajectoryRow& row) {
+  if (std::isfinite(row.*F)) AppendNumber(out, row.*F);
 }
 template <double TrajectoryRow::*F>
 bool GetNumberOrNone(const std::string& cell, TrajectoryRow* row) {
@@ -55,8 +65,8 @@ bool GetNumberOrNone(const std::string& cell, TrajectoryRow* row) {
   return ParseNumber(cell, &(row->*F)) && std::isfinite(row->*F);
 }
 template <std::string TrajectoryRow::*F>
-void PutText(std::ostream& out, const TrajectoryRow& row) {
-  out << row.*F;
+void PutText(std::string& out, const TrajectoryRow& row) {
+  out += row.*F;
 }
 template <std::string TrajectoryRow::*F>
 bool GetText(const std::string& cell, TrajectoryRow* row) {
@@ -69,7 +79,7 @@ bool GetId(const std::string& cell, TrajectoryRow* row) {
   return !cell.empty();
 }
 
-void PutRoad(std::ostream& out, const TrajectoryRow& row) { out << runtime::ToString(row.road); }
+void PutRoad(std::string& out, const TrajectoryRow& row) { out += runtime::ToString(row.road); }
 bool GetRoad(const std::string& cell, TrajectoryRow* row) {
   for (const runtime::Road road :
        {runtime::Road::kMain, runtime::Road::kRamp, runtime::Road::kOther}) {
@@ -81,7 +91,7 @@ bool GetRoad(const std::string& cell, TrajectoryRow* row) {
   return false;
 }
 
-void PutLane(std::ostream& out, const TrajectoryRow& row) { out << row.lane; }
+void PutLane(std::string& out, const TrajectoryRow& row) { out += std::to_string(row.lane); }
 bool GetLane(const std::string& cell, TrajectoryRow* row) {
   double lane = 0.0;
   if (!ParseNumber(cell, &lane) || lane != std::floor(lane) || lane < 0.0 || lane > 1e6) {
@@ -175,15 +185,18 @@ std::string TrajectoryColumns() {
 }
 
 void WriteTrajectoriesHead(std::ostream& csv) {
-  csv << TrajectoriesVersionLine() << '\n' << TrajectoryColumns() << '\n' << std::setprecision(9);
+  csv << TrajectoriesVersionLine() << '\n' << TrajectoryColumns() << '\n';
 }
 
 void WriteTrajectoryRow(std::ostream& csv, const TrajectoryRow& row) {
+  thread_local std::string line;  // Its capacity stays: no allocation a row.
+  line.clear();
   for (std::size_t k = 0; k < std::size(kColumns); ++k) {
-    if (k > 0) csv << ',';
-    kColumns[k].write(csv, row);
+    if (k > 0) line += ',';
+    kColumns[k].write(line, row);
   }
-  csv << '\n';
+  line += '\n';
+  csv.write(line.data(), static_cast<std::streamsize>(line.size()));
 }
 
 void ForEachTrajectoryRow(const std::string& file,

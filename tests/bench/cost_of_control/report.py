@@ -23,6 +23,8 @@ LABELS = {
     "python_pinned": "Python traci client, `taskset -c 0`",
     "mergemu_start": "`mergemu --help` (the daemon's process start-up alone)",
     "libsumo_trajectories": "`mergemu run --backend libsumo`, writing trajectories.csv",
+    "plain_fcd": "plain `sumo`, writing its FCD output",
+    "bare_libsumo": "bare libsumo loop (`sumo_loop_bench`: read all, one `setSpeed` each)",
 }
 
 
@@ -53,6 +55,7 @@ def read_run(directory):
     if sumo is not None:
         run["sumo_rss_kib"] = sumo[1]
     stdout = os.path.join(directory, "stdout")
+    lines = []
     if os.path.exists(stdout):
         with open(stdout) as f:
             lines = [line.strip() for line in f]
@@ -60,6 +63,10 @@ def read_run(directory):
         for k, line in enumerate(lines[:-1]):
             if line == "Performance:" and lines[k + 1].startswith("Duration:"):
                 run["loop_s"] = float(lines[k + 1].split()[1].rstrip("s"))
+    if lines and lines[-1].startswith("{") and '"backend"' in lines[-1]:  # sumo_loop_bench.
+        bench = json.loads(lines[-1])
+        run["loop_s"] = bench["loop_s"]
+        run["mean_vehicles"] = bench["mean_vehicles"]
     summary = os.path.join(directory, "out", "summary.json")
     client = os.path.join(directory, "client.json")
     if os.path.exists(summary):
@@ -84,6 +91,31 @@ def read_run(directory):
     return run
 
 
+def vehicles_per_step(run, steps):
+    """Mean vehicles per step a run drove, or None (plain sumo does not say)."""
+    if "vehicle_steps" in run:
+        return run["vehicle_steps"] / steps
+    if "client" in run:
+        return run["client"]["mean_vehicles_per_step"]
+    return run.get("mean_vehicles")
+
+
+def vehicle_step_costs(cases, steps):
+    """Per case: the median run's loop time per vehicle-step (us) and its vehicles per step."""
+    reference = None
+    if "libsumo" in cases:
+        reference = vehicles_per_step(median_run(cases["libsumo"]), steps)
+    out = {}
+    for name, runs in cases.items():
+        m = median_run(runs)
+        vehicles = vehicles_per_step(m, steps)
+        if vehicles is None and name.startswith("plain"):
+            vehicles = reference
+        if vehicles and m.get("loop_s"):
+            out[name] = {"us": 1e6 * m["loop_s"] / (steps * vehicles), "vehicles": vehicles}
+    return out
+
+
 def fmt(value, digits=0):
     return "n/a" if value is None else "{:,.{}f}".format(value, digits)
 
@@ -104,6 +136,8 @@ def main():
     parser.add_argument("--load-after", required=True)
     parser.add_argument("--python", required=True)
     parser.add_argument("--cases", nargs="+", required=True)
+    parser.add_argument("--main-flow", type=float, default=0.2, help="main-road veh/s")
+    parser.add_argument("--json", default="", help="also write the medians to this file")
     args = parser.parse_args()
 
     missing = []
@@ -123,11 +157,11 @@ def main():
     plain = statistics.median(r["wall_s"] for r in cases["plain"]) if "plain" in cases else None
     plain_loop = (statistics.median(r["loop_s"] for r in cases["plain"])
                   if "plain" in cases and all("loop_s" in r for r in cases["plain"]) else None)
-    print("Bronx River Parkway scenario, %g s simulated (%d steps of 0.1 s), seed %s, policy "
-          "fixed (mu = 0.5), no trajectories unless said; %d runs per case, interleaved; "
-          "load average (1, 5, 15 min) %s before and %s after, on %d cores." % (
-              args.duration, steps, args.seed, args.repeats, args.load_before, args.load_after,
-              os.cpu_count()))
+    print("Bronx River Parkway scenario, main road at %g veh/s, %g s simulated (%d steps of "
+          "0.1 s), seed %s, policy fixed (mu = 0.5), no trajectories unless said; %d runs per "
+          "case, interleaved; load average (1, 5, 15 min) %s before and %s after, on %d cores."
+          % (args.main_flow, args.duration, steps, args.seed, args.repeats, args.load_before,
+             args.load_after, os.cpu_count()))
     print("Python client run by %s." % args.python)
     print()
     print("| run | wall s, median (all runs) | x plain sumo | loop s, steps/s, x plain | "
@@ -197,6 +231,24 @@ def main():
                       LABELS[name], m["vehicle_steps"] / x["steps"], x["merges"],
                       x["collisions"], x["teleports"]))
     print()
+    per_vehicle = vehicle_step_costs(cases, steps)
+    if per_vehicle:
+        print("Loop time per vehicle-step (us; plain sumo's vehicles are the libsumo daemon's, "
+              "the same route file and seed):")
+        for name in args.cases:
+            if name in per_vehicle:
+                print("- %s: %.2f us (%.1f vehicles per step)" % (
+                    LABELS[name], per_vehicle[name]["us"], per_vehicle[name]["vehicles"]))
+        print()
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump({"main_flow_vps": args.main_flow, "duration_s": args.duration,
+                       "cases": {name: {"wall_s": medians[name],
+                                        "loop_s": median_run(cases[name]).get("loop_s"),
+                                        **({"us_per_vehicle_step": per_vehicle[name]["us"],
+                                            "vehicles_per_step": per_vehicle[name]["vehicles"]}
+                                           if name in per_vehicle else {})}
+                                 for name in medians}}, f, indent=1)
     print("Aims:")
 
     def aim(text, ratio, limit, larger, unit="x"):
@@ -228,6 +280,9 @@ def main():
         aim("%s within 2x of %s (wall time, end to end)"
             % (LABELS["traci_batched"], LABELS["libsumo"]),
             quotient(medians.get("traci_batched"), medians.get("libsumo")), 2.0, False)
+    aim("%s no slower than %s (wall time, end to end)"
+        % (LABELS["libsumo_trajectories"], LABELS["plain_fcd"]),
+        quotient(medians.get("libsumo_trajectories"), medians.get("plain_fcd")), 1.0, False)
     aim("peak RSS under 150 MiB on libsumo", rss.get("libsumo"), 150.0, False, " MiB")
     if missing:
         print("\nFailed or incomplete runs (no figures): " + ", ".join(missing))

@@ -14,7 +14,10 @@
 #
 # Environment: REPEATS (3), SEED (42), CASES (every case), PYTHON (/usr/bin/python3 when present: a version manager's
 # shim in front of python3 can add seconds of start-up), WORK_DIR (a new temporary directory;
-# kept, with every run's output, and named at the end).
+# kept, with every run's output, and named at the end), MAIN_FLOW (the main road's Poisson rate
+# in veh/s, as `mergemu run --main-flow`; unset: the route file's 0.2): every case runs the route
+# file the daemon writes for that rate. demand.sh runs this at several rates and plots the cost
+# per vehicle-step against demand.
 set -euo pipefail
 
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
@@ -38,6 +41,10 @@ mergemu=$build/mergemu
 sumocfg=$build/scenarios/bronx_river_parkway/bronx_river_parkway.sumocfg
 [ -x "$mergemu" ] || die "$mergemu not found: cmake --build $build --target mergemu"
 [ -f "$sumocfg" ] || die "$sumocfg not found: cmake --build $build --target mergemu_scenarios"
+case " ${CASES:-bare_libsumo} " in *" bare_libsumo "*)
+  [ -x "$build/tests/sumo/sumo_loop_bench" ] ||
+    die "$build/tests/sumo/sumo_loop_bench not found (built with the tests)" ;;
+esac
 export MERGEMU_SCENARIO_DIR=$build/scenarios
 export SUMO_HOME=${SUMO_HOME:-/usr/share/sumo}
 
@@ -65,18 +72,46 @@ EOF
 # the same, with --end standing in for the daemon's duration.
 sumo_flags=(--step-length 0.1 --seed "$seed" --step-method.ballistic true
   --collision.mingap-factor 0 --collision.action warn --time-to-teleport 300 --no-step-log true)
+demand=()
+if [ -n "${MAIN_FLOW:-}" ]; then
+  # The daemon's own route file for the rate (a one-step run writes it), so that plain sumo and
+  # the Python client drive the same vehicles; a copy of the .sumocfg names it.
+  "$mergemu" run --config "$config" --backend libsumo --policy fixed --seed "$seed" --duration 0.1 --quiet \
+    --no-trajectories --main-flow "$MAIN_FLOW" --out "$work/demand" >/dev/null 2>&1 ||
+    die "mergemu run --main-flow $MAIN_FLOW failed"
+  routes=$work/demand/routes.rou.xml
+  [ -f "$routes" ] || die "$routes not written"
+  "$python" - "$sumocfg" "$work/bronx_river_parkway.sumocfg" "$routes" <<'EOF'
+import os, sys, xml.etree.ElementTree as ET
+source, target, routes = sys.argv[1:]
+tree = ET.parse(source)
+here = os.path.dirname(os.path.abspath(source))
+inputs = tree.getroot().find("input")
+net = inputs.find("net-file")
+net.set("value", os.path.join(here, net.get("value")))
+inputs.find("route-files").set("value", os.path.abspath(routes))
+tree.write(target)
+EOF
+  sumocfg=$work/bronx_river_parkway.sumocfg
+  demand=(--main-flow "$MAIN_FLOW")
+fi
 daemon=("$mergemu" run --config "$config" --policy fixed --seed "$seed" --duration "$duration"
-  --no-trajectories --quiet)
+  --no-trajectories --quiet "${demand[@]}")
 client=("$python" "$here/traci_client.py" --sumocfg "$sumocfg" --seed "$seed"
   --duration "$duration" --sumo-binary "$wrapper")
+bare=$build/tests/sumo/sumo_loop_bench
 
 # mergemu_start: `mergemu --help`, the daemon's process start-up alone (loading libsumocpp,
 # libtracicpp and their ~220 shared libraries), to tell start-up from the loop.
 # libsumo_trajectories: the libsumo daemon writing trajectories.csv, the cost of outputs.
+# plain_fcd: plain sumo writing its own FCD output (every vehicle every step), the reference for
+# libsumo_trajectories. bare_libsumo: tests/sumo/sumo_loop_bench on libsumo, the bare loop (load
+# libsumo, step, read every vehicle, one setSpeed each, no controller): what any in-process client
+# doing the daemon's I/O costs at least.
 # CASES (a space-separated subset, in this order) narrows a run, e.g. CASES="plain libsumo
 # traci_batched python" for the hour.
 cases=(plain libsumo libtraci traci_batched python libtraci_pinned python_pinned mergemu_start
-  libsumo_trajectories)
+  libsumo_trajectories plain_fcd bare_libsumo)
 if [ -n "${CASES:-}" ]; then read -r -a cases <<<"$CASES"; fi
 failed=0
 
@@ -92,10 +127,13 @@ run_case() {
     # plain run's counterpart of the clients' loop time.
     plain) cmd=(sumo -c "$sumocfg" "${sumo_flags[@]}" --end "$duration"
       --duration-log.statistics true) ;;
+    plain_fcd) cmd=(sumo -c "$sumocfg" "${sumo_flags[@]}" --end "$duration"
+      --duration-log.statistics true --fcd-output "$dir/fcd.xml") ;;
+    bare_libsumo) cmd=("$bare" libsumo "$sumocfg" "$duration") ;;
     libsumo) cmd=("${daemon[@]}" --backend libsumo --out "$dir/out") ;;
     libsumo_trajectories)
       cmd=("$mergemu" run --config "$config" --policy fixed --seed "$seed"
-        --duration "$duration" --quiet --backend libsumo --out "$dir/out") ;;
+        --duration "$duration" --quiet --backend libsumo --out "$dir/out" "${demand[@]}") ;;
     libtraci*) cmd=("${daemon[@]}" --backend libtraci --out "$dir/out") ;;
     traci_batched) cmd=("${daemon[@]}" --backend traci-batched --out "$dir/out") ;;
     python*) cmd=("${client[@]}" --json "$dir/client.json") ;;
@@ -128,6 +166,7 @@ load_after=$(cut -d' ' -f1-3 /proc/loadavg)
 
 "$python" "$here/report.py" --work "$work" --repeats "$repeats" --duration "$duration" \
   --seed "$seed" --load-before "$load_before" --load-after "$load_after" \
-  --python "$python" --cases "${cases[@]}" || failed=1
+  --python "$python" --main-flow "${MAIN_FLOW:-0.2}" --json "$work/report.json" \
+  --cases "${cases[@]}" || failed=1
 echo "run.sh: every run's command and output are in $work" >&2
 exit "$failed"

@@ -25,9 +25,10 @@ inline constexpr int kTrajectoriesFormatVersion = 1;
 // column list the rows are written and read by.
 [[nodiscard]] std::string TrajectoryColumns();
 
-// The version line and the column line; sets the stream's precision to 9 significant digits
-// (sub-millimetre positions over 10 km, microseconds over a day) for the rows that follow.
+// The version line and the column line.
 void WriteTrajectoriesHead(std::ostream& csv);
+// One row; numbers with 9 significant digits (sub-millimetre positions over 10 km,
+// microseconds over a day), as printf's %.9g writes them.
 void WriteTrajectoryRow(std::ostream& csv, const runtime::TrajectoryRow& row);
 
 // Calls `row_fn` with each row of `file` (read within kDataFileLimitBytes from a regular file,
