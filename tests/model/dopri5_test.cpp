@@ -131,6 +131,28 @@ TEST(SettledTail, MatchesTheReferenceWhereSpacingsStayBeyondLambda) {
   EXPECT_NEAR(fast.summary.cost, tail.cost, 1e-12 * tail.cost);
 }
 
+TEST(SettledGrid, AgreesWithTheClosedFormAtEveryGridTime) {
+  // 10^4 steps of 0.1 s from a first time off the grid's origin: the advanced decay agrees
+  // with SettledStateAt's exp and expm1 to rounding.
+  const ControllerParams p;
+  const PlatoonState s = Make({0, -40, -90, -130}, {33, 28, 31, 29.5});
+  Eigen::VectorXd mu(4);
+  mu << 0.05, 0.5, 1.2, 2.0;
+  constexpr double kFirstS = 0.037, kStepS = 0.1;
+  constexpr double kPositionM = 1e-9, kSpeedMps = 1e-12, kAccelMps2 = 1e-12;  // Rounding.
+  SettledGrid grid(p, s.position_m, s.speed_mps, mu, kFirstS, kStepS);
+  Eigen::VectorXd x(4), v(4), a(4), xe(4), ve(4), ae(4);
+  for (int j = 0; j < 10000; ++j) {
+    grid.Next(x, v, a);
+    SettledStateAt(p, s.position_m, s.speed_mps, mu, kFirstS + j * kStepS, xe, ve, ae);
+    for (int i = 0; i < 4; ++i) {
+      ASSERT_NEAR(x(i), xe(i), kPositionM + 1e-15 * std::abs(xe(i))) << j << " " << i;
+      ASSERT_NEAR(v(i), ve(i), kSpeedMps) << j << " " << i;
+      ASSERT_NEAR(a(i), ae(i), kAccelMps2) << j << " " << i;
+    }
+  }
+}
+
 TEST(Dopri5, RecordsTheReferenceGrid) {
   const HorizonOptions reference = With(IntegratorKind::kRk4Fixed);
   for (const PlatoonState& s :

@@ -364,14 +364,17 @@ std::optional<MergePlan> RefuseRequest(const PlannerParams& p, const MergeReques
                 Cat("position = ", r.position_m, " m is outside the ramp control zone [",
                     -p.ramp_zone_length_m, ", 0) m"));
   }
-  const std::string speed_range = Cat("(", p.min_speed_mps, ", ", p.max_speed_mps, "] m/s");
+  // Formatted only for a failure: PlanMerge runs for every waiting ramp vehicle it replans.
+  const auto speed_range = [&] {
+    return Cat("(", p.min_speed_mps, ", ", p.max_speed_mps, "] m/s");
+  };
   if (!(r.speed_mps > p.min_speed_mps && r.speed_mps <= p.max_speed_mps)) {
     return Fail(PlanStatus::kInfeasible, Infeasibility::kInitialSpeed,
-                Cat("speed = ", r.speed_mps, " m/s is outside ", speed_range));
+                Cat("speed = ", r.speed_mps, " m/s is outside ", speed_range()));
   }
   if (!(r.terminal_speed_mps > p.min_speed_mps && r.terminal_speed_mps <= p.max_speed_mps)) {
     return Fail(PlanStatus::kInfeasible, Infeasibility::kTerminalSpeed,
-                Cat("terminal_speed = ", r.terminal_speed_mps, " m/s is outside ", speed_range));
+                Cat("terminal_speed = ", r.terminal_speed_mps, " m/s is outside ", speed_range()));
   }
   const int k = PrecedingPlan(r);
   if (k >= 0) {

@@ -470,8 +470,14 @@ bool Dopri5::TrySettle(double t) {
   min_s_ = std::min(min_s_, tail.min_spacing_m);
   Eigen::VectorXd xs(n_), vs(n_), as(n_), y(m_);
   if (record_) {
+    const double dt = horizon_.time_step_s;
+    SettledGrid grid(p_, x, v, mu_, static_cast<double>(row_) * dt - t, dt);
     for (; row_ <= grid_steps_; ++next_grid_) {
-      SettledStateAt(p_, x, v, mu_, GridTime(row_) - t, xs, vs, as);
+      if (row_ < grid_steps_) {
+        grid.Next(xs, vs, as);
+      } else {  // T itself, which need not lie on the grid.
+        SettledStateAt(p_, x, v, mu_, GridTime(row_) - t, xs, vs, as);
+      }
       y << xs, vs;
       RecordRow(GridTime(row_), y.data(), as.data());
     }

@@ -89,4 +89,32 @@ void SettledStateAt(const ControllerParams& p, const Eigen::Ref<const Eigen::Vec
   }
 }
 
+SettledGrid::SettledGrid(const ControllerParams& p,
+                         const Eigen::Ref<const Eigen::VectorXd>& position_m,
+                         const Eigen::Ref<const Eigen::VectorXd>& speed_mps,
+                         const Eigen::Ref<const Eigen::VectorXd>& mu, double first_s,
+                         double step_s)
+    : v_star_(p.desired_speed_mps), first_s_(first_s), step_s_(step_s), x0_(position_m) {
+  const double g0 = ForceTerms(p).GainAtRest();
+  e_ = speed_mps.array() - v_star_;
+  k_ = mu.array() + g0;
+  decay_ = (-k_.array() * first_s).exp();
+  factor_ = (-k_.array() * step_s).exp();
+}
+
+void SettledGrid::Next(Eigen::Ref<Eigen::VectorXd> position_out,
+                       Eigen::Ref<Eigen::VectorXd> speed_out,
+                       Eigen::Ref<Eigen::VectorXd> accel_out) {
+  const double t = first_s_ + static_cast<double>(next_++) * step_s_;
+  for (Eigen::Index i = 0; i < x0_.size(); ++i) {
+    const double d = decay_(i);
+    // e (1 - exp(-k t)) / k: k = mu + g(0) >= mu_min > 0, and 1 - d loses no more than an ulp
+    // of the drift's metres at the grid's first time.
+    position_out(i) = x0_(i) + v_star_ * t + e_(i) * (1.0 - d) / k_(i);
+    speed_out(i) = v_star_ + e_(i) * d;
+    accel_out(i) = -k_(i) * e_(i) * d;
+    decay_(i) = d * factor_(i);
+  }
+}
+
 }  // namespace mergemu::model

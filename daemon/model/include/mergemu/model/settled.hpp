@@ -41,4 +41,25 @@ void SettledStateAt(const ControllerParams& p, const Eigen::Ref<const Eigen::Vec
                     Eigen::Ref<Eigen::VectorXd> position_out, Eigen::Ref<Eigen::VectorXd> speed_out,
                     Eigen::Ref<Eigen::VectorXd> accel_out);
 
+// The settled state along an even grid of times first_s, first_s + step_s, ... (first_s >= 0),
+// in order, each by one multiplication per vehicle: exp(-k_i t) advanced by exp(-k_i step_s),
+// where SettledStateAt takes an exp and an expm1 per vehicle and time. It agrees with
+// SettledStateAt to rounding (about 1e-12 relative over 10^4 steps: tested); the recorded
+// predictions of the main road spend most of their time in this tail.
+class SettledGrid {
+ public:
+  SettledGrid(const ControllerParams& p, const Eigen::Ref<const Eigen::VectorXd>& position_m,
+              const Eigen::Ref<const Eigen::VectorXd>& speed_mps,
+              const Eigen::Ref<const Eigen::VectorXd>& mu, double first_s, double step_s);
+  // The state at the next grid time (the first call: first_s).
+  void Next(Eigen::Ref<Eigen::VectorXd> position_out, Eigen::Ref<Eigen::VectorXd> speed_out,
+            Eigen::Ref<Eigen::VectorXd> accel_out);
+
+ private:
+  double v_star_;
+  double first_s_, step_s_;
+  long next_{0};  // The next state's index: its time is first_s + next step_s (not a running sum).
+  Eigen::VectorXd x0_, e_, k_, decay_, factor_;  // Per vehicle: exp(-k t) and exp(-k step).
+};
+
 }  // namespace mergemu::model
