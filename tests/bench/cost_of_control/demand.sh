@@ -53,7 +53,8 @@ with open(os.path.join(work, "plot.gp"), "w") as f:
     f.write('set title "Loop time per vehicle-step against main-road demand (Bronx, %g s)"\n'
             % next(iter(reports.values()))["duration_s"])
     f.write('set xlabel "main-road demand (veh/s)"\nset ylabel "loop time per vehicle-step (us)"\n')
-    f.write('set logscale y\nset key outside right\nset grid\n')
+    f.write('set termoption noenhanced\nset logscale y\nset yrange [0.5:100]\n'
+            'set key outside right\nset grid\n')
     f.write("plot " + ", ".join('"%s" using 1:%d with linespoints title "%s"'
                                 % (os.path.join(work, "cost_per_vehicle_step.dat"), k + 2, c)
                                 for k, c in enumerate(cases)) + "\n")
