@@ -298,10 +298,15 @@ double ControlLoop::MixedMainRoadCommand(std::size_t i, double accel_mps2) const
   if (const RoadSlot* merging = SumoMergingAhead(self)) {
     obstacles[n++] = ObstacleAhead(*merging, self);
   }
+  return MixedCommand(accel_mps2, self, std::span(obstacles.data(), n));
+}
+
+double ControlLoop::MixedCommand(double accel_mps2, const RoadSlot& self,
+                                 std::span<const coordinator::Obstacle> obstacles) const {
   return coordinator::MixedTrafficCommand(params_.controller, params_.coordinator.cooperation,
                                           params_.coordinator.planner,
                                           params_.loop.fallback_decel_mps2, accel_mps2,
-                                          self.speed_mps, std::span(obstacles.data(), n));
+                                          self.speed_mps, obstacles);
 }
 
 coordinator::Obstacle ControlLoop::ObstacleAhead(const RoadSlot& leader, const RoadSlot& self) {
@@ -359,10 +364,7 @@ void ControlLoop::RampControl() {
       if (Mixed()) {
         const std::array<coordinator::Obstacle, 1> ahead{
             leader != nullptr ? ObstacleAhead(*leader, s) : coordinator::Obstacle{}};
-        a = coordinator::MixedTrafficCommand(
-            params_.controller, params_.coordinator.cooperation, params_.coordinator.planner,
-            params_.loop.fallback_decel_mps2, a, s.speed_mps,
-            std::span(ahead.data(), leader != nullptr ? 1 : 0));
+        a = MixedCommand(a, s, std::span(ahead.data(), leader != nullptr ? 1 : 0));
       }
       commands_.push_back({&s, a});
     }

@@ -26,6 +26,7 @@
 #include <functional>
 #include <map>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -118,6 +119,8 @@ class ControlLoop {
   // Mixed traffic (loop.penetration < 1): the commands pass coordinator::MixedTrafficCommand.
   [[nodiscard]] bool Mixed() const;
   [[nodiscard]] double MixedMainRoadCommand(std::size_t i, double accel_mps2) const;
+  [[nodiscard]] double MixedCommand(double accel_mps2, const RoadSlot& self,
+                                    std::span<const coordinator::Obstacle> obstacles) const;
   [[nodiscard]] static coordinator::Obstacle ObstacleAhead(const RoadSlot& leader,
                                                            const RoadSlot& self);
   [[nodiscard]] const RoadSlot* SumoMergingAhead(const RoadSlot& self) const;
