@@ -75,6 +75,10 @@ TEST(CooperationParams, NamesTheBadField) {
   ASSERT_TRUE(p.Validate().has_value());
   EXPECT_EQ(p.Validate()->field, "max_push_mps2");
   p = {};
+  p.merged_push_ramp_in_s = -1.0;
+  ASSERT_TRUE(p.Validate().has_value());
+  EXPECT_EQ(p.Validate()->Message(), "merged_push_ramp_in_s = -1: expected a finite value >= 0");
+  p = {};
   p.guard_rate_per_s = -1.0;
   ASSERT_TRUE(p.Validate().has_value());
   EXPECT_EQ(p.Validate()->Message(), "guard_rate_per_s = -1: expected a value in [0, 10] 1/s");
@@ -187,6 +191,50 @@ TEST(CooperativeAccelerations, FollowerBrakesLeaderIsPushedDisabledChangesNothin
   CooperativeAccelerations(c, p, PlannerParams{}, x, v, mu, virt, a);
   EXPECT_NEAR(a(0), 0.0, kExact);
   EXPECT_NEAR(a(1), 0.0, kExact);
+}
+
+TEST(MergedPushWeight, ClosedFormsAndOffWithoutAMergeOrAtZero) {
+  CooperationParams p = On();
+  const CubicTrajectory own = CubicTrajectory::Through(0.0, -200.0, 25.0, 10.0, 0.0, 27.0);
+  VirtualState merged{0.0, 0.0, 0.0, 1, 1.0, true, true, 10.0, &own};
+  p.merged_push_ramp_in_s = 0.0;  // Off: pushed in full from the merge on.
+  EXPECT_EQ(MergedPushWeight(p, &merged), 1.0);
+  p.merged_push_ramp_in_s = 10.0;
+  EXPECT_EQ(MergedPushWeight(p, nullptr), 1.0);  // Not a vehicle from the ramp.
+  EXPECT_EQ(MergedPushWeight(p, &merged), 0.0);  // At its own t_f.
+  merged.time_s = 12.5;                          // S(0.25) = 3/16 - 2/64.
+  EXPECT_NEAR(MergedPushWeight(p, &merged), 0.15625, kExact);
+  merged.time_s = 15.0;
+  EXPECT_NEAR(MergedPushWeight(p, &merged), 0.5, kExact);
+  merged.time_s = 20.0;
+  EXPECT_EQ(MergedPushWeight(p, &merged), 1.0);
+}
+
+TEST(CooperativeAccelerations, AJustMergedLeaderOfASlotIsPushedAsItsOwnMergeAllows) {
+  const model::ControllerParams c;
+  // Vehicle 0 merged from the ramp at t_f = 10 s and is 20 m past the merge point at 27 m/s
+  // (below v*); the next ramp vehicle is due 1 s ahead of vehicle 1, in slot 1 behind it.
+  const CubicTrajectory own = CubicTrajectory::Through(0.0, -200.0, 25.0, 10.0, 0.0, 27.0);
+  const Eigen::Vector2d x(20.0, -60.0), v(27.0, 30.0), mu(0.1, 0.1);
+  const VirtualState next{-28.0, 28.0, 1.0, 1, 1.0, false};
+  const VirtualState on_road{0.0, 0.0, 0.0, 1, 1.0, true, true, 10.0, &own};
+  const auto lead_accel = [&](double ramp_in_s, double t_s, double weight) {
+    CooperationParams p = On();
+    p.merged_push_ramp_in_s = ramp_in_s;
+    std::vector<VirtualState> virt{next, on_road};
+    virt[0].weight = weight;
+    virt[1].time_s = t_s;
+    Eigen::VectorXd a(2);
+    CooperativeAccelerations(c, p, PlannerParams{}, x, v, mu, virt, a);
+    return a(0);
+  };
+  const double full = lead_accel(0.0, 10.0, 1.0);
+  const double none = lead_accel(0.0, 10.0, 0.0);
+  ASSERT_GT(full, none + 1.0);                    // The push matters here.
+  EXPECT_NEAR(lead_accel(10.0, 10.0, 1.0), none, kExact);  // At its merge: not pushed.
+  EXPECT_NEAR(lead_accel(10.0, 15.0, 1.0), lead_accel(0.0, 10.0, 0.5), kExact);  // Half.
+  EXPECT_NEAR(lead_accel(10.0, 20.0, 1.0), full, kExact);  // In full from t_f + 10 s.
+  EXPECT_NEAR(lead_accel(10.0, 10.0, 0.0), none, kExact);
 }
 
 TEST(SlotFor, VehiclesPastTheMergeOrArrivingEarlierAreAhead) {

@@ -46,6 +46,9 @@ std::optional<common::FieldError> CooperationParams::Validate() const {
   if (!Finite(ramp_in_s) || ramp_in_s < 0.0) {
     return common::Invalid("ramp_in_s", ramp_in_s, "a finite value >= 0");
   }
+  if (!Finite(merged_push_ramp_in_s) || merged_push_ramp_in_s < 0.0) {
+    return common::Invalid("merged_push_ramp_in_s", merged_push_ramp_in_s, "a finite value >= 0");
+  }
   if (!Finite(check_margin_s) || check_margin_s < 0.0) {
     return common::Invalid("check_margin_s", check_margin_s, "a finite value >= 0");
   }
@@ -98,6 +101,13 @@ VirtualVehicle MakeVirtualVehicle(const model::ControllerParams& controller,
 
 double MergedAccelerationCut(const CooperationParams& p, const PlannerParams& planner) {
   return p.enabled ? planner.max_accel_mps2 : kInf;
+}
+
+double MergedPushWeight(const CooperationParams& p, const VirtualState* own_merge) {
+  if (own_merge == nullptr || own_merge->plan == nullptr || !(p.merged_push_ramp_in_s > 0.0)) {
+    return 1.0;
+  }
+  return SmoothStep((own_merge->time_s - own_merge->plan->end_time_s()) / p.merged_push_ramp_in_s);
 }
 
 double SmoothStep(double z) {
@@ -225,6 +235,7 @@ void CooperativeAccelerations(const model::ControllerParams& controller, const C
     const VirtualState* follow = nullptr;
     const VirtualState* guard = nullptr;  // Slot i's latest t_f.
     const VirtualState* merged_ahead = nullptr;  // Nearer than the real leader, when there is one.
+    const VirtualState* own_merge = nullptr;     // Vehicle i's own plan, when it merged from the ramp.
     for (const VirtualState& s : virtuals) {
       if (s.slot == i) {
         if (s.plan && (!guard || s.plan->end_time_s() > guard->plan->end_time_s())) guard = &s;
@@ -235,7 +246,9 @@ void CooperativeAccelerations(const model::ControllerParams& controller, const C
         } else if (!s.merged) {
           lead = &s;
         }
-      } else if (s.slot == i + 1 && !s.on_road) {
+      } else if (s.slot == i + 1 && s.on_road) {
+        own_merge = &s;
+      } else if (s.slot == i + 1) {
         if (s.merged)
           behind = std::min(behind, xi - s.position_m);
         else if (follow == nullptr)
@@ -255,7 +268,8 @@ void CooperativeAccelerations(const model::ControllerParams& controller, const C
         x += lead->weight * CooperativeSlope(p, -lead->time_to_merge_s * v - xi, range);
       }
       if (follow) {
-        x -= follow->weight * CooperativeSlope(p, xi + follow->time_to_merge_s * v, range);
+        x -= follow->weight * MergedPushWeight(p, own_merge) *
+             CooperativeSlope(p, xi + follow->time_to_merge_s * v, range);
       }
     }
     const double v_capped = std::min(speed_mps(i), controller.max_speed_mps);

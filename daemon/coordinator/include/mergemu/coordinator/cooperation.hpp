@@ -110,6 +110,11 @@ struct VirtualState {
   const CubicTrajectory* plan{nullptr};  // The guard's path (null: no guard).
 };
 
+// The share of the push a real vehicle gets as the leader of a slot: S((t - t_f) /
+// merged_push_ramp_in_s) when own_merge (the on-road entry of its own plan, t_f its merge) is
+// given and that parameter is > 0, else 1.
+[[nodiscard]] double MergedPushWeight(const CooperationParams& p, const VirtualState* own_merge);
+
 // The leader's guard: a floor (-inf when it does not act) that keeps the last real vehicle ahead
 // of a slot ahead of Q(t) = v_f (t + h - t_f), the point crossing h before the ramp vehicle,
 // until t_f: max(F_i, min(2 k (v_f - v_i) + k^2 (Q - x_i), u_y)), below the caps that follow.

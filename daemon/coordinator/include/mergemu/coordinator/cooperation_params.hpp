@@ -17,6 +17,12 @@ struct CooperationParams {
   double width_m{25.0};       // w: the term rises from 0 to a_c over this much gap.
   double time_margin_s{0.3};  // D = (t_min + margin) v; covers model and SUMO mismatch.
   double ramp_in_s{2.0};      // beta rises from 0 to 1 over this long after the plan.
+  // A vehicle that merged from the ramp and is the leader of the next ramp vehicle's slot gets
+  // S((t - t_f) / merged_push_ramp_in_s) of its push beta W' (t_f its own merge time). Pushed in
+  // full at once, a vehicle that has just merged below v* was asked its return to v*, raised by
+  // g(x > 0), plus a_c, and ran into the cut at u_max in most runs at every demand
+  // (docs/coordinator.md, "Cooperation"). 0: pushed in full.
+  double merged_push_ramp_in_s{10.0};
   // A candidate is accepted when its predicted gaps are at least t_min + this. At 0.1 s a
   // follower yielding to two ramp vehicles of one slot crossed up to 0.2 s short of t_min
   // (docs/results.md, "Demand"); 0.25 s kept every merge at 0.4-0.5 veh/s at t_min.
@@ -55,6 +61,7 @@ struct CooperationParams {
     a->Visit(MERGEMU_NVP(width_m));
     a->Visit(MERGEMU_NVP(time_margin_s));
     a->Visit(MERGEMU_NVP(ramp_in_s));
+    a->Visit(MERGEMU_NVP(merged_push_ramp_in_s));
     a->Visit(MERGEMU_NVP(check_margin_s));
     a->Visit(MERGEMU_NVP(window_s));
     a->Visit(MERGEMU_NVP(candidate_step_s));
