@@ -77,7 +77,9 @@ TEST(CooperationParams, NamesTheBadField) {
   p = {};
   p.merged_push_ramp_in_s = -1.0;
   ASSERT_TRUE(p.Validate().has_value());
-  EXPECT_EQ(p.Validate()->Message(), "merged_push_ramp_in_s = -1: expected a finite value >= 0");
+  EXPECT_EQ(p.Validate()->Message(), "merged_push_ramp_in_s = -1: expected a value in [0, 30] s");
+  p.merged_push_ramp_in_s = 31.0;
+  EXPECT_EQ(p.Validate()->field, "merged_push_ramp_in_s");
   p = {};
   p.guard_rate_per_s = -1.0;
   ASSERT_TRUE(p.Validate().has_value());

@@ -125,6 +125,31 @@ TEST(MainRoadAccelerations, AMergedRampVehicleGuardsTheVehicleBehindIt) {
   EXPECT_GE(guarded(1), -params.cooperation.yield_decel_mps2 - kExact);  // at most u_y.
 }
 
+// The last vehicle on the road that merged from the ramp has its entry too (slot n: it guards
+// no one), so that the push it gets as the leader of a next slot knows when it merged.
+TEST(MainRoadAccelerations, AMergedRampVehicleLastOnTheRoadHasAnEntryThatGuardsNoOne) {
+  CoordinatorParams params;
+  params.cooperation.enabled = true;
+  const model::ControllerParams controller;
+  const model::PlatoonState road = Road({12.5}, {25.0});
+  const Eigen::VectorXd mu = Eigen::VectorXd::Constant(1, 0.5);
+  const std::vector<std::uint64_t> keys{3};
+  RampPlanState merged;
+  merged.plan = CubicTrajectory::Through(-5.0, -125.0, 25.0, -0.5, 0.0, 25.0);
+  const std::vector<const RampPlanState*> plans{&merged};
+  std::vector<VirtualState> scratch;
+  Eigen::VectorXd without, with;
+  MainRoadAccelerations(params, controller, {&road, &mu, keys, {}, 0.0, {}}, scratch, without);
+  MainRoadAccelerations(params, controller, {&road, &mu, keys, {}, 0.0, plans}, scratch, with);
+  ASSERT_EQ(scratch.size(), 1U);
+  EXPECT_TRUE(scratch[0].on_road);
+  EXPECT_EQ(scratch[0].slot, 1);
+  EXPECT_NEAR(with(0), without(0), kExact);
+  // 30 s after its merge the entry is gone (the push is in full by then).
+  MainRoadAccelerations(params, controller, {&road, &mu, keys, {}, 30.0, plans}, scratch, with);
+  EXPECT_TRUE(scratch.empty());
+}
+
 TEST(RampAcceleration, BeforeTheZoneWithoutAPlanSumoDrivesIt) {
   const PlannerParams p;  // Zone 250 m.
   const RampCommand c = RampAcceleration(p, kLine, RampPlanState{}, -251.0, 20.0, kInf, 0.0, 0.1);

@@ -46,8 +46,11 @@ std::optional<common::FieldError> CooperationParams::Validate() const {
   if (!Finite(ramp_in_s) || ramp_in_s < 0.0) {
     return common::Invalid("ramp_in_s", ramp_in_s, "a finite value >= 0");
   }
-  if (!Finite(merged_push_ramp_in_s) || merged_push_ramp_in_s < 0.0) {
-    return common::Invalid("merged_push_ramp_in_s", merged_push_ramp_in_s, "a finite value >= 0");
+  // A merged vehicle's entry (VirtualVehicles) lasts 30 s after its merge; the push must be
+  // full by then, or it would jump.
+  if (!Finite(merged_push_ramp_in_s) || merged_push_ramp_in_s < 0.0 ||
+      merged_push_ramp_in_s > 30.0) {
+    return common::Invalid("merged_push_ramp_in_s", merged_push_ramp_in_s, "a value in [0, 30] s");
   }
   if (!Finite(check_margin_s) || check_margin_s < 0.0) {
     return common::Invalid("check_margin_s", check_margin_s, "a finite value >= 0");

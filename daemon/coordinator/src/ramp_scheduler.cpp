@@ -230,11 +230,15 @@ std::vector<VirtualVehicle> VirtualVehicles(const model::ControllerParams& contr
     out.push_back(MakeVirtualVehicle(controller, *s.plan, slot, s.cooperation_start_s));
   }
   const auto n = static_cast<int>(std::min<std::size_t>(main_plans.size(), position_m.size()));
-  for (int j = 0; j + 1 < n; ++j) {  // A merged one guards the vehicle behind it.
+  // A merged one guards the vehicle behind it, and its entry tells CooperativeAccelerations
+  // when it merged (MergedPushWeight). The last vehicle gets one too (slot n, which guards no
+  // one): at sparse demand a vehicle that has just merged is often the last on the road.
+  for (int j = 0; j < n; ++j) {
     const RampPlanState* s = main_plans[static_cast<std::size_t>(j)];
-    // A guard acts until t_f + t_min + margin at most; kOnRoadGuardS bounds that generously.
+    // A guard acts until t_f + t_min + margin at most; kOnRoadGuardS bounds that generously, and
+    // the push on a merged vehicle is full by then.
     constexpr double kOnRoadGuardS = 30.0;
-    if (s == nullptr || !s->plan || position_m(j + 1) >= 0.0 ||
+    if (s == nullptr || !s->plan || (j + 1 < n && position_m(j + 1) >= 0.0) ||
         now_s > s->plan->end_time_s() + kOnRoadGuardS) {
       continue;
     }
