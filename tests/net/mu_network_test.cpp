@@ -166,6 +166,8 @@ TEST(MuNetwork, PredictsWithoutAllocating) {
   Architecture logs;  // The shipped encodings take the same allocation-free path.
   logs.position_input = PositionInput::kLogSpacing;
   logs.gain_target = GainTarget::kLog;
+  logs.branch_widths = {64, 64};  // The shipped network's widths.
+  logs.merge_widths = {64, 32};
   const MuNetwork seed(RandomWeights(7)), shipped(RandomWeights(8, logs));
   const model::PlatoonState zones[] = {Platoon(7, 7), Platoon(4, 8), Platoon(11, 9)};
   double sink = 0.0;
