@@ -110,8 +110,10 @@ struct CooperativeRoad {
 // past the merge point (those crossed before it); after its t_f (the vehicle late on its plan),
 // behind every vehicle further on than v_f (t - t_f); a leader no longer on the main road counts
 // as none. `main_plans` (one per main-road vehicle, leader first; null for one that never had a
-// plan) adds the merged ramp vehicles still on the main road, as on-road virtual vehicles whose
-// guard acts on the vehicle behind them.
+// plan) adds the merged ramp vehicles still on the main road (up to 30 s after their merge), as
+// on-road virtual vehicles whose guard acts on the vehicle behind them (slot = index + 1; the
+// last vehicle's, slot n, guards no one) and which tell CooperativeAccelerations when each
+// merged (MergedPushWeight).
 [[nodiscard]] std::vector<VirtualVehicle> VirtualVehicles(
     const model::ControllerParams& controller, std::span<const RampVehicle> ramp,
     std::span<const std::uint64_t> keys, const Eigen::Ref<const Eigen::VectorXd>& position_m,
