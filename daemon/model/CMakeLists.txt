@@ -6,6 +6,7 @@ add_library(mergemu_model
   src/dopri5.cpp
   src/settled.cpp
   src/optimizer.cpp
+  src/start_gains.cpp
   src/sampling.cpp
   src/statistics.cpp)
 target_include_directories(mergemu_model PUBLIC include)

@@ -1,7 +1,8 @@
 // Time per decision of the certified learned gain (coordinator::CertifiedGainPolicy over the
 // shipped network, the daemon's code): each iteration certifies the next fresh zone of the
 // distribution, one zone each, so a run covers the zones once. Counters: the median, 99th
-// percentile and worst wall time per decision (us) and the share of each decision kind. The
+// percentile and worst wall time per decision (us), the count of each decision kind and of the
+// zones where no gain meets the bounds at t = 0 (`start_infeasible`). The
 // zones are those of the test `CertifiedDistribution` labelled reference (seeds 201 and 202):
 //
 //   ./build/tests/bench/bench_certificate
@@ -57,6 +58,7 @@ void BM_CertifiedDecision(benchmark::State& state) {
             .count());
     benchmark::DoNotOptimize(c.mu);
     ++kinds[coordinator::ToString(c.source)];
+    if (c.start_infeasible) ++kinds["start_infeasible"];
   }
   std::sort(micros.begin(), micros.end());
   const auto at = [&](double q) {

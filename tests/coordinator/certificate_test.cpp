@@ -11,6 +11,7 @@
 #include "mergemu/coordinator/gain_policy.hpp"
 #include "mergemu/model/optimizer.hpp"
 #include "mergemu/model/sampling.hpp"
+#include "mergemu/model/start_gains.hpp"
 
 namespace mergemu::coordinator {
 namespace {
@@ -26,6 +27,11 @@ model::PlatoonState Section4Zone(std::uint64_t index) {
 model::CostEvaluation Evaluate(const CertificateModel& m, const model::PlatoonState& zone,
                                double mu) {
   return model::EvaluateCost(m.controller, m.horizon, m.bounds, zone, mu);
+}
+
+model::GainInterval StartGains(const CertificateModel& m, const model::PlatoonState& zone) {
+  return model::StartFeasibleGains(m.controller, m.bounds, m.options.mu_min, m.options.mu_max,
+                                   zone);
 }
 
 // The search's order: feasible first, then J; the violation among infeasible evaluations.
@@ -149,7 +155,7 @@ TEST(CertifyGain, NeverWorseThanTheBaselineAndFeasibleWhereAnyMuIs) {
       EXPECT_EQ(c.at_mu.feasible, any_feasible) << "zone " << i << " proposal " << proposal;
       EXPECT_EQ(c.status == CertificateStatus::kCertified, c.at_mu.feasible);
       if (c.source == GainSource::kNetwork) {
-        EXPECT_EQ(c.mu, proposal);
+        EXPECT_EQ(c.mu, StartGains(m, zone).Project(proposal));
       }
       if (c.source == GainSource::kBaseline) {
         EXPECT_EQ(c.mu, 0.5);
@@ -163,6 +169,54 @@ TEST(CertifyGain, NeverWorseThanTheBaselineAndFeasibleWhereAnyMuIs) {
   for (const GainSource s : {GainSource::kNetwork, GainSource::kRefined, GainSource::kOptimiser}) {
     EXPECT_GT(sources[s], 0) << ToString(s);
   }
+}
+
+// A proposal above the gains that meet the bounds at t = 0 would break them at once; it is
+// evaluated at the interval's edge instead, and kept there when that edge certifies.
+TEST(CertifyGain, AProposalOutsideTheGainsAdmittedAtTheStartIsMovedIntoThem) {
+  const CertificateModel m = DefaultModel();
+  for (std::uint64_t i = 0; i < 200; ++i) {
+    const model::PlatoonState zone = Section4Zone(i);
+    const model::GainInterval g = StartGains(m, zone);
+    if (g.Empty() || g.hi_mu >= m.options.mu_max) continue;
+    const model::CostEvaluation base = Evaluate(m, zone, 0.5);
+    const model::CostEvaluation edge = Evaluate(m, zone, g.hi_mu);
+    if (!edge.feasible || (base.feasible && edge.cost > base.cost)) continue;
+    EXPECT_FALSE(Evaluate(m, zone, m.options.mu_max).feasible);
+    const CertifiedGain c = CertifyGain(m, zone, m.options.mu_max);
+    EXPECT_EQ(c.source, GainSource::kNetwork);
+    EXPECT_EQ(c.proposed_mu, m.options.mu_max);
+    EXPECT_EQ(c.mu, g.hi_mu);
+    EXPECT_EQ(c.evaluations, 2);
+    EXPECT_FALSE(c.start_infeasible);
+    return;
+  }
+  FAIL() << "no zone among the first 200 whose start-admitted gains end below mu_max at a "
+            "certifiable edge";
+}
+
+// Where no gain meets the bounds at t = 0 the local search could certify nothing: the two
+// first evaluations are followed by the full search alone, whose answer is the decision.
+TEST(CertifyGain, WhereNoGainMeetsTheBoundsAtTheStartOnlyTheFullSearchRuns) {
+  const CertificateModel m = DefaultModel();
+  int seen = 0;
+  for (std::uint64_t i = 0; i < 60 && seen < 3; ++i) {
+    const model::PlatoonState zone = Section4Zone(i);
+    if (!StartGains(m, zone).Empty()) continue;
+    ++seen;
+    const model::MuSearchResult full =
+        model::OptimizeMu(m.controller, m.horizon, m.bounds, m.options, zone);
+    ASSERT_EQ(full.status, model::MuStatus::kInfeasible);
+    const CertifiedGain c = CertifyGain(m, zone, 1.0);
+    EXPECT_TRUE(c.start_infeasible);
+    EXPECT_EQ(c.status, CertificateStatus::kLeastViolation);
+    EXPECT_EQ(c.evaluations, 2 + full.evaluations);
+    EXPECT_FALSE(Worse(c.at_mu, c.at_baseline));
+    if (c.source == GainSource::kOptimiser) {
+      EXPECT_EQ(c.mu, full.best.mu);
+    }
+  }
+  EXPECT_EQ(seen, 3) << "fewer than 3 zones without a start-admitted gain among the first 60";
 }
 
 TEST(CertifiedGainPolicy, AssignsTheCertifiedGainToEveryZoneVehicle) {

@@ -3,6 +3,7 @@ mergemu_test(model_tests
   closed_loop_test.cpp
   dopri5_test.cpp
   optimizer_test.cpp
+  start_gains_test.cpp
   sampling_test.cpp
   statistics_test.cpp)
 # mergemu_net for the post-merge distribution the accuracy tests draw from.

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "mergemu/model/sampling.hpp"
+#include "mergemu/model/start_gains.hpp"
 #include "test_support.hpp"
 
 namespace mergemu::model {
@@ -52,6 +53,59 @@ TEST(OptimizeMu, FlagsInfeasibleCasesAndMinimisesTheViolation) {
     const double mu = o.mu_min + i * (o.mu_max - o.mu_min) / (o.grid_points - 1);
     EXPECT_LE(r.best.violation_mps2, EvaluateCost(p, h, b, s, mu).violation_mps2 + 1e-12);
   }
+}
+
+// Where no gain meets the bounds at t = 0 and the run at the start bound's minimiser breaks
+// them no more than at t = 0, that gain is the least violation: one run, and no gain of a fine
+// grid does better.
+TEST(OptimizeMu, TheStartBoundDecidesTheLeastViolationAfterOneRunWhereItIsAttained) {
+  const ControllerParams p;
+  const AccelBounds b;
+  const OptimizerOptions o;
+  int decided = 0;
+  for (std::uint64_t i = 0; i < 400 && decided < 3; ++i) {
+    const PlatoonState s = SampleBox(BoxDistribution{}, 31, i);
+    const MuSearchResult r = OptimizeMu(p, {}, b, o, s);
+    if (r.evaluations != 1) continue;
+    ++decided;
+    EXPECT_EQ(r.status, MuStatus::kInfeasible);
+    const StartViolation v0 = LeastStartViolation(p, b, o.mu_min, o.mu_max, s);
+    EXPECT_EQ(r.best.mu, v0.mu);
+    EXPECT_NEAR(r.best.violation_mps2, v0.violation_mps2, 1e-9);
+    for (int k = 0; k <= 120; ++k) {
+      const double mu = o.mu_min + (o.mu_max - o.mu_min) * k / 120.0;
+      EXPECT_GE(EvaluateCost(p, {}, b, s, mu).violation_mps2, r.best.violation_mps2 - 1e-9)
+          << "zone " << i << ", mu " << mu;
+    }
+  }
+  EXPECT_EQ(decided, 3) << "fewer than 3 zones decided by the start bound among the first 400";
+}
+
+// Under the cut-loop rule, where no gain meets the bounds at t = 0, the cut loop's search alone
+// decides: its answer, no costlier (cut loop J) than any of its own grid points.
+TEST(OptimizeMu, WithTheCutLoopRuleWhereNoGainMeetsTheBoundsAtTheStartTheCutLoopDecides) {
+  const ControllerParams p;
+  const AccelBounds b;
+  OptimizerOptions o;
+  o.infeasible_rule = InfeasibleRule::kCutLoop;
+  int seen = 0;
+  for (std::uint64_t i = 0; i < 100 && seen < 3; ++i) {
+    const PlatoonState s = SampleBox({7, 8.0, 14.0, 5.0, 25.0}, 3, i);
+    if (!StartFeasibleGains(p, b, o.mu_min, o.mu_max, s).Empty()) continue;
+    const MuSearchResult r = OptimizeMu(p, {}, b, o, s);
+    if (!r.cut_loop) continue;
+    ++seen;
+    EXPECT_EQ(r.status, MuStatus::kInfeasible);
+    EXPECT_EQ(r.best.mu, r.cut_loop->mu);
+    for (int k = 0; k < 10; ++k) {
+      const double mu = o.mu_min + (o.mu_max - o.mu_min) * k / 9.0;
+      const RunResult cut = SimulateClosedLoop(p, {}, s, Eigen::VectorXd::Constant(7, mu), false, b);
+      if (!cut.Completed()) continue;
+      // The search runs at the screen's tolerance: J within its 4e-3 margin.
+      EXPECT_LE(r.cut_loop->cost, cut.summary.cost * (1.0 + 4e-3)) << "zone " << i << ", mu " << mu;
+    }
+  }
+  EXPECT_EQ(seen, 3);
 }
 
 TEST(OptimizeMu, ReturnsLowerBoundInSparseClosedFormCase) {

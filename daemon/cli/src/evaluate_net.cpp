@@ -14,6 +14,7 @@
 #include "mergemu/config/json_reader.hpp"
 #include "mergemu/config/net_json.hpp"
 #include "mergemu/model/optimizer.hpp"
+#include "mergemu/model/start_gains.hpp"
 #include "mergemu/model/statistics.hpp"
 #include "mergemu/net/mu_network.hpp"
 #include "mergemu/net/training.hpp"
@@ -40,12 +41,16 @@ constexpr const char* kHelp =
     "Compares the network's gain mu_net with the optimiser's mu* on labelled samples: error\n"
     "of mu (MSE and RMSE, normalised over [mu_min, mu_max] and in mu), the regret\n"
     "J(mu_net)/J(mu*) - 1 where mu* is optimal, J(mu_net)/J(0.5), how often mu_net breaks the\n"
-    "acceleration bounds where mu* meets them, and the time of one prediction against the\n"
+    "acceleration bounds where mu* meets them (also for mu_net moved into the gains that meet\n"
+    "them at t = 0, as the certified policy first evaluates it), and the time of one prediction against the\n"
     "optimiser's. Prints a Markdown table.\n\nflags:\n";
 
 struct Outcome {
   double mu_net{0.0};
   model::CostEvaluation net;
+  // mu_net moved into the gains that meet the bounds at t = 0 (model/start_gains.hpp), as the
+  // certified policy evaluates it first; the same evaluation where mu_net is already there.
+  model::CostEvaluation projected;
 };
 
 std::string Fixed(double v, int digits) {
@@ -111,6 +116,8 @@ struct EvalFigures {
   std::vector<double> regret, ratio_05_all, ratio_05_feasible, ratio_star_05, abs_error;
   std::size_t net_breaks{0};
   std::size_t baseline_breaks{0};
+  std::vector<double> regret_projected;
+  std::size_t projected_breaks{0};
   std::vector<double> violation_net, violation_star;
   long predictions{0};
   double predict_us{0.0};
@@ -138,6 +145,8 @@ EvalFigures Score(const std::vector<config::DataRecord>& records,
       f.ratio_05_feasible.push_back(o.net.cost / r.cost_0_5);
       f.ratio_star_05.push_back(r.cost_star / r.cost_0_5);
       if (!o.net.feasible) ++f.net_breaks;
+      f.regret_projected.push_back(o.projected.cost / r.cost_star - 1.0);
+      if (!o.projected.feasible) ++f.projected_breaks;
       if (!r.feasible_0_5) ++f.baseline_breaks;
     } else {
       f.violation_net.push_back(o.net.violation_mps2);
@@ -196,6 +205,12 @@ void PrintEvalTable(std::ostream& o, const EvalFigures& f) {
     << "| J(mu*)/J(0.5), median (mu* feasible) | " << Fixed(Q(f.ratio_star_05, 0.5), 4) << " |\n"
     << "| mu_net breaks the bounds where mu* meets them | " << Percent(f.net_breaks, f.feasible)
     << " (" << f.net_breaks << " of " << f.feasible << ") |\n"
+    << "| mu_net moved into the gains meeting the bounds at t = 0: regret median / 90th pct | "
+    << Fixed(Q(f.regret_projected, 0.5), 4) << " / " << Fixed(Q(f.regret_projected, 0.9), 4)
+    << " |\n"
+    << "| the same gain breaks the bounds where mu* meets them | "
+    << Percent(f.projected_breaks, f.feasible) << " (" << f.projected_breaks << " of "
+    << f.feasible << ") |\n"
     << "| mu = 0.5 breaks the bounds where mu* meets them | "
     << Percent(f.baseline_breaks, f.feasible) << " |\n"
     << "| infeasible samples: median violation at mu_net / at mu* (m/s^2) | "
@@ -226,6 +241,9 @@ nlohmann::json ToJson(const EvalFigures& f, const std::string& weights_hash,
           {"cost_ratio_0_5_median_all", Q(f.ratio_05_all, 0.5)},
           {"net_breaks_bounds", f.net_breaks},
           {"baseline_breaks_bounds", f.baseline_breaks},
+          {"projected_regret_median", Q(f.regret_projected, 0.5)},
+          {"projected_regret_p90", Q(f.regret_projected, 0.9)},
+          {"projected_breaks_bounds", f.projected_breaks},
           {"predict_us", f.predict_us},
           {"optimizer_ms_median", Q(f.optimizer_ms, 0.5)}};
 }
@@ -259,8 +277,17 @@ int RunEvaluateNet(const std::vector<std::string>& argv, Io io) {
   std::vector<Outcome> outcomes(records.size());
   common::ParallelFor(records.size(), jobs, [&](std::size_t i) {
     outcomes[i].mu_net = network.PredictMu(records[i].state);
-    outcomes[i].net = model::EvaluateCost(cfg.controller, cfg.horizon, cfg.acceleration_bounds,
-                                          records[i].state, outcomes[i].mu_net);
+    Outcome& o = outcomes[i];
+    o.net = model::EvaluateCost(cfg.controller, cfg.horizon, cfg.acceleration_bounds,
+                                records[i].state, o.mu_net);
+    const double moved =
+        model::StartFeasibleGains(cfg.controller, cfg.acceleration_bounds, cfg.optimizer.mu_min,
+                                  cfg.optimizer.mu_max, records[i].state)
+            .Project(o.mu_net);
+    o.projected = moved == o.mu_net
+                      ? o.net
+                      : model::EvaluateCost(cfg.controller, cfg.horizon,
+                                            cfg.acceleration_bounds, records[i].state, moved);
   });
   EvalFigures figures = Score(records, outcomes, cfg);
   TimeBoth(records, network, cfg, time_optimizer, figures);

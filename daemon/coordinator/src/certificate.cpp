@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "mergemu/model/start_gains.hpp"
+
 namespace mergemu::coordinator {
 
 const char* ToString(GainSource source) {
@@ -92,26 +94,35 @@ CertifiedGain CertifyGain(const CertificateModel& m, const model::PlatoonState& 
   const double mu0 = m.certificate.baseline_mu;
   out.at_baseline = model::EvaluateCost(m.controller, m.horizon, m.bounds, zone, mu0);
   out.evaluations = 1;
+  // A gain outside these breaks the bounds at t = 0 already: the proposal is moved into them
+  // before its evaluation, and where there are none no gain can be certified, so the local
+  // search is skipped (the full search still decides, model/start_gains.hpp).
+  const model::GainInterval start_gains = model::StartFeasibleGains(
+      m.controller, m.bounds, m.options.mu_min, m.options.mu_max, zone);
+  out.start_infeasible = start_gains.Empty();
   const bool in_range = std::isfinite(proposed_mu) && proposed_mu >= m.options.mu_min &&
                         proposed_mu <= m.options.mu_max;
   if (in_range) {
+    const double candidate = start_gains.Project(proposed_mu);
     const model::CostEvaluation at_net =
-        proposed_mu == mu0
-            ? out.at_baseline
-            : model::EvaluateCost(m.controller, m.horizon, m.bounds, zone, proposed_mu);
-    out.evaluations += proposed_mu == mu0 ? 0 : 1;
+        candidate == mu0 ? out.at_baseline
+                         : model::EvaluateCost(m.controller, m.horizon, m.bounds, zone, candidate);
+    out.evaluations += candidate == mu0 ? 0 : 1;
     if (Certifies(at_net, out.at_baseline)) {
       Take(out, GainSource::kNetwork, at_net);
       return out;
     }
   }
-  const double start =
-      std::isnan(proposed_mu) ? mu0 : std::clamp(proposed_mu, m.options.mu_min, m.options.mu_max);
-  const model::MuSearchResult local = Refine(m, zone, start);
-  out.evaluations += local.evaluations;
-  if (local.status != model::MuStatus::kInvalidInput && Certifies(local.best, out.at_baseline)) {
-    Take(out, GainSource::kRefined, local.best);
-    return out;
+  if (!out.start_infeasible) {
+    const double start = start_gains.Project(
+        std::isnan(proposed_mu) ? mu0
+                                : std::clamp(proposed_mu, m.options.mu_min, m.options.mu_max));
+    const model::MuSearchResult local = Refine(m, zone, start);
+    out.evaluations += local.evaluations;
+    if (local.status != model::MuStatus::kInvalidInput && Certifies(local.best, out.at_baseline)) {
+      Take(out, GainSource::kRefined, local.best);
+      return out;
+    }
   }
   const model::MuSearchResult full =
       model::OptimizeMu(m.controller, m.horizon, m.bounds, m.options, zone);

@@ -10,6 +10,7 @@
 #include <boost/math/tools/minima.hpp>
 
 #include "dopri5.hpp"
+#include "mergemu/model/start_gains.hpp"
 
 namespace mergemu::model {
 
@@ -273,22 +274,31 @@ void Conclude(MuSearchResult& result, const CostEvaluation& best) {
   }
 }
 
-}  // namespace
+// Where no gain meets the bounds at t = 0 (StartFeasibleGains is empty) no gain is feasible,
+// and the least violation is known without a search when the run at the start bound's
+// minimiser breaks the bounds no more than at t = 0 (start_gains.hpp): then no gain does
+// better. Empty when that does not hold.
+std::optional<CostEvaluation> LeastViolationAtStart(const Search& s) {
+  const StartViolation v0 = LeastStartViolation(s.p, s.bounds, s.options.mu_min,
+                                                s.options.mu_max, s.initial);
+  if (!v0.unique) return std::nullopt;
+  const CostEvaluation e = s.Evaluate(v0.mu);
+  // The run's t = 0 sample is v0 up to round-off (F_i computed in another order).
+  constexpr double kSameViolation_mps2 = 1e-9;
+  if (!e.completed || e.violation_mps2 > v0.violation_mps2 + kSameViolation_mps2) {
+    return std::nullopt;
+  }
+  return e;
+}
 
-MuSearchResult OptimizeMu(const ControllerParams& p, const HorizonOptions& horizon,
-                          const AccelBounds& bounds, const OptimizerOptions& options,
-                          const PlatoonState& initial) {
-  MuSearchResult result;
-  const Search s{p, horizon, bounds, options, initial, result};
-  if (!CheckInputs(s)) return result;
-
+// The grid, then Brent on the bracket of the best grid point's neighbours.
+CostEvaluation SearchGridAndBrent(const Search& s) {
+  const OptimizerOptions& options = s.options;
   const std::vector<CostEvaluation> grid = ScanGrid(s);
-  for (const CostEvaluation& e : grid) result.feasible_grid_points += e.feasible ? 1 : 0;
+  for (const CostEvaluation& e : grid) s.result.feasible_grid_points += e.feasible ? 1 : 0;
   const auto best_it = std::min_element(grid.begin(), grid.end(), Better);
   const auto k = static_cast<int>(best_it - grid.begin());
   CostEvaluation best = *best_it;
-
-  // Brent on the bracket of the best grid point's neighbours.
   if (options.brent_max_iterations > 0) {
     const int m = options.grid_points;
     const double lo = grid[static_cast<std::size_t>(std::max(0, k - 1))].mu;
@@ -299,11 +309,37 @@ MuSearchResult OptimizeMu(const ControllerParams& p, const HorizonOptions& horiz
     }
     best = RefineWithBrent(s, lo, hi, best, 2.0 * worst_feasible_cost + 1.0);
   }
-  if (!best.feasible && options.infeasible_rule == InfeasibleRule::kCutLoop) {
+  return best;
+}
+
+}  // namespace
+
+MuSearchResult OptimizeMu(const ControllerParams& p, const HorizonOptions& horizon,
+                          const AccelBounds& bounds, const OptimizerOptions& options,
+                          const PlatoonState& initial) {
+  MuSearchResult result;
+  const Search s{p, horizon, bounds, options, initial, result};
+  if (!CheckInputs(s)) return result;
+  const bool cut_rule = options.infeasible_rule == InfeasibleRule::kCutLoop;
+  const bool start_infeasible =
+      StartFeasibleGains(p, bounds, options.mu_min, options.mu_max, initial).Empty();
+  // No gain is feasible: under the cut-loop rule its search decides first, and the least
+  // violation is needed only where the cut loop leaves Omega at every gain.
+  if (start_infeasible && cut_rule) {
+    result.cut_loop = SearchCutLoop(s);
+    if (result.cut_loop) {
+      Conclude(result, s.Evaluate(result.cut_loop->mu));
+      return result;
+    }
+  }
+  std::optional<CostEvaluation> best;
+  if (start_infeasible) best = LeastViolationAtStart(s);
+  if (!best) best = SearchGridAndBrent(s);
+  if (!best->feasible && cut_rule && !start_infeasible) {
     result.cut_loop = SearchCutLoop(s);
     if (result.cut_loop) best = s.Evaluate(result.cut_loop->mu);
   }
-  Conclude(result, best);
+  Conclude(result, *best);
   return result;
 }
 

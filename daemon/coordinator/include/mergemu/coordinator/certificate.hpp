@@ -5,8 +5,10 @@
 //   J(mu) = integral_0^T sum_i F_i(t)^2 dt  subject to  a_min <= F_i(t) <= a_max,
 //
 // and the proposal is kept only when it meets the bounds and J(mu) <= J(mu_0) (or mu_0 breaks
-// the bounds). Otherwise a bracketed search around the proposal (model::OptimizeMuNear, a few
-// Brent steps) is tried, then the full search (model::OptimizeMu), and the baseline when the
+// the bounds). The proposal is first moved to the nearest gain that meets the bounds at t = 0
+// (model::StartFeasibleGains: F_i(0) is affine in mu, so those gains form an interval; any
+// other gain breaks the bounds at once). Otherwise a bracketed search around the proposal (model::OptimizeMuNear, a few
+// Brent steps; skipped where no gain meets the bounds at t = 0) is tried, then the full search (model::OptimizeMu), and the baseline when the
 // search finds nothing better. So the answer is never worse than mu_0 in the search's own order
 // (feasible before infeasible; J among feasible gains; the violation among infeasible ones), and
 // it breaks the bounds only where the full search found no mu in [mu_min, mu_max] meeting them.
@@ -91,7 +93,11 @@ struct CertifiedGain {
   std::string message;
   GainSource source{GainSource::kNone};
   double mu{0.0};
-  double proposed_mu{0.0};  // The proposal as given.
+  double proposed_mu{0.0};  // The proposal as given (`mu` is moved into the gains admitted at
+                            // the start, model/start_gains.hpp, before it is evaluated).
+  // No gain of [mu_min, mu_max] meets the bounds at t = 0 (model::StartFeasibleGains): the
+  // local search was skipped.
+  bool start_infeasible{false};
   model::CostEvaluation at_mu;
   model::CostEvaluation at_baseline;
   int evaluations{0};  // Closed-loop runs spent, both first ones included.

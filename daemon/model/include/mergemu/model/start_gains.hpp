@@ -1,0 +1,56 @@
+// The uniform gains that keep the printed law within the bounds at the zone's start (t = 0).
+//
+// At t = 0 the forces of seed eq. (2) are affine in a uniform mu (docs/model.md, "The gains
+// admitted at the start"):
+//
+//   F_i(0; mu) = c_i - mu (v_i - v*),   c_i = -g(x_i) (v_i - v*) + x_i,
+//
+// with x_i = V'(s_i) - V'(s_{i+1}) fixed by the initial spacings. So a_min <= F_i(0; mu) <= a_max
+// holds for mu on one interval per vehicle (all of R, or none, when v_i = v*), and the gains
+// that meet the bounds at t = 0 form the intersection of those intervals with [mu_min, mu_max].
+// A gain outside it breaks the bounds at t = 0, so the closed loop run with it is infeasible
+// (model::EvaluateCost counts t = 0); when the intersection is empty, no gain in
+// [mu_min, mu_max] meets the bounds, which is a proof, not a search. Units: mu in 1/s.
+// Pure: plain structs and Eigen types.
+#pragma once
+
+#include "mergemu/model/closed_loop.hpp"
+#include "mergemu/model/params.hpp"
+
+namespace mergemu::model {
+
+struct GainInterval {
+  double lo_mu{0.0};
+  double hi_mu{0.0};
+  // True when no gain is in it (then lo_mu > hi_mu, or NaN for a state whose forces are not
+  // finite).
+  [[nodiscard]] bool Empty() const { return !(lo_mu <= hi_mu); }
+  // mu moved to the nearest gain of the interval; mu itself when the interval is empty.
+  [[nodiscard]] double Project(double mu) const;
+};
+
+// The gains of [mu_min, mu_max] that keep every F_i(0) within `bounds`. `state` must lie in
+// Omega (CheckState); a spacing at or below L gives an empty interval.
+[[nodiscard]] GainInterval StartFeasibleGains(const ControllerParams& p, const AccelBounds& bounds,
+                                              double mu_min, double mu_max,
+                                              const PlatoonState& state);
+
+// The least violation at t = 0 over [mu_min, mu_max]: v0(mu) = max(0, max_i F_i(0; mu) - a_max)
+// + max(0, a_min - min_i F_i(0; mu)) is convex and piecewise linear in mu, so its minimum lies
+// at a range end or where some F_i(0) crosses a bound or another F_j(0). Every run's violation
+// is at least its v0 (the run's figures include t = 0), so when the run at `mu` breaks the
+// bounds by no more than v0(mu), `mu` is the least violation of the whole range.
+struct StartViolation {
+  double mu{0.0};
+  double violation_mps2{0.0};  // v0(mu), 0 when some gain meets the bounds at t = 0.
+  // No other gain within kStartViolationUniqueness_mu of mu has the same v0 (a flat minimum
+  // would leave the choice among equal violations to J, which the start cannot tell).
+  bool unique{false};
+};
+inline constexpr double kStartViolationUniqueness_mu = 1e-6;
+
+[[nodiscard]] StartViolation LeastStartViolation(const ControllerParams& p,
+                                                 const AccelBounds& bounds, double mu_min,
+                                                 double mu_max, const PlatoonState& state);
+
+}  // namespace mergemu::model

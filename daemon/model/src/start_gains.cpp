@@ -1,0 +1,104 @@
+#include "mergemu/model/start_gains.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "mergemu/model/controller.hpp"
+#include "mergemu/model/interaction.hpp"
+
+namespace mergemu::model {
+
+namespace {
+
+// F_i(0; mu) = c_i - mu d_i for every vehicle; false when a force is not finite.
+bool StartForces(const ControllerParams& p, const PlatoonState& state, Eigen::VectorXd& c,
+                 Eigen::VectorXd& d) {
+  const Eigen::Index n = state.position_m.size();
+  c.resize(n);
+  d.resize(n);
+  double slope_ahead = 0.0;  // V'(s_1) := 0, nobody ahead of the leader.
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double slope_behind =
+        (i + 1 < n) ? PotentialSlope(p, state.position_m(i) - state.position_m(i + 1)) : 0.0;
+    c(i) = ForceFromInteraction(p, state.speed_mps(i), 0.0, slope_ahead - slope_behind);
+    d(i) = state.speed_mps(i) - p.desired_speed_mps;
+    slope_ahead = slope_behind;
+    if (!std::isfinite(c(i))) return false;
+  }
+  return true;
+}
+
+double ViolationAt(const Eigen::VectorXd& c, const Eigen::VectorXd& d, const AccelBounds& b,
+                   double mu) {
+  const Eigen::VectorXd f = c - mu * d;
+  return std::max(0.0, f.maxCoeff() - b.max_mps2) + std::max(0.0, b.min_mps2 - f.minCoeff());
+}
+
+}  // namespace
+
+double GainInterval::Project(double mu) const {
+  return Empty() ? mu : std::clamp(mu, lo_mu, hi_mu);
+}
+
+GainInterval StartFeasibleGains(const ControllerParams& p, const AccelBounds& bounds,
+                                double mu_min, double mu_max, const PlatoonState& state) {
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  Eigen::VectorXd c;
+  Eigen::VectorXd d;
+  if (!StartForces(p, state, c, d)) return {kNaN, kNaN};
+  GainInterval out{mu_min, mu_max};
+  for (Eigen::Index i = 0; i < c.size(); ++i) {
+    if (d(i) == 0.0) {
+      if (c(i) < bounds.min_mps2 || c(i) > bounds.max_mps2) return {1.0, 0.0};
+      continue;
+    }
+    // a_min <= c - mu d <= a_max: for d > 0, (c - a_max) / d <= mu <= (c - a_min) / d; the
+    // inequalities turn over for d < 0.
+    const double at_max = (c(i) - bounds.max_mps2) / d(i);
+    const double at_min = (c(i) - bounds.min_mps2) / d(i);
+    out.lo_mu = std::max(out.lo_mu, std::min(at_max, at_min));
+    out.hi_mu = std::min(out.hi_mu, std::max(at_max, at_min));
+  }
+  return out;
+}
+
+StartViolation LeastStartViolation(const ControllerParams& p, const AccelBounds& bounds,
+                                   double mu_min, double mu_max, const PlatoonState& state) {
+  StartViolation out;
+  Eigen::VectorXd c;
+  Eigen::VectorXd d;
+  if (!StartForces(p, state, c, d)) {
+    out.violation_mps2 = std::numeric_limits<double>::infinity();
+    return out;
+  }
+  // The kinks of v0: the range ends, each F_i(0) at a bound, each pair F_i(0) = F_j(0).
+  std::vector<double> kinks{mu_min, mu_max};
+  const Eigen::Index n = c.size();
+  for (Eigen::Index i = 0; i < n; ++i) {
+    if (d(i) == 0.0) continue;
+    kinks.push_back((c(i) - bounds.max_mps2) / d(i));
+    kinks.push_back((c(i) - bounds.min_mps2) / d(i));
+    for (Eigen::Index j = i + 1; j < n; ++j) {
+      if (d(i) != d(j)) kinks.push_back((c(i) - c(j)) / (d(i) - d(j)));
+    }
+  }
+  out.mu = mu_min;
+  out.violation_mps2 = ViolationAt(c, d, bounds, mu_min);
+  for (const double mu : kinks) {
+    if (!(mu >= mu_min && mu <= mu_max)) continue;
+    const double v = ViolationAt(c, d, bounds, mu);
+    if (v < out.violation_mps2) {
+      out.mu = mu;
+      out.violation_mps2 = v;
+    }
+  }
+  const double h = kStartViolationUniqueness_mu;
+  const bool left = out.mu - h < mu_min || ViolationAt(c, d, bounds, out.mu - h) > out.violation_mps2;
+  const bool right = out.mu + h > mu_max || ViolationAt(c, d, bounds, out.mu + h) > out.violation_mps2;
+  out.unique = out.violation_mps2 > 0.0 && left && right;
+  return out;
+}
+
+}  // namespace mergemu::model

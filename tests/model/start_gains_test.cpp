@@ -1,0 +1,164 @@
+#include "mergemu/model/start_gains.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "mergemu/model/controller.hpp"
+#include "mergemu/model/optimizer.hpp"
+#include "mergemu/model/sampling.hpp"
+#include "test_support.hpp"
+
+namespace mergemu::model {
+namespace {
+
+// The interval's edges come from one division each; F_i(0) at a gain this far inside (or
+// outside) them is on the right side of the bound despite round-off.
+constexpr double kEdge_mu = 1e-9;
+constexpr double kExact = 1e-12;
+
+PlatoonState Single(double v_mps) {
+  PlatoonState s;
+  s.position_m = Eigen::VectorXd::Constant(1, 0.0);
+  s.speed_mps = Eigen::VectorXd::Constant(1, v_mps);
+  return s;
+}
+
+bool MeetsBoundsAtStart(const ControllerParams& p, const AccelBounds& b, const PlatoonState& s,
+                        double mu) {
+  Eigen::VectorXd f(s.position_m.size());
+  PlatoonAccelerations(p, s.position_m, s.speed_mps,
+                       Eigen::VectorXd::Constant(s.position_m.size(), mu), f);
+  return f.minCoeff() >= b.min_mps2 && f.maxCoeff() <= b.max_mps2;
+}
+
+TEST(StartFeasibleGains, IsEmptyWhenAGapIsAtMostLAndProjectionThenKeepsTheGain) {
+  const ControllerParams p;
+  PlatoonState s;
+  s.position_m.resize(2);
+  s.position_m << 0.0, -p.min_spacing_m;
+  s.speed_mps = Eigen::VectorXd::Constant(2, 25.0);
+  const GainInterval g = StartFeasibleGains(p, {}, 0.05, 2.0, s);
+  EXPECT_TRUE(g.Empty());
+  EXPECT_EQ(g.Project(0.7), 0.7);
+}
+
+TEST(StartFeasibleGains, IsEmptyWhereAHeldBackFollowerMustBrakeBeyondTheBoundAtEveryGain) {
+  // The follower 6 m behind its leader at v* + 1: x = V'(6) is far below a_min, g(x) = -x / v*,
+  // so F = -mu + x (1 + 1 / v*) < a_min for every mu > 0.
+  const ControllerParams p;
+  PlatoonState s;
+  s.position_m.resize(2);
+  s.position_m << 0.0, -6.0;
+  s.speed_mps = Eigen::VectorXd::Constant(2, 31.0);
+  const GainInterval g = StartFeasibleGains(p, {}, 0.05, 2.0, s);
+  EXPECT_TRUE(g.Empty());
+  // The search agrees: no gain of the range meets the bounds.
+  EXPECT_EQ(OptimizeMu(p, {}, {}, {}, s).status, MuStatus::kInfeasible);
+}
+
+TEST(StartFeasibleGains, ClosedFormForOneVehicleBelowAndAtTheDesiredSpeed) {
+  // One vehicle, no neighbour: x = 0 and F = -(mu + g(0)) (v - v*), so at v = 20 m/s
+  // F = 10 (mu + g(0)) <= a_max = 3.5 gives mu <= 0.35 - g(0); the lower bound is mu_min.
+  const ControllerParams p;
+  const AccelBounds b;
+  const GainInterval below = StartFeasibleGains(p, b, 0.05, 2.0, Single(20.0));
+  EXPECT_NEAR(below.lo_mu, 0.05, kExact);
+  EXPECT_NEAR(below.hi_mu, b.max_mps2 / 10.0 - GainShape(p, 0.0), kExact);
+  EXPECT_NEAR(below.Project(1.0), below.hi_mu, kExact);
+  EXPECT_EQ(below.Project(0.2), 0.2);
+  // At v = v* every gain gives F = 0.
+  const GainInterval at = StartFeasibleGains(p, b, 0.05, 2.0, Single(p.desired_speed_mps));
+  EXPECT_EQ(at.lo_mu, 0.05);
+  EXPECT_EQ(at.hi_mu, 2.0);
+}
+
+TEST(StartFeasibleGains, HoldsExactlyTheGainsWhoseStartForcesMeetTheBounds) {
+  const ControllerParams p;
+  const AccelBounds b;
+  SplitMix64 rng(20261224);
+  int empty = 0;
+  int clipped = 0;
+  for (int k = 0; k < 400; ++k) {
+    const int n = 1 + static_cast<int>(rng.Uniform(0.0, 7.0));
+    const PlatoonState s = testing::RandomPlatoon(rng, n, 5.6, 25.0, 0.5, 34.5);
+    const GainInterval g = StartFeasibleGains(p, b, 0.05, 2.0, s);
+    empty += g.Empty() ? 1 : 0;
+    clipped += !g.Empty() && (g.lo_mu > 0.05 || g.hi_mu < 2.0) ? 1 : 0;
+    for (double mu = 0.05; mu <= 2.0; mu += 0.0125) {
+      const bool inside = !g.Empty() && mu >= g.lo_mu + kEdge_mu && mu <= g.hi_mu - kEdge_mu;
+      const bool outside = g.Empty() || mu <= g.lo_mu - kEdge_mu || mu >= g.hi_mu + kEdge_mu;
+      if (inside) {
+        EXPECT_TRUE(MeetsBoundsAtStart(p, b, s, mu)) << "zone " << k << ", mu " << mu;
+      }
+      if (outside) {
+        EXPECT_FALSE(MeetsBoundsAtStart(p, b, s, mu)) << "zone " << k << ", mu " << mu;
+      }
+    }
+  }
+  // The draws cover all three cases.
+  EXPECT_GT(empty, 0);
+  EXPECT_GT(clipped, 0);
+  EXPECT_GT(400 - empty - clipped, 0);
+}
+
+TEST(StartFeasibleGains, AGainOutsideItMakesTheClosedLoopRunInfeasible) {
+  const ControllerParams p;
+  const AccelBounds b;
+  SplitMix64 rng(7);
+  int checked = 0;
+  // Vehicles below v*: F_i(0) grows with mu, so large gains break a_max.
+  for (int k = 0; k < 2000 && checked < 40; ++k) {
+    const PlatoonState s = testing::RandomPlatoon(rng, 4, 5.6, 25.0, 5.0, 25.0);
+    const GainInterval g = StartFeasibleGains(p, b, 0.05, 2.0, s);
+    if (g.Empty() || g.hi_mu > 2.0 - 0.01) continue;
+    ++checked;
+    EXPECT_FALSE(EvaluateCost(p, {}, b, s, g.hi_mu + 0.01).feasible) << "zone " << k;
+  }
+  EXPECT_EQ(checked, 40);
+}
+
+TEST(LeastStartViolation, IsNotUniqueWhereTheStartViolationDoesNotDependOnTheGain) {
+  // Both vehicles at v*: F_i(0) = x_i for every gain, and the pair 6 m apart breaks both bounds.
+  const ControllerParams p;
+  PlatoonState s;
+  s.position_m.resize(2);
+  s.position_m << 0.0, -6.0;
+  s.speed_mps = Eigen::VectorXd::Constant(2, p.desired_speed_mps);
+  const StartViolation v = LeastStartViolation(p, {}, 0.05, 2.0, s);
+  EXPECT_GT(v.violation_mps2, 0.0);
+  EXPECT_FALSE(v.unique);
+}
+
+TEST(LeastStartViolation, ClosedFormForOneVehicleAtRest) {
+  // F(0) = 30 (mu + g(0)) > a_max on [0.2, 2]: v0 = 30 (mu + g(0)) - a_max, least at mu = 0.2.
+  const ControllerParams p;
+  const AccelBounds b;
+  const StartViolation v = LeastStartViolation(p, b, 0.2, 2.0, Single(0.0));
+  EXPECT_EQ(v.mu, 0.2);
+  EXPECT_NEAR(v.violation_mps2, 30.0 * (0.2 + GainShape(p, 0.0)) - b.max_mps2, kExact);
+  EXPECT_TRUE(v.unique);
+  EXPECT_TRUE(StartFeasibleGains(p, b, 0.2, 2.0, Single(0.0)).Empty());
+}
+
+TEST(LeastStartViolation, IsZeroWhereSomeGainMeetsTheBoundsAtTheStartAndNeverAboveAGridsLeast) {
+  const ControllerParams p;
+  const AccelBounds b;
+  SplitMix64 rng(99);
+  for (int k = 0; k < 300; ++k) {
+    const PlatoonState s = testing::RandomPlatoon(rng, 5, 5.6, 25.0, 0.5, 34.5);
+    const StartViolation v = LeastStartViolation(p, b, 0.05, 2.0, s);
+    EXPECT_EQ(v.violation_mps2 == 0.0, !StartFeasibleGains(p, b, 0.05, 2.0, s).Empty()) << k;
+    for (double mu = 0.05; mu <= 2.0; mu += 0.01) {
+      Eigen::VectorXd f(5);
+      PlatoonAccelerations(p, s.position_m, s.speed_mps, Eigen::VectorXd::Constant(5, mu), f);
+      const double v0 =
+          std::max(0.0, f.maxCoeff() - b.max_mps2) + std::max(0.0, b.min_mps2 - f.minCoeff());
+      EXPECT_LE(v.violation_mps2, v0 + kEdge_mu) << "zone " << k << ", mu " << mu;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace mergemu::model
