@@ -266,9 +266,10 @@ TEST(EvalNetCommand, ReportsTheFiguresOnTheTestSplit) {
   const nlohmann::json j = nlohmann::json::parse(Slurp(Temp("eval.json")));
   EXPECT_EQ(j["samples"], 24 - 20 - 2);  // 85 % of 24 rounds to 20, 7.5 % to 2.
   EXPECT_GE(j["rmse_mu"].get<double>(), 0.0);
-  // A feasible gain meets the bounds at t = 0, so moving mu_net there never adds a break.
-  EXPECT_LE(j["projected_breaks_bounds"].get<int>(), j["net_breaks_bounds"].get<int>());
-  EXPECT_TRUE(j.contains("projected_regret_p90"));
+  // A feasible gain meets the bounds at t = 0 and a decoupled zone's mu_min is its optimum, so
+  // the closed forms never add a break.
+  EXPECT_LE(j["closed_forms_breaks_bounds"].get<int>(), j["net_breaks_bounds"].get<int>());
+  EXPECT_TRUE(j.contains("closed_forms_regret_p90"));
   // Another data list than the one trained on has no recorded test split.
   const Outcome wrong = RunWith({"eval-net", "--weights", SmallWeights(), "--data",
                                  SmallDataSet() + "," + SmallDataSet(), "--subset", "test"});

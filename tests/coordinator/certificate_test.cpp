@@ -219,6 +219,29 @@ TEST(CertifyGain, WhereNoGainMeetsTheBoundsAtTheStartOnlyTheFullSearchRuns) {
   EXPECT_EQ(seen, 3) << "fewer than 3 zones without a start-admitted gain among the first 60";
 }
 
+// A decoupled zone's optimum is mu_min in closed form: it is taken whatever the proposal, after
+// the baseline's evaluation and its own.
+TEST(CertifyGain, InADecoupledZoneTakesMuMinWhateverTheProposal) {
+  const CertificateModel m = DefaultModel();
+  model::PlatoonState zone;
+  zone.position_m.resize(3);
+  zone.position_m << 0.0, -60.0, -130.0;
+  zone.speed_mps.resize(3);
+  zone.speed_mps << 33.0, 31.0, 27.0;
+  for (const double proposal : {kNaN, 0.05, 0.7, 2.0}) {
+    const CertifiedGain c = CertifyGain(m, zone, proposal);
+    EXPECT_EQ(c.source, GainSource::kClosedForm) << proposal;
+    EXPECT_EQ(c.status, CertificateStatus::kCertified);
+    EXPECT_EQ(c.mu, m.options.mu_min);
+    EXPECT_EQ(c.evaluations, 2);
+    EXPECT_LE(c.at_mu.cost, c.at_baseline.cost);
+  }
+  // Followers 4 m/s faster than their leaders close more than 40 m of those gaps: no longer
+  // decoupled, not decided so.
+  zone.speed_mps << 27.0, 31.0, 33.0;
+  EXPECT_NE(CertifyGain(m, zone, 0.7).source, GainSource::kClosedForm);
+}
+
 TEST(CertifiedGainPolicy, AssignsTheCertifiedGainToEveryZoneVehicle) {
   const CertificateModel m = DefaultModel();
   const CertifiedGainPolicy policy(std::make_unique<FixedGainPolicy>(2.0), m);

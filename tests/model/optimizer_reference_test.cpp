@@ -9,6 +9,7 @@
 
 #include "mergemu/common/parallel.hpp"
 #include "mergemu/model/optimizer.hpp"
+#include "mergemu/model/start_gains.hpp"
 #include "mergemu/model/sampling.hpp"
 #include "mergemu/net/distribution.hpp"
 
@@ -86,6 +87,8 @@ TEST(OptimizeMuNear, FindsTheOptimumFromANearbyGuess) {
   int checked = 0;
   for (std::uint64_t i = 0; i < 60 && checked < 15; ++i) {
     const PlatoonState s = net::SampleMerge({}, 1304, i);
+    // A decoupled zone is decided in closed form after one run: no search to compare with.
+    if (DecoupledOverHorizon(p, 20.0, o.mu_min, s)) continue;
     const MuSearchResult global = OptimizeMu(p, {}, b, o, s);
     if (global.status != MuStatus::kOptimal) continue;
     ++checked;

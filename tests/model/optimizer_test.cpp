@@ -108,6 +108,27 @@ TEST(OptimizeMu, WithTheCutLoopRuleWhereNoGainMeetsTheBoundsAtTheStartTheCutLoop
   EXPECT_EQ(seen, 3);
 }
 
+// A decoupled zone's optimum is mu_min in closed form: one run, and no gain of a grid is
+// cheaper.
+TEST(OptimizeMu, ADecoupledZoneIsDecidedAtMuMinAfterOneRun) {
+  const ControllerParams p;
+  const OptimizerOptions o;
+  PlatoonState s;
+  s.position_m.resize(3);
+  s.position_m << 0.0, -60.0, -130.0;
+  s.speed_mps.resize(3);
+  s.speed_mps << 33.0, 31.0, 27.0;
+  ASSERT_TRUE(DecoupledOverHorizon(p, 20.0, o.mu_min, s));
+  const MuSearchResult r = OptimizeMu(p, {}, {}, o, s);
+  EXPECT_EQ(r.status, MuStatus::kOptimal);
+  EXPECT_EQ(r.evaluations, 1);
+  EXPECT_EQ(r.best.mu, o.mu_min);
+  for (int k = 1; k <= 40; ++k) {
+    const double mu = o.mu_min + (o.mu_max - o.mu_min) * k / 40.0;
+    EXPECT_GT(EvaluateCost(p, {}, {}, s, mu).cost, r.best.cost) << "mu " << mu;
+  }
+}
+
 TEST(OptimizeMu, ReturnsLowerBoundInSparseClosedFormCase) {
   // J = n k (v0 - v*)^2 (1 - exp(-2 k T)) / 2 increases in k = mu + g(0): the optimum is mu_lo.
   const OptimizerOptions o;

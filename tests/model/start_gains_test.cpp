@@ -160,5 +160,51 @@ TEST(LeastStartViolation, IsZeroWhereSomeGainMeetsTheBoundsAtTheStartAndNeverAbo
   }
 }
 
+PlatoonState Pair(double gap_m, double leader_mps, double follower_mps) {
+  PlatoonState s;
+  s.position_m.resize(2);
+  s.position_m << 0.0, -gap_m;
+  s.speed_mps.resize(2);
+  s.speed_mps << leader_mps, follower_mps;
+  return s;
+}
+
+TEST(DecoupledOverHorizon, ClosedFormForAPairAndAlwaysForOneVehicle) {
+  // k = 0.05 + g(0), reach (1 - exp(-20 k)) / k: a follower 1 m/s faster closes that much.
+  const ControllerParams p;
+  const double k = 0.05 + GainShape(p, 0.0);
+  const double reach_m = (1.0 - std::exp(-20.0 * k)) / k;
+  const double edge_m = p.interaction_range_m + reach_m;
+  EXPECT_TRUE(DecoupledOverHorizon(p, 20.0, 0.05, Single(12.0)));
+  EXPECT_TRUE(DecoupledOverHorizon(p, 20.0, 0.05, Pair(edge_m + 0.01, 29.0, 30.0)));
+  EXPECT_FALSE(DecoupledOverHorizon(p, 20.0, 0.05, Pair(edge_m - 0.01, 29.0, 30.0)));
+  // A slower follower only opens the gap: lambda itself is the edge.
+  EXPECT_TRUE(DecoupledOverHorizon(p, 20.0, 0.05, Pair(p.interaction_range_m + 0.01, 31.0, 28.0)));
+  EXPECT_FALSE(DecoupledOverHorizon(p, 20.0, 0.05, Pair(p.interaction_range_m, 31.0, 28.0)));
+}
+
+// In a decoupled zone the run at any gain keeps every gap above lambda, and J grows with mu,
+// so mu_min is the optimum.
+TEST(DecoupledOverHorizon, KeepsEveryGapAboveLambdaAndJGrowingWithMu) {
+  const ControllerParams p;
+  const AccelBounds b;
+  SplitMix64 rng(4242);
+  int decoupled = 0;
+  for (int k = 0; k < 300 && decoupled < 30; ++k) {
+    const PlatoonState s = testing::RandomPlatoon(rng, 5, 20.0, 90.0, 24.0, 34.0);
+    if (!DecoupledOverHorizon(p, 20.0, 0.05, s)) continue;
+    ++decoupled;
+    double last_cost = -1.0;
+    for (const double mu : {0.05, 0.06, 0.2, 0.5, 1.0, 2.0}) {
+      const RunResult r = SimulateClosedLoop(p, {}, s, Eigen::VectorXd::Constant(5, mu));
+      ASSERT_TRUE(r.Completed()) << r.message;
+      EXPECT_GT(r.summary.min_spacing_m, p.interaction_range_m) << "zone " << k << ", mu " << mu;
+      EXPECT_GT(r.summary.cost, last_cost) << "zone " << k << ", mu " << mu;
+      last_cost = r.summary.cost;
+    }
+  }
+  EXPECT_EQ(decoupled, 30);
+}
+
 }  // namespace
 }  // namespace mergemu::model

@@ -41,16 +41,18 @@ constexpr const char* kHelp =
     "Compares the network's gain mu_net with the optimiser's mu* on labelled samples: error\n"
     "of mu (MSE and RMSE, normalised over [mu_min, mu_max] and in mu), the regret\n"
     "J(mu_net)/J(mu*) - 1 where mu* is optimal, J(mu_net)/J(0.5), how often mu_net breaks the\n"
-    "acceleration bounds where mu* meets them (also for mu_net moved into the gains that meet\n"
-    "them at t = 0, as the certified policy first evaluates it), and the time of one prediction against the\n"
+    "acceleration bounds where mu* meets them (also with the closed forms the certified policy\n"
+    "applies first: mu_min in a zone that stays decoupled, else mu_net moved into the gains that\n"
+    "meet the bounds at t = 0), and the time of one prediction against the\n"
     "optimiser's. Prints a Markdown table.\n\nflags:\n";
 
 struct Outcome {
   double mu_net{0.0};
   model::CostEvaluation net;
-  // mu_net moved into the gains that meet the bounds at t = 0 (model/start_gains.hpp), as the
-  // certified policy evaluates it first; the same evaluation where mu_net is already there.
-  model::CostEvaluation projected;
+  // The gain the certified policy evaluates first (model/start_gains.hpp): mu_min in a zone
+  // that stays decoupled (the optimum in closed form), else mu_net moved into the gains that
+  // meet the bounds at t = 0; the same evaluation where that is mu_net itself.
+  model::CostEvaluation closed_forms;
 };
 
 std::string Fixed(double v, int digits) {
@@ -116,8 +118,8 @@ struct EvalFigures {
   std::vector<double> regret, ratio_05_all, ratio_05_feasible, ratio_star_05, abs_error;
   std::size_t net_breaks{0};
   std::size_t baseline_breaks{0};
-  std::vector<double> regret_projected;
-  std::size_t projected_breaks{0};
+  std::vector<double> regret_closed_forms;
+  std::size_t closed_forms_breaks{0};
   std::vector<double> violation_net, violation_star;
   long predictions{0};
   double predict_us{0.0};
@@ -145,8 +147,8 @@ EvalFigures Score(const std::vector<config::DataRecord>& records,
       f.ratio_05_feasible.push_back(o.net.cost / r.cost_0_5);
       f.ratio_star_05.push_back(r.cost_star / r.cost_0_5);
       if (!o.net.feasible) ++f.net_breaks;
-      f.regret_projected.push_back(o.projected.cost / r.cost_star - 1.0);
-      if (!o.projected.feasible) ++f.projected_breaks;
+      f.regret_closed_forms.push_back(o.closed_forms.cost / r.cost_star - 1.0);
+      if (!o.closed_forms.feasible) ++f.closed_forms_breaks;
       if (!r.feasible_0_5) ++f.baseline_breaks;
     } else {
       f.violation_net.push_back(o.net.violation_mps2);
@@ -205,11 +207,12 @@ void PrintEvalTable(std::ostream& o, const EvalFigures& f) {
     << "| J(mu*)/J(0.5), median (mu* feasible) | " << Fixed(Q(f.ratio_star_05, 0.5), 4) << " |\n"
     << "| mu_net breaks the bounds where mu* meets them | " << Percent(f.net_breaks, f.feasible)
     << " (" << f.net_breaks << " of " << f.feasible << ") |\n"
-    << "| mu_net moved into the gains meeting the bounds at t = 0: regret median / 90th pct | "
-    << Fixed(Q(f.regret_projected, 0.5), 4) << " / " << Fixed(Q(f.regret_projected, 0.9), 4)
+    << "| with the closed forms (mu_min where decoupled, else mu_net moved into the gains "
+       "meeting the bounds at t = 0): regret median / 90th pct | "
+    << Fixed(Q(f.regret_closed_forms, 0.5), 4) << " / " << Fixed(Q(f.regret_closed_forms, 0.9), 4)
     << " |\n"
     << "| the same gain breaks the bounds where mu* meets them | "
-    << Percent(f.projected_breaks, f.feasible) << " (" << f.projected_breaks << " of "
+    << Percent(f.closed_forms_breaks, f.feasible) << " (" << f.closed_forms_breaks << " of "
     << f.feasible << ") |\n"
     << "| mu = 0.5 breaks the bounds where mu* meets them | "
     << Percent(f.baseline_breaks, f.feasible) << " |\n"
@@ -241,9 +244,9 @@ nlohmann::json ToJson(const EvalFigures& f, const std::string& weights_hash,
           {"cost_ratio_0_5_median_all", Q(f.ratio_05_all, 0.5)},
           {"net_breaks_bounds", f.net_breaks},
           {"baseline_breaks_bounds", f.baseline_breaks},
-          {"projected_regret_median", Q(f.regret_projected, 0.5)},
-          {"projected_regret_p90", Q(f.regret_projected, 0.9)},
-          {"projected_breaks_bounds", f.projected_breaks},
+          {"closed_forms_regret_median", Q(f.regret_closed_forms, 0.5)},
+          {"closed_forms_regret_p90", Q(f.regret_closed_forms, 0.9)},
+          {"closed_forms_breaks_bounds", f.closed_forms_breaks},
           {"predict_us", f.predict_us},
           {"optimizer_ms_median", Q(f.optimizer_ms, 0.5)}};
 }
@@ -281,10 +284,14 @@ int RunEvaluateNet(const std::vector<std::string>& argv, Io io) {
     o.net = model::EvaluateCost(cfg.controller, cfg.horizon, cfg.acceleration_bounds,
                                 records[i].state, o.mu_net);
     const double moved =
-        model::StartFeasibleGains(cfg.controller, cfg.acceleration_bounds, cfg.optimizer.mu_min,
-                                  cfg.optimizer.mu_max, records[i].state)
-            .Project(o.mu_net);
-    o.projected = moved == o.mu_net
+        model::DecoupledOverHorizon(cfg.controller, cfg.horizon.horizon_s, cfg.optimizer.mu_min,
+                                    records[i].state)
+            ? cfg.optimizer.mu_min
+            : model::StartFeasibleGains(cfg.controller, cfg.acceleration_bounds,
+                                        cfg.optimizer.mu_min, cfg.optimizer.mu_max,
+                                        records[i].state)
+                  .Project(o.mu_net);
+    o.closed_forms = moved == o.mu_net
                       ? o.net
                       : model::EvaluateCost(cfg.controller, cfg.horizon,
                                             cfg.acceleration_bounds, records[i].state, moved);

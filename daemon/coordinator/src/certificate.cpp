@@ -79,6 +79,72 @@ model::MuSearchResult Refine(const CertificateModel& m, const model::PlatoonStat
                                m.certificate.refine_half_width);
 }
 
+// One decision's inputs; each step below returns true once it has decided `out`.
+struct Decision {
+  const CertificateModel& m;
+  const model::PlatoonState& zone;
+  double proposed_mu;
+  model::GainInterval start_gains;
+  CertifiedGain& out;
+
+  model::CostEvaluation EvaluateAt(double mu) const {
+    if (mu == m.certificate.baseline_mu) return out.at_baseline;
+    ++out.evaluations;
+    return model::EvaluateCost(m.controller, m.horizon, m.bounds, zone, mu);
+  }
+  bool Keep(GainSource source, const model::CostEvaluation& e) const {
+    if (!Certifies(e, out.at_baseline)) return false;
+    Take(out, source, e);
+    return true;
+  }
+
+  // A zone that stays decoupled has its optimum at mu_min in closed form: no search, and no
+  // network, can do better.
+  bool ClosedForm() const {
+    return model::DecoupledOverHorizon(m.controller, m.horizon.horizon_s, m.options.mu_min,
+                                       zone) &&
+           Keep(GainSource::kClosedForm, EvaluateAt(m.options.mu_min));
+  }
+  // The proposal, moved into the gains that meet the bounds at t = 0 (any other gain breaks
+  // them at once, model/start_gains.hpp). One that is not a gain is never evaluated as it is.
+  bool Proposal() const {
+    const bool in_range = std::isfinite(proposed_mu) && proposed_mu >= m.options.mu_min &&
+                          proposed_mu <= m.options.mu_max;
+    return in_range && Keep(GainSource::kNetwork, EvaluateAt(start_gains.Project(proposed_mu)));
+  }
+  // Skipped where no gain meets the bounds at t = 0: it keeps feasible gains only.
+  bool LocalSearch() const {
+    if (out.start_infeasible) return false;
+    const double start = start_gains.Project(
+        std::isnan(proposed_mu) ? m.certificate.baseline_mu
+                                : std::clamp(proposed_mu, m.options.mu_min, m.options.mu_max));
+    const model::MuSearchResult local = Refine(m, zone, start);
+    out.evaluations += local.evaluations;
+    return local.status != model::MuStatus::kInvalidInput &&
+           Keep(GainSource::kRefined, local.best);
+  }
+  // The optimiser's answer when it ranks above the baseline, else the baseline. With the
+  // cut-loop rule the full search's answer minimises the cut loop's J over the whole range,
+  // the baseline included, so it is taken as it is.
+  void FullSearch() const {
+    const model::MuSearchResult full =
+        model::OptimizeMu(m.controller, m.horizon, m.bounds, m.options, zone);
+    out.evaluations += full.evaluations;
+    if (full.status != model::MuStatus::kInvalidInput &&
+        (full.cut_loop || Better(full.best, out.at_baseline))) {
+      Take(out, GainSource::kOptimiser, full.best);
+    } else {
+      Take(out, GainSource::kBaseline, out.at_baseline);
+    }
+    if (out.status == CertificateStatus::kLeastViolation) {
+      out.message = full.cut_loop && out.source == GainSource::kOptimiser
+                        ? full.message
+                        : "no mu in [mu_min, mu_max] keeps every acceleration within the "
+                          "bounds; mu minimises the violation";
+    }
+  }
+};
+
 }  // namespace
 
 CertifiedGain CertifyGain(const CertificateModel& m, const model::PlatoonState& zone,
@@ -91,56 +157,15 @@ CertifiedGain CertifyGain(const CertificateModel& m, const model::PlatoonState& 
     out.message = problem.field + ": expected " + problem.expected;
     return out;
   }
-  const double mu0 = m.certificate.baseline_mu;
-  out.at_baseline = model::EvaluateCost(m.controller, m.horizon, m.bounds, zone, mu0);
+  out.at_baseline =
+      model::EvaluateCost(m.controller, m.horizon, m.bounds, zone, m.certificate.baseline_mu);
   out.evaluations = 1;
-  // A gain outside these breaks the bounds at t = 0 already: the proposal is moved into them
-  // before its evaluation, and where there are none no gain can be certified, so the local
-  // search is skipped (the full search still decides, model/start_gains.hpp).
   const model::GainInterval start_gains = model::StartFeasibleGains(
       m.controller, m.bounds, m.options.mu_min, m.options.mu_max, zone);
   out.start_infeasible = start_gains.Empty();
-  const bool in_range = std::isfinite(proposed_mu) && proposed_mu >= m.options.mu_min &&
-                        proposed_mu <= m.options.mu_max;
-  if (in_range) {
-    const double candidate = start_gains.Project(proposed_mu);
-    const model::CostEvaluation at_net =
-        candidate == mu0 ? out.at_baseline
-                         : model::EvaluateCost(m.controller, m.horizon, m.bounds, zone, candidate);
-    out.evaluations += candidate == mu0 ? 0 : 1;
-    if (Certifies(at_net, out.at_baseline)) {
-      Take(out, GainSource::kNetwork, at_net);
-      return out;
-    }
-  }
-  if (!out.start_infeasible) {
-    const double start = start_gains.Project(
-        std::isnan(proposed_mu) ? mu0
-                                : std::clamp(proposed_mu, m.options.mu_min, m.options.mu_max));
-    const model::MuSearchResult local = Refine(m, zone, start);
-    out.evaluations += local.evaluations;
-    if (local.status != model::MuStatus::kInvalidInput && Certifies(local.best, out.at_baseline)) {
-      Take(out, GainSource::kRefined, local.best);
-      return out;
-    }
-  }
-  const model::MuSearchResult full =
-      model::OptimizeMu(m.controller, m.horizon, m.bounds, m.options, zone);
-  out.evaluations += full.evaluations;
-  // With the cut-loop rule the full search's answer minimises the cut loop's J over the whole
-  // range, the baseline included, so it is taken as it is.
-  if (full.status != model::MuStatus::kInvalidInput &&
-      (full.cut_loop || Better(full.best, out.at_baseline))) {
-    Take(out, GainSource::kOptimiser, full.best);
-  } else {
-    Take(out, GainSource::kBaseline, out.at_baseline);
-  }
-  if (out.status == CertificateStatus::kLeastViolation) {
-    out.message = full.cut_loop && out.source == GainSource::kOptimiser
-                      ? full.message
-                      : "no mu in [mu_min, mu_max] keeps every acceleration within the bounds; "
-                        "mu minimises the violation";
-  }
+  const Decision d{m, zone, proposed_mu, start_gains, out};
+  if (d.ClosedForm() || d.Proposal() || d.LocalSearch()) return out;
+  d.FullSearch();
   return out;
 }
 

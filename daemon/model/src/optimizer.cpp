@@ -320,6 +320,14 @@ MuSearchResult OptimizeMu(const ControllerParams& p, const HorizonOptions& horiz
   MuSearchResult result;
   const Search s{p, horizon, bounds, options, initial, result};
   if (!CheckInputs(s)) return result;
+  // A zone that stays decoupled over the horizon has its optimum at mu_min (start_gains.hpp).
+  if (DecoupledOverHorizon(p, horizon.horizon_s, options.mu_min, initial)) {
+    const CostEvaluation at_min = s.Evaluate(options.mu_min);
+    if (at_min.feasible) {
+      Conclude(result, at_min);
+      return result;
+    }
+  }
   const bool cut_rule = options.infeasible_rule == InfeasibleRule::kCutLoop;
   const bool start_infeasible =
       StartFeasibleGains(p, bounds, options.mu_min, options.mu_max, initial).Empty();

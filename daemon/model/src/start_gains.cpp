@@ -101,4 +101,16 @@ StartViolation LeastStartViolation(const ControllerParams& p, const AccelBounds&
   return out;
 }
 
+bool DecoupledOverHorizon(const ControllerParams& p, double horizon_s, double mu_min,
+                          const PlatoonState& state) {
+  const double k = mu_min + GainShape(p, 0.0);
+  const double reach_s = -std::expm1(-k * horizon_s) / k;  // (1 - exp(-k T)) / k
+  for (Eigen::Index i = 1; i < state.position_m.size(); ++i) {
+    const double gap_m = state.position_m(i - 1) - state.position_m(i);
+    const double closing_mps = std::max(0.0, state.speed_mps(i) - state.speed_mps(i - 1));
+    if (!(gap_m - closing_mps * reach_s > p.interaction_range_m)) return false;
+  }
+  return true;
+}
+
 }  // namespace mergemu::model

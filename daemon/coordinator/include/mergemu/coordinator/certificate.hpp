@@ -5,7 +5,9 @@
 //   J(mu) = integral_0^T sum_i F_i(t)^2 dt  subject to  a_min <= F_i(t) <= a_max,
 //
 // and the proposal is kept only when it meets the bounds and J(mu) <= J(mu_0) (or mu_0 breaks
-// the bounds). The proposal is first moved to the nearest gain that meets the bounds at t = 0
+// the bounds). In a zone that stays decoupled over the horizon (model::DecoupledOverHorizon)
+// the optimum is mu_min in closed form, and mu_min is taken when it meets the bounds, whatever
+// the proposal. The proposal is first moved to the nearest gain that meets the bounds at t = 0
 // (model::StartFeasibleGains: F_i(0) is affine in mu, so those gains form an interval; any
 // other gain breaks the bounds at once). Otherwise a bracketed search around the proposal (model::OptimizeMuNear, a few
 // Brent steps; skipped where no gain meets the bounds at t = 0) is tried, then the full search (model::OptimizeMu), and the baseline when the
@@ -37,12 +39,14 @@ enum class GainSource {
   kOptimiser,  // The full search of seed eq. (8).
   kBaseline,   // The baseline's mu_0.
   kFixed,      // A fixed gain, not certified.
+  kClosedForm,  // mu_min in a zone that stays decoupled, where it is the optimum in closed form.
 };
 
 inline constexpr common::EnumName<GainSource> kGainSourceNames[] = {
     {GainSource::kNone, "none"},         {GainSource::kNetwork, "network"},
     {GainSource::kRefined, "refined"},   {GainSource::kOptimiser, "optimiser"},
-    {GainSource::kBaseline, "baseline"}, {GainSource::kFixed, "fixed"}};
+    {GainSource::kBaseline, "baseline"}, {GainSource::kFixed, "fixed"},
+    {GainSource::kClosedForm, "closed_form"}};
 constexpr std::span<const common::EnumName<GainSource>> EnumNames(GainSource) {
   return kGainSourceNames;
 }

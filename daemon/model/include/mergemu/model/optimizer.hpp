@@ -59,7 +59,9 @@ struct MuSearchResult {
 // The full search: grid, then Brent. With horizon.integrator = rk4_fixed this is the reference
 // search, evaluation for evaluation; with dopri5 the grid is screened at a coarser tolerance and
 // every grid point whose standing could depend on it is evaluated again (docs/model.md).
-// Where no gain meets the bounds at t = 0 (StartFeasibleGains, start_gains.hpp) no gain is
+// A zone that stays decoupled over the horizon (DecoupledOverHorizon) has its optimum at mu_min:
+// one run there when it meets the bounds. Where no gain meets the bounds at t = 0
+// (StartFeasibleGains, start_gains.hpp) no gain is
 // feasible: the cut-loop rule's search runs first, and the least violation is the start bound's
 // minimiser after one run when that run breaks the bounds no more than at t = 0
 // (LeastStartViolation); the grid and Brent otherwise.

@@ -53,4 +53,19 @@ inline constexpr double kStartViolationUniqueness_mu = 1e-6;
                                                  const AccelBounds& bounds, double mu_min,
                                                  double mu_max, const PlatoonState& state);
 
+// True when no two neighbours can come within lambda over [0, horizon_s] at any gain >= mu_min,
+// so that every vehicle relaxes alone: with x_i = 0 (V'(s) = 0 for s >= lambda),
+//
+//   v_i(t) - v* = e_i exp(-k t),  k = mu + g(0),  e_i = v_i(0) - v*,
+//
+// the gap to the leader changes by (e_{i-1} - e_i) (1 - exp(-k t)) / k, whose closing part is
+// largest at k = mu_min + g(0) and t = T; the test is s_i(0) - max(0, e_i - e_{i-1})
+// (1 - exp(-k_min T)) / k_min > lambda for every pair (a first contact with lambda would
+// contradict it). Then J(mu) = sum_i e_i^2 k (1 - exp(-2 k T)) / 2 grows with mu and every
+// |F_i(t)| = k |e_i| exp(-k t) is largest at t = 0: mu_min is the optimum of seed eq. (8)
+// whenever it meets the bounds, and the least violation otherwise. A single vehicle is always
+// decoupled. docs/model.md, "The gains admitted at the start".
+[[nodiscard]] bool DecoupledOverHorizon(const ControllerParams& p, double horizon_s,
+                                        double mu_min, const PlatoonState& state);
+
 }  // namespace mergemu::model
