@@ -187,7 +187,6 @@ TEST(DecoupledOverHorizon, ClosedFormForAPairAndAlwaysForOneVehicle) {
 // so mu_min is the optimum.
 TEST(DecoupledOverHorizon, KeepsEveryGapAboveLambdaAndJGrowingWithMu) {
   const ControllerParams p;
-  const AccelBounds b;
   SplitMix64 rng(4242);
   int decoupled = 0;
   for (int k = 0; k < 300 && decoupled < 30; ++k) {
