@@ -6,34 +6,32 @@
 #include <vector>
 
 #include "mergemu/model/controller.hpp"
-#include "mergemu/model/interaction.hpp"
 
 namespace mergemu::model {
 
 namespace {
 
-// F_i(0; mu) = c_i - mu d_i for every vehicle; false when a force is not finite.
+// F_i(0; mu) = c_i - mu d_i for every vehicle: c is the force at mu = 0 (seed eq. (2) through
+// PlatoonAccelerations), d_i = v_i - v*. False when a force is not finite.
 bool StartForces(const ControllerParams& p, const PlatoonState& state, Eigen::VectorXd& c,
                  Eigen::VectorXd& d) {
   const Eigen::Index n = state.position_m.size();
   c.resize(n);
-  d.resize(n);
-  double slope_ahead = 0.0;  // V'(s_1) := 0, nobody ahead of the leader.
-  for (Eigen::Index i = 0; i < n; ++i) {
-    const double slope_behind =
-        (i + 1 < n) ? PotentialSlope(p, state.position_m(i) - state.position_m(i + 1)) : 0.0;
-    c(i) = ForceFromInteraction(p, state.speed_mps(i), 0.0, slope_ahead - slope_behind);
-    d(i) = state.speed_mps(i) - p.desired_speed_mps;
-    slope_ahead = slope_behind;
-    if (!std::isfinite(c(i))) return false;
-  }
-  return true;
+  PlatoonAccelerations(p, state.position_m, state.speed_mps, Eigen::VectorXd::Zero(n), c);
+  d = state.speed_mps.array() - p.desired_speed_mps;
+  return c.allFinite();
 }
 
 double ViolationAt(const Eigen::VectorXd& c, const Eigen::VectorXd& d, const AccelBounds& b,
                    double mu) {
-  const Eigen::VectorXd f = c - mu * d;
-  return std::max(0.0, f.maxCoeff() - b.max_mps2) + std::max(0.0, b.min_mps2 - f.minCoeff());
+  double max_f = -std::numeric_limits<double>::infinity();
+  double min_f = std::numeric_limits<double>::infinity();
+  for (Eigen::Index i = 0; i < c.size(); ++i) {
+    const double f = c(i) - mu * d(i);
+    max_f = std::max(max_f, f);
+    min_f = std::min(min_f, f);
+  }
+  return std::max(0.0, max_f - b.max_mps2) + std::max(0.0, b.min_mps2 - min_f);
 }
 
 }  // namespace
