@@ -2,6 +2,7 @@
 # Pure: Eigen and the model only; the JSON weights format lives in the config layer.
 add_library(mergemu_net
   src/mu_network.cpp
+  src/mu_ensemble.cpp
   src/distribution.cpp
   src/training.cpp)
 target_include_directories(mergemu_net PUBLIC include)

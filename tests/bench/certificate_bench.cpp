@@ -20,7 +20,7 @@
 #include "mergemu/config/net_json.hpp"
 #include "mergemu/coordinator/gain_policy.hpp"
 #include "mergemu/net/distribution.hpp"
-#include "mergemu/net/mu_network.hpp"
+#include "mergemu/net/mu_ensemble.hpp"
 #include "mergemu/runtime/network_policy.hpp"
 
 namespace mergemu::runtime {
@@ -28,9 +28,10 @@ namespace {
 
 constexpr int kZones = 10000;
 
-const net::MuNetwork& Shipped() {
-  static const net::MuNetwork network(
-      config::LoadNetFile(std::string(MERGEMU_SOURCE_DIR) + "/net/weights/mu_net.json").weights);
+const net::MuEnsemble& Shipped() {
+  static const net::MuEnsemble network =
+      config::LoadNetworkSet(std::string(MERGEMU_SOURCE_DIR) + "/net/weights/mu_net.json")
+          .Ensemble();
   return network;
 }
 

@@ -39,6 +39,7 @@ enum class Weights {
   kTruncated,  // The shipped file cut in half.
   kEdited,     // One bias changed, the content hash left as it was.
   kOtherZone,  // architecture.vehicles = 5, re-hashed: a network for another zone size.
+  kEditedMember,  // An ensemble whose first member was edited and re-hashed after it was pinned.
 };
 
 struct BadConfig {
@@ -94,6 +95,7 @@ class BadConfigTest : public ::testing::TestWithParam<BadConfig> {
 
   std::string WeightsFile(Weights w) const {
     const std::string shipped = Source("net/weights/mu_net.json");
+    const std::string member = Source("net/weights/mu_net_a.json");  // A network file.
     switch (w) {
       case Weights::kShipped:
         return shipped;
@@ -106,18 +108,31 @@ class BadConfigTest : public ::testing::TestWithParam<BadConfig> {
         return file;
       }
       case Weights::kEdited: {
-        json j = ReadJson(shipped);
+        json j = ReadJson(member);
         j["layers"]["merge"][0]["bias"][0] = 0.25;
         const std::string file = (dir_ / "edited.json").string();
         std::ofstream(file) << j.dump(1);
         return file;
       }
       case Weights::kOtherZone: {
-        json j = ReadJson(shipped);
+        json j = ReadJson(member);
         j["architecture"]["vehicles"] = 5;
         j["content_hash"] = config::ContentHash(j);
         const std::string file = (dir_ / "other_zone.json").string();
         std::ofstream(file) << j.dump(1);
+        return file;
+      }
+      case Weights::kEditedMember: {
+        json edited = ReadJson(member);
+        edited["layers"]["merge"][0]["bias"][0] = 0.25;
+        edited["content_hash"] = config::ContentHash(edited);
+        std::ofstream((dir_ / "a.json").string()) << edited.dump(1);
+        json ensemble = ReadJson(shipped);
+        ensemble["members"][0]["file"] = "a.json";  // Still pinned to the shipped member's hash.
+        ensemble["members"][1]["file"] = Source("net/weights/mu_net_b.json");
+        ensemble["content_hash"] = config::ContentHash(ensemble);
+        const std::string file = (dir_ / "ensemble.json").string();
+        std::ofstream(file) << ensemble.dump(1);
         return file;
       }
     }
@@ -151,8 +166,8 @@ TEST_F(BadConfigTest, ShippedConfigPassesEveryCheckTheTableBreaks) {
   std::ofstream(file) << Base().dump(1);
   const config::Config cfg = config::LoadConfig(file);
   EXPECT_EQ(cfg.coordinator.gain.policy, coordinator::GainPolicyKind::kLearned);
-  const config::NetFile net = config::LoadNetFile(cfg.coordinator.gain.weights);
-  EXPECT_NO_THROW(config::CheckTrainedFor(net.trained_for, cfg.controller, cfg.horizon,
+  const config::NetworkSet net = config::LoadNetworkSet(cfg.coordinator.gain.weights);
+  EXPECT_NO_THROW(config::CheckTrainedFor(net, cfg.controller, cfg.horizon,
                                           cfg.acceleration_bounds, cfg.optimizer));
   EXPECT_TRUE(fs::exists(fs::path(MERGEMU_SCENARIO_DIR) / cfg.scenario.name /
                          (cfg.scenario.name + ".sumocfg")));
@@ -275,6 +290,10 @@ const std::vector<BadConfig> kBadConfigs = {
      .weights = Weights::kOtherZone,
      .path = "other_zone.json: architecture.vehicles",
      .value = "5: expected 7"},
+    {.name = "EnsembleMemberChangedAfterItWasPinned",
+     .weights = Weights::kEditedMember,
+     .path = "ensemble.json: members[0].content_hash",
+     .value = "\"fnv1a64:e731e1be4ea9c0f0\": expected fnv1a64:"},
     {.name = "WeightsTrainedForOtherDesiredSpeed",
      .set = {{"/controller/desired_speed_mps", 25.0}},
      .path = "controller.desired_speed_mps",

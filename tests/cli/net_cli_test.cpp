@@ -231,7 +231,7 @@ TEST(PredictCommand, CertifiedPrintsTheDaemonsDecisionPerZone) {
       "\"speeds\": [34, 27, 34, 27, 34, 27, 34]}\n";
   const Outcome o = RunWith({"predict", "--certified", "--weights", shipped}, input);
   ASSERT_EQ(o.code, kExitOk) << o.err;
-  const net::MuNetwork network(config::LoadNetFile(shipped).weights);
+  const net::MuEnsemble network = config::LoadNetworkSet(shipped).Ensemble();
   const coordinator::CertifiedGainPolicy policy(
       std::make_unique<runtime::NetworkGainPolicy>(network), coordinator::CertificateModel{});
   std::istringstream lines(o.out), zones(input);

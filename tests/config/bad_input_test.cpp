@@ -21,9 +21,10 @@ namespace {
 using nlohmann::json;
 using testing::ErrorPath;
 
+// A network file: the shipped ensemble's first member.
 std::string ShippedWeightsText() {
   std::ostringstream text;
-  text << std::ifstream(std::string(MERGEMU_SOURCE_DIR) + "/net/weights/mu_net.json").rdbuf();
+  text << std::ifstream(std::string(MERGEMU_SOURCE_DIR) + "/net/weights/mu_net_a.json").rdbuf();
   return text.str();
 }
 
@@ -109,6 +110,19 @@ TEST(ParseNetFile, NumberBeyondDoubleIsAConfigErrorNamingTheFile) {
     EXPECT_EQ(e.path(), "weights file");
     EXPECT_EQ(e.value(), "mu_net.json");
   }
+}
+
+TEST(LoadNetworkSet, ReadsTheShippedEnsembleAndItsMembers) {
+  const std::string file = std::string(MERGEMU_SOURCE_DIR) + "/net/weights/mu_net.json";
+  const NetworkSet set = LoadNetworkSet(file);
+  EXPECT_TRUE(set.ensemble);
+  ASSERT_EQ(set.members.size(), 2u);
+  EXPECT_EQ(set.members[0].content_hash, ParseNetFile(ShippedWeightsText(), "a").content_hash);
+  std::ostringstream text;
+  text << std::ifstream(file).rdbuf();
+  EXPECT_EQ(set.content_hash, ContentHash(json::parse(text.str())));
+  EXPECT_EQ(set.trained_for().controller.desired_speed_mps, 30.0);
+  EXPECT_EQ(set.Ensemble().size(), 2u);
 }
 
 TEST(ParseNetFile, ReadsTheShippedWeights) {

@@ -128,7 +128,8 @@ TEST(ConfigJson, KeysAreTheFieldNames) {
   EXPECT_EQ(j.at("coordinator").at("gain"), json::parse(R"({"policy": "learned", "fixed_mu": 0.5,
                             "weights": "net/weights/mu_net.json",
                             "certificate": {"baseline_mu": 0.5, "refine_half_width": 0.15,
-                                            "refine_iterations": 6, "refine_bits": 10}})"));
+                                            "refine_iterations": 6, "refine_bits": 10,
+                                            "doubt_spread": 0.1}})"));
   EXPECT_EQ(j.at("coordinator").at("terminal_speed").at("policy"), "uniform");
   EXPECT_EQ(j.at("sumo").at("binary"), "sumo");
   EXPECT_EQ(j.at("sumo").at("backend"), "libtraci");

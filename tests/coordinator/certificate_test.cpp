@@ -55,6 +55,9 @@ TEST(CertificateParams, NamesTheFieldTheValueAndWhatWasExpected) {
   p = CertificateParams{};
   p.baseline_mu = kNaN;
   EXPECT_EQ(p.Validate()->field, "baseline_mu");
+  p = CertificateParams{};
+  p.doubt_spread = -0.1;
+  EXPECT_EQ(p.Validate()->Message(), "doubt_spread = -0.1: expected a finite value >= 0");
   EXPECT_FALSE(CertificateParams{}.Validate());
 }
 
@@ -240,6 +243,52 @@ TEST(CertifyGain, InADecoupledZoneTakesMuMinWhateverTheProposal) {
   // decoupled, not decided so.
   zone.speed_mps << 27.0, 31.0, 33.0;
   EXPECT_NE(CertifyGain(m, zone, 0.7).source, GainSource::kClosedForm);
+}
+
+// A proposal in doubt runs the bracketed search whatever it gives, so on every zone its answer
+// ranks at least as high as the same proposal's without doubt, for at most the search's runs.
+TEST(CertifyGain, AProposalInDoubtIsRefinedAndNeverRanksBelowTheSameProposalWithout) {
+  const CertificateModel m = DefaultModel();
+  int refined = 0;
+  for (std::uint64_t i = 0; i < 40; ++i) {
+    const model::PlatoonState zone = Section4Zone(i);
+    const double proposal = 0.3;  // A plausible gain, rarely the optimum.
+    const CertifiedGain sure = CertifyGain(m, zone, proposal, m.certificate.doubt_spread);
+    const CertifiedGain doubted = CertifyGain(m, zone, proposal, 2 * m.certificate.doubt_spread);
+    EXPECT_FALSE(sure.in_doubt);  // Doubt is a spread above doubt_spread, not at it.
+    if (sure.source == GainSource::kClosedForm) continue;
+    EXPECT_TRUE(doubted.in_doubt);
+    EXPECT_EQ(doubted.spread, 2 * m.certificate.doubt_spread);
+    EXPECT_FALSE(Worse(doubted.at_mu, sure.at_mu)) << "zone " << i;
+    if (sure.source == GainSource::kNetwork && doubted.source == GainSource::kRefined) {
+      ++refined;
+      EXPECT_LE(doubted.at_mu.cost, sure.at_mu.cost);
+      EXPECT_GT(doubted.evaluations, sure.evaluations);
+    }
+    // Where the proposal itself fails, both end in the same later steps.
+    if (sure.source != GainSource::kNetwork) {
+      EXPECT_EQ(doubted.mu, sure.mu) << "zone " << i;
+    }
+  }
+  EXPECT_GT(refined, 0);  // The doubt changed some decision.
+}
+
+TEST(CertifiedGainPolicy, PassesTheProposersSpreadOnAsDoubt) {
+  // A proposer whose decision carries a spread: the certificate sees it.
+  class Spreading final : public GainPolicy {
+   public:
+    GainDecision Assign(const model::PlatoonState& zone) const override {
+      GainDecision d = FixedGainPolicy(0.3).Assign(zone);
+      d.spread = 0.5;
+      return d;
+    }
+    const char* Name() const override { return "spreading"; }
+  };
+  const CertifiedGainPolicy policy(std::make_unique<Spreading>(), DefaultModel());
+  const CertifiedGain c = policy.Certify(Section4Zone(3));
+  EXPECT_EQ(c.spread, 0.5);
+  EXPECT_TRUE(c.in_doubt);
+  EXPECT_EQ(policy.Assign(Section4Zone(3)).spread, 0.5);
 }
 
 TEST(CertifiedGainPolicy, AssignsTheCertifiedGainToEveryZoneVehicle) {

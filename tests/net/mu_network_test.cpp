@@ -10,6 +10,7 @@
 
 #include "mergemu/model/optimizer.hpp"
 #include "mergemu/model/sampling.hpp"
+#include "mergemu/net/mu_ensemble.hpp"
 #include "mergemu/net/training.hpp"
 
 // Counts heap allocations of this test binary, to show that inference does none.
@@ -173,6 +174,22 @@ TEST(MuNetwork, PredictsWithoutAllocating) {
   double sink = 0.0;
   const long before = g_allocations.load();
   for (const model::PlatoonState& z : zones) sink += seed.PredictMu(z) + shipped.PredictMu(z);
+  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_TRUE(std::isfinite(sink));
+}
+
+TEST(MuEnsemble, PredictsWithoutAllocating) {
+  Architecture logs;
+  logs.position_input = PositionInput::kLogSpacing;
+  logs.gain_target = GainTarget::kLog;
+  const MuEnsemble ensemble({RandomWeights(9, logs), RandomWeights(10, logs)});
+  const model::PlatoonState zones[] = {Platoon(7, 7), Platoon(4, 8), Platoon(11, 9)};
+  double sink = 0.0;
+  const long before = g_allocations.load();
+  for (const model::PlatoonState& z : zones) {
+    const EnsemblePrediction p = ensemble.Predict(z);
+    sink += p.mu + p.spread;
+  }
   EXPECT_EQ(g_allocations.load() - before, 0);
   EXPECT_TRUE(std::isfinite(sink));
 }

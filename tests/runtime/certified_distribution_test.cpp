@@ -17,7 +17,7 @@
 #include "mergemu/config/net_json.hpp"
 #include "mergemu/coordinator/gain_policy.hpp"
 #include "mergemu/net/distribution.hpp"
-#include "mergemu/net/mu_network.hpp"
+#include "mergemu/net/mu_ensemble.hpp"
 #include "mergemu/runtime/network_policy.hpp"
 
 namespace mergemu::runtime {
@@ -44,11 +44,11 @@ void Report(const std::string& name, Tally& t) {
 class CertifiedDistribution : public ::testing::Test {
  protected:
   void SetUp() override {
-    const config::NetFile file =
-        config::LoadNetFile(std::string(MERGEMU_SOURCE_DIR) + "/net/weights/mu_net.json");
-    config::CheckTrainedFor(file.trained_for, model_.controller, model_.horizon, model_.bounds,
+    const config::NetworkSet set =
+        config::LoadNetworkSet(std::string(MERGEMU_SOURCE_DIR) + "/net/weights/mu_net.json");
+    config::CheckTrainedFor(set, model_.controller, model_.horizon, model_.bounds,
                             model_.options);
-    network_ = std::make_unique<net::MuNetwork>(file.weights);
+    network_ = std::make_unique<net::MuEnsemble>(set.Ensemble());
     policy_ = std::make_unique<coordinator::CertifiedGainPolicy>(
         std::make_unique<NetworkGainPolicy>(*network_), model_);
   }
@@ -86,7 +86,7 @@ class CertifiedDistribution : public ::testing::Test {
   }
 
   coordinator::CertificateModel model_;
-  std::unique_ptr<net::MuNetwork> network_;
+  std::unique_ptr<net::MuEnsemble> network_;
   std::unique_ptr<coordinator::CertifiedGainPolicy> policy_;
 };
 

@@ -29,7 +29,7 @@ net::MuNetworkWeights OverflowingWeights() {
 }
 
 TEST(NetworkGainPolicy, EmptyZoneIsInvalidInput) {
-  const net::MuNetwork network(net::ShapedWeights(net::Architecture{}));
+  const net::MuEnsemble network({net::ShapedWeights(net::Architecture{})});
   const NetworkGainPolicy policy(network);
   const coordinator::GainDecision d = policy.Assign(model::PlatoonState{});
   EXPECT_EQ(d.status, coordinator::GainStatus::kInvalidInput);
@@ -37,7 +37,7 @@ TEST(NetworkGainPolicy, EmptyZoneIsInvalidInput) {
 }
 
 TEST(NetworkGainPolicy, OutputThatIsNotANumberLeavesTheZonesGainsAndSaysWhy) {
-  const net::MuNetwork network(OverflowingWeights());
+  const net::MuEnsemble network({OverflowingWeights()});
   ASSERT_TRUE(std::isnan(network.PredictMu(Zone())));  // The weights do what they are for.
   const NetworkGainPolicy policy(network);
   const coordinator::GainDecision d = policy.Assign(Zone());
@@ -47,15 +47,31 @@ TEST(NetworkGainPolicy, OutputThatIsNotANumberLeavesTheZonesGainsAndSaysWhy) {
 }
 
 TEST(NetworkGainPolicy, AssignsThePredictionToEveryZoneVehicle) {
-  const net::MuNetwork network(net::ShapedWeights(net::Architecture{}));
+  const net::MuEnsemble network({net::ShapedWeights(net::Architecture{})});
   const NetworkGainPolicy policy(network);
   const coordinator::GainDecision d = policy.Assign(Zone());
   ASSERT_EQ(d.status, coordinator::GainStatus::kAssigned);
   ASSERT_EQ(d.mu.size(), 3);
   const double mu = network.PredictMu(Zone());
   for (Eigen::Index i = 0; i < d.mu.size(); ++i) EXPECT_EQ(d.mu(i), mu);
-  EXPECT_GE(mu, network.weights().normalisation.mu_min);
-  EXPECT_LE(mu, network.weights().normalisation.mu_max);
+  EXPECT_GE(mu, network.mu_min());
+  EXPECT_LE(mu, network.mu_max());
+  EXPECT_EQ(d.spread, 0.0);  // One network has no spread.
+}
+
+TEST(NetworkGainPolicy, AnEnsemblesDecisionCarriesItsSpread) {
+  net::MuNetworkWeights low = net::ShapedWeights(net::Architecture{});
+  net::MuNetworkWeights high = low;
+  low.merge.back().bias(0) = 0.25;  // All-zero weights: the output is the last bias.
+  high.merge.back().bias(0) = 0.75;
+  const net::MuEnsemble network({low, high});
+  const coordinator::GainDecision d = NetworkGainPolicy(network).Assign(Zone());
+  ASSERT_EQ(d.status, coordinator::GainStatus::kAssigned);
+  const double mu_low = net::MuEnsemble({low}).PredictMu(Zone());
+  const double mu_high = net::MuEnsemble({high}).PredictMu(Zone());
+  constexpr double kRounding = 1e-12;
+  EXPECT_NEAR(d.spread, std::log(mu_high / mu_low), kRounding);
+  EXPECT_NEAR(d.mu(0), std::sqrt(mu_low * mu_high), kRounding);
 }
 
 }  // namespace

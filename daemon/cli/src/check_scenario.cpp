@@ -111,15 +111,17 @@ void CheckGain(config::Config& cfg, const std::optional<fs::path>& config_dir, s
     return;
   }
   gain.weights = ResolvePath(gain.weights, config_dir);
-  const config::NetFile file = config::LoadNetFile(gain.weights);
-  config::CheckTrainedFor(file.trained_for, cfg.controller, cfg.horizon, cfg.acceleration_bounds,
+  const config::NetworkSet set = config::LoadNetworkSet(gain.weights);
+  config::CheckTrainedFor(set, cfg.controller, cfg.horizon, cfg.acceleration_bounds,
                           cfg.optimizer);
+  const config::NetTrainedFor& trained = set.trained_for();
   out << "  gain      " << (raw ? "learned-raw (uncertified), " : "learned (certified), ")
       << gain.weights
-      << ": trained for v* = " << Fixed(file.trained_for.controller.desired_speed_mps, 2)
-      << " m/s, L = " << Fixed(file.trained_for.controller.min_spacing_m, 2) << " m, bounds ["
-      << Fixed(file.trained_for.acceleration_bounds.min_mps2, 2) << ", "
-      << Fixed(file.trained_for.acceleration_bounds.max_mps2, 2)
+      << (set.ensemble ? " (an ensemble of " + std::to_string(set.members.size()) + ")" : "")
+      << ": trained for v* = " << Fixed(trained.controller.desired_speed_mps, 2)
+      << " m/s, L = " << Fixed(trained.controller.min_spacing_m, 2) << " m, bounds ["
+      << Fixed(trained.acceleration_bounds.min_mps2, 2) << ", "
+      << Fixed(trained.acceleration_bounds.max_mps2, 2)
       << "] m/s^2: the run's parameters match\n";
 }
 

@@ -30,6 +30,8 @@ constexpr Command kCommands[] = {
     {"dataset", "draw initial conditions and solve each for mu* (network training data)",
      RunDataset},
     {"train", "train the mu network on data sets (seed Section 3.2)", RunTrain},
+    {"ensemble", "combine trained networks into one ensemble file, its spread the doubt",
+     RunEnsemble},
     {"predict", "the mu network's gain for each initial condition read as JSON lines", RunPredict},
     {"eval-net", "compare the mu network with the optimiser on a data set", RunEvaluateNet},
     {"batch", "seeded runs of each policy, one process each, compared pair by pair", RunBatch},

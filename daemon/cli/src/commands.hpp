@@ -17,6 +17,7 @@ namespace mergemu::cli {
 [[nodiscard]] int RunPlanMerge(const std::vector<std::string>& args, Io io);
 [[nodiscard]] int RunDataset(const std::vector<std::string>& args, Io io);
 [[nodiscard]] int RunTrain(const std::vector<std::string>& args, Io io);
+[[nodiscard]] int RunEnsemble(const std::vector<std::string>& args, Io io);
 [[nodiscard]] int RunPredict(const std::vector<std::string>& args, Io io);
 [[nodiscard]] int RunEvaluateNet(const std::vector<std::string>& args, Io io);
 [[nodiscard]] int RunBatch(const std::vector<std::string>& args, Io io);

@@ -16,7 +16,7 @@
 #include "mergemu/model/optimizer.hpp"
 #include "mergemu/model/start_gains.hpp"
 #include "mergemu/model/statistics.hpp"
-#include "mergemu/net/mu_network.hpp"
+#include "mergemu/net/mu_ensemble.hpp"
 #include "mergemu/net/training.hpp"
 #include "net_data.hpp"
 #include "net_paths.hpp"
@@ -167,7 +167,7 @@ EvalFigures Score(const std::vector<config::DataRecord>& records,
 
 // Inference time: every state of the set in turn, repeated until 0.2 s have passed; then the
 // optimiser on the first `optimizer_samples` of them.
-void TimeBoth(const std::vector<config::DataRecord>& records, const net::MuNetwork& network,
+void TimeBoth(const std::vector<config::DataRecord>& records, const net::MuEnsemble& network,
               const config::Config& cfg, std::size_t optimizer_samples, EvalFigures& f) {
   const auto t0 = std::chrono::steady_clock::now();
   double elapsed_s = 0.0;
@@ -261,22 +261,26 @@ int RunEvaluateNet(const std::vector<std::string>& argv, Io io) {
   }
   const config::Config cfg = ConfigFromArgs(args);
   const std::string weights_file = args.Get("weights").value_or(kDefaultWeights);
-  const config::NetFile file = config::LoadNetFile(weights_file);
-  config::CheckTrainedFor(file.trained_for, cfg.controller, cfg.horizon, cfg.acceleration_bounds,
+  const config::NetworkSet set = config::LoadNetworkSet(weights_file);
+  config::CheckTrainedFor(set, cfg.controller, cfg.horizon, cfg.acceleration_bounds,
                           cfg.optimizer);
-  const net::MuNetwork network(file.weights);
+  const net::MuEnsemble network = set.Ensemble();
   const auto data_list = args.Get("data");
   if (!data_list) throw UsageError("--data is required");
   const std::string subset = args.Get("subset").value_or("all");
   if (subset != "all" && subset != "test") {
     throw UsageError("--subset = " + subset + ": expected all or test");
   }
+  if (subset == "test" && set.ensemble) {
+    throw UsageError("--subset = test: expected all for an ensemble file (each member holds out "
+                     "its own test split)");
+  }
   const auto time_optimizer =
       static_cast<std::size_t>(args.GetLong("time-optimizer", 0, 100000).value_or(20));
   const auto jobs = static_cast<unsigned>(
       args.GetLong("jobs", 1, 1024).value_or(std::max(1u, std::thread::hardware_concurrency())));
 
-  const std::vector<config::DataRecord> records = LoadEvalRecords(*data_list, subset, file, cfg);
+  const std::vector<config::DataRecord> records = LoadEvalRecords(*data_list, subset, set.members.front(), cfg);
   std::vector<Outcome> outcomes(records.size());
   common::ParallelFor(records.size(), jobs, [&](std::size_t i) {
     outcomes[i].mu_net = network.PredictMu(records[i].state);
@@ -299,13 +303,13 @@ int RunEvaluateNet(const std::vector<std::string>& argv, Io io) {
   EvalFigures figures = Score(records, outcomes, cfg);
   TimeBoth(records, network, cfg, time_optimizer, figures);
 
-  io.out << "# mu network evaluation\n\nweights " << weights_file << " (" << file.content_hash
+  io.out << "# mu network evaluation\n\nweights " << weights_file << " (" << set.content_hash
          << "), data " << *data_list << ", subset " << subset << ": " << records.size()
          << " samples, " << figures.feasible << " with a feasible mu*.\n\n";
   PrintEvalTable(io.out, figures);
   if (const auto out_file = args.Get("out")) {
     config::WriteFileAtomically(
-        *out_file, ToJson(figures, file.content_hash, *data_list, subset).dump(1) + "\n");
+        *out_file, ToJson(figures, set.content_hash, *data_list, subset).dump(1) + "\n");
   }
   return kExitOk;
 }

@@ -10,7 +10,7 @@
 #include "mergemu/config/model_json.hpp"
 #include "mergemu/config/net_json.hpp"
 #include "mergemu/coordinator/gain_policy.hpp"
-#include "mergemu/net/mu_network.hpp"
+#include "mergemu/net/mu_ensemble.hpp"
 #include "mergemu/runtime/network_policy.hpp"
 #include "net_paths.hpp"
 
@@ -31,11 +31,12 @@ constexpr const char* kHelp =
     "usage: mergemu predict [--weights FILE] [--input FILE] [--config FILE] [--certified]\n\n"
     "Reads one initial condition per line, {\"positions\": [m...], \"speeds\": [m/s...]}\n"
     "(leader first; absolute or relative positions), as for simulate, and writes the mu\n"
-    "network's gain for it: {\"mu\", \"micros\"} (micros: the time of the prediction alone).\n"
+    "network's gain for it: {\"mu\", \"micros\"} (micros: the time of the prediction alone),\n"
+    "and for an ensemble file its members' \"spread\", max ln mu_k - min ln mu_k.\n"
     "Zones of fewer than 7 vehicles are padded behind with neutral vehicles; of more, the 7\n"
     "around the tightest pair are used (docs/network.md).\n"
     "With --certified: the gain the learned policy assigns after its certificate,\n"
-    "{\"mu\", \"decision\" (network, refined, optimiser or baseline), \"cost\" (J at mu),\n"
+    "{\"mu\", \"decision\" (closed_form, network, refined, optimiser or baseline), \"cost\" (J at mu),\n"
     "\"cost_at_baseline\" (J at coordinator.gain.certificate.baseline_mu), \"micros\" (the\n"
     "whole decision)}; a cost is null where the run left the state space.\n\nflags:\n";
 
@@ -68,10 +69,11 @@ int RunPredict(const std::vector<std::string>& argv, Io io) {
     return kExitOk;
   }
   const config::Config cfg = ConfigFromArgs(args);
-  const config::NetFile file = config::LoadNetFile(args.Get("weights").value_or(kDefaultWeights));
-  config::CheckTrainedFor(file.trained_for, cfg.controller, cfg.horizon, cfg.acceleration_bounds,
+  const config::NetworkSet set =
+      config::LoadNetworkSet(args.Get("weights").value_or(kDefaultWeights));
+  config::CheckTrainedFor(set, cfg.controller, cfg.horizon, cfg.acceleration_bounds,
                           cfg.optimizer);
-  const net::MuNetwork network(file.weights);
+  const net::MuEnsemble network = set.Ensemble();
   const bool certified = args.Has("certified");
   if (certified) {
     config::CheckMu(cfg.coordinator.gain.certificate.baseline_mu,
@@ -93,10 +95,12 @@ int RunPredict(const std::vector<std::string>& argv, Io io) {
       return;
     }
     const auto start = std::chrono::steady_clock::now();
-    const double mu = network.PredictMu(ic.state);
+    const net::EnsemblePrediction p = network.Predict(ic.state);
     const auto micros =
         std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start).count();
-    WriteLine(io.out, {{"mu", mu}, {"micros", micros}});
+    nlohmann::json line = {{"mu", p.mu}, {"micros", micros}};
+    if (set.ensemble) line["spread"] = p.spread;
+    WriteLine(io.out, line);
   });
 }
 

@@ -241,7 +241,7 @@ std::optional<config::RunDemand> PrepareRunDemand(const config::Config& cfg,
 
 // The gain policies of a run: the one it starts with and those POST /policy may switch to.
 struct RunPolicies {
-  std::unique_ptr<net::MuNetwork> network;  // Null when not loaded.
+  std::unique_ptr<net::MuEnsemble> network;  // Null when not loaded.
   std::string weights_hash;                 // Empty when not loaded.
   std::unique_ptr<runtime::SwitchableGainPolicy> policy;
 };
@@ -262,11 +262,11 @@ RunPolicies LoadPolicies(config::Config& cfg, const std::optional<fs::path>& con
   if (learned_first || cfg.endpoint.enabled) {
     gain.weights = ResolvePath(gain.weights, config_dir);
     try {
-      const config::NetFile file = config::LoadNetFile(gain.weights);
-      config::CheckTrainedFor(file.trained_for, cfg.controller, cfg.horizon,
-                              cfg.acceleration_bounds, cfg.optimizer);
-      out.weights_hash = file.content_hash;
-      out.network = std::make_unique<net::MuNetwork>(file.weights);
+      const config::NetworkSet set = config::LoadNetworkSet(gain.weights);
+      config::CheckTrainedFor(set, cfg.controller, cfg.horizon, cfg.acceleration_bounds,
+                              cfg.optimizer);
+      out.weights_hash = set.content_hash;
+      out.network = std::make_unique<net::MuEnsemble>(set.Ensemble());
       learned = std::make_unique<coordinator::CertifiedGainPolicy>(
           std::make_unique<runtime::NetworkGainPolicy>(*out.network),
           coordinator::CertificateModel{cfg.controller, cfg.horizon, cfg.acceleration_bounds,

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include "mergemu/model/start_gains.hpp"
 
@@ -24,6 +25,9 @@ std::optional<common::FieldError> CertificateParams::Validate() const {
   }
   if (refine_bits < 4 || refine_bits > 53) {
     return common::Invalid("refine_bits", refine_bits, "an integer in [4, 53]");
+  }
+  if (!std::isfinite(doubt_spread) || doubt_spread < 0.0) {
+    return common::Invalid("doubt_spread", doubt_spread, "a finite value >= 0");
   }
   return std::nullopt;
 }
@@ -107,21 +111,41 @@ struct Decision {
   }
   // The proposal, moved into the gains that meet the bounds at t = 0 (any other gain breaks
   // them at once, model/start_gains.hpp). One that is not a gain is never evaluated as it is.
+  // In doubt, the local search's answer is kept where it ranks above the proposal's.
   bool Proposal() const {
-    const bool in_range = std::isfinite(proposed_mu) && proposed_mu >= m.options.mu_min &&
-                          proposed_mu <= m.options.mu_max;
-    return in_range && Keep(GainSource::kNetwork, EvaluateAt(start_gains.Project(proposed_mu)));
+    if (!InRange()) return false;
+    const model::CostEvaluation at_proposal = EvaluateAt(start_gains.Project(proposed_mu));
+    if (out.in_doubt && !out.start_infeasible) {
+      const std::optional<model::CostEvaluation> local = SearchLocally();
+      if (local && Certifies(*local, out.at_baseline) &&
+          (!Certifies(at_proposal, out.at_baseline) || Better(*local, at_proposal))) {
+        Take(out, GainSource::kRefined, *local);
+        return true;
+      }
+    }
+    return Keep(GainSource::kNetwork, at_proposal);
   }
-  // Skipped where no gain meets the bounds at t = 0: it keeps feasible gains only.
+  // Skipped where no gain meets the bounds at t = 0 (it keeps feasible gains only), and where
+  // the proposal's doubt has already run it.
   bool LocalSearch() const {
-    if (out.start_infeasible) return false;
+    if (out.start_infeasible || (out.in_doubt && InRange())) return false;
+    const std::optional<model::CostEvaluation> local = SearchLocally();
+    return local && Keep(GainSource::kRefined, *local);
+  }
+  bool InRange() const {
+    return std::isfinite(proposed_mu) && proposed_mu >= m.options.mu_min &&
+           proposed_mu <= m.options.mu_max;
+  }
+  // The bracketed search from the proposal (clamped, or mu_0 when it is not a number), moved
+  // into the start's gains; empty when the search refuses the zone.
+  std::optional<model::CostEvaluation> SearchLocally() const {
     const double start = start_gains.Project(
         std::isnan(proposed_mu) ? m.certificate.baseline_mu
                                 : std::clamp(proposed_mu, m.options.mu_min, m.options.mu_max));
     const model::MuSearchResult local = Refine(m, zone, start);
     out.evaluations += local.evaluations;
-    return local.status != model::MuStatus::kInvalidInput &&
-           Keep(GainSource::kRefined, local.best);
+    if (local.status == model::MuStatus::kInvalidInput) return std::nullopt;
+    return local.best;
   }
   // The optimiser's answer when it ranks above the baseline, else the baseline. With the
   // cut-loop rule the full search's answer minimises the cut loop's J over the whole range,
@@ -148,9 +172,11 @@ struct Decision {
 }  // namespace
 
 CertifiedGain CertifyGain(const CertificateModel& m, const model::PlatoonState& zone,
-                          double proposed_mu) {
+                          double proposed_mu, double spread) {
   CertifiedGain out;
   out.proposed_mu = proposed_mu;
+  out.spread = spread;
+  out.in_doubt = !(spread <= m.certificate.doubt_spread);
   out.message = InvalidModel(m);
   if (!out.message.empty()) return out;
   if (const model::StateProblem problem = model::CheckState(m.controller, zone); !problem.Ok()) {

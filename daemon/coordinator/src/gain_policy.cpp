@@ -78,7 +78,8 @@ CertifiedGain CertifiedGainPolicy::Certify(const model::PlatoonState& zone) cons
   const GainDecision proposal = proposer_->Assign(zone);
   const bool proposed = proposal.status == GainStatus::kAssigned && proposal.mu.size() > 0;
   return CertifyGain(model_, zone,
-                     proposed ? proposal.mu(0) : std::numeric_limits<double>::quiet_NaN());
+                     proposed ? proposal.mu(0) : std::numeric_limits<double>::quiet_NaN(),
+                     proposed ? proposal.spread : 0.0);
 }
 
 GainDecision CertifiedGainPolicy::Assign(const model::PlatoonState& zone) const {
@@ -87,6 +88,7 @@ GainDecision CertifiedGainPolicy::Assign(const model::PlatoonState& zone) const 
   GainDecision decision;
   decision.message = c.message;
   decision.source = c.source;
+  decision.spread = c.spread;
   switch (c.status) {
     case CertificateStatus::kCertified:
       decision.status = GainStatus::kAssigned;

@@ -14,7 +14,8 @@ coordinator::GainDecision NetworkGainPolicy::Assign(const model::PlatoonState& z
     return d;
   }
   const auto start = std::chrono::steady_clock::now();
-  const double mu = network_.PredictMu(zone);
+  const net::EnsemblePrediction prediction = network_.Predict(zone);
+  const double mu = prediction.mu;
   d.compute_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   // Weights that pass every check (finite, right shapes) can still overflow to inf - inf on
@@ -28,6 +29,7 @@ coordinator::GainDecision NetworkGainPolicy::Assign(const model::PlatoonState& z
   d.status = coordinator::GainStatus::kAssigned;
   d.source = coordinator::GainSource::kNetwork;
   d.mu = Eigen::VectorXd::Constant(n, mu);
+  d.spread = prediction.spread;
   return d;
 }
 

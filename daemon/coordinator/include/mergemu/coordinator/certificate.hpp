@@ -9,9 +9,12 @@
 // the optimum is mu_min in closed form, and mu_min is taken when it meets the bounds, whatever
 // the proposal. The proposal is first moved to the nearest gain that meets the bounds at t = 0
 // (model::StartFeasibleGains: F_i(0) is affine in mu, so those gains form an interval; any
-// other gain breaks the bounds at once). Otherwise a bracketed search around the proposal (model::OptimizeMuNear, a few
-// Brent steps; skipped where no gain meets the bounds at t = 0) is tried, then the full search (model::OptimizeMu), and the baseline when the
-// search finds nothing better. So the answer is never worse than mu_0 in the search's own order
+// other gain breaks the bounds at once). Otherwise a bracketed search around the proposal
+// (model::OptimizeMuNear, a few Brent steps; skipped where no gain meets the bounds at t = 0)
+// is tried, then the full search (model::OptimizeMu), and the baseline when the search finds
+// nothing better. A proposal in doubt (an ensemble whose members' gains spread by more than
+// doubt_spread, net/mu_ensemble.hpp) gets the bracketed search even when it certifies, and the
+// better of the two is kept: the spread marks the zones where the network is often far off. So the answer is never worse than mu_0 in the search's own order
 // (feasible before infeasible; J among feasible gains; the violation among infeasible ones), and
 // it breaks the bounds only where the full search found no mu in [mu_min, mu_max] meeting them.
 // Pure: plain structs and Eigen types.
@@ -62,6 +65,10 @@ struct CertificateParams {
   // 2^(1 - bits).
   int refine_iterations{6};
   int refine_bits{10};
+  // A proposal whose spread (max ln mu_k - min ln mu_k over an ensemble's members) exceeds
+  // this is refined even when it certifies. 0 refines every proposal with a spread; a single
+  // network's spread is 0, so it is never in doubt.
+  double doubt_spread{0.1};
 
   template <class Archive>
   void Serialize(Archive* a) {
@@ -69,6 +76,7 @@ struct CertificateParams {
     a->Visit(MERGEMU_NVP(refine_half_width));
     a->Visit(MERGEMU_NVP(refine_iterations));
     a->Visit(MERGEMU_NVP(refine_bits));
+    a->Visit(MERGEMU_NVP(doubt_spread));
   }
   // The first bad field. baseline_mu is checked against [mu_min, mu_max] where the optimiser's
   // options are known (CertifyGain, and the run's setup).
@@ -102,6 +110,8 @@ struct CertifiedGain {
   // No gain of [mu_min, mu_max] meets the bounds at t = 0 (model::StartFeasibleGains): the
   // local search was skipped.
   bool start_infeasible{false};
+  double spread{0.0};     // The proposal's spread, as given.
+  bool in_doubt{false};   // spread > doubt_spread: the bracketed search ran whatever the proposal.
   model::CostEvaluation at_mu;
   model::CostEvaluation at_baseline;
   int evaluations{0};  // Closed-loop runs spent, both first ones included.
@@ -109,8 +119,9 @@ struct CertifiedGain {
 
 // Certifies `proposed_mu` for `zone` (seed eq. (7)'s state space; one uniform gain). A proposal
 // that is not finite or lies outside [mu_min, mu_max] is never kept as it is: the local search
-// starts from it clamped (or from mu_0 when it is not a number).
+// starts from it clamped (or from mu_0 when it is not a number). `spread` is the proposer's
+// doubt (GainDecision::spread); a spread that is not a number counts as doubt.
 [[nodiscard]] CertifiedGain CertifyGain(const CertificateModel& m, const model::PlatoonState& zone,
-                                        double proposed_mu);
+                                        double proposed_mu, double spread = 0.0);
 
 }  // namespace mergemu::coordinator

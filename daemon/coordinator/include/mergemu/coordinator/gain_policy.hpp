@@ -31,6 +31,9 @@ struct GainDecision {
   Eigen::VectorXd mu;          // One gain per zone vehicle, in the zone's order.
   double compute_time_s{0.0};  // Wall time the policy took (a measurement, not deterministic).
   GainSource source{GainSource::kNone};  // How mu was decided.
+  // The proposer's own doubt in mu: an ensemble's spread, max ln mu_k - min ln mu_k over its
+  // members (net/mu_ensemble.hpp); 0 for a single network and for the other policies.
+  double spread{0.0};
 };
 
 class GainPolicy {
