@@ -121,6 +121,7 @@ json ToJson(const runtime::MergeRecord& r) {
           {"gain_status", r.gain_status},
           {"gain_message", r.gain_message},
           {"gain_decision", r.gain_decision},
+          {"gain_spread", Finite(r.gain_spread)},
           {"assigned_vehicles", r.assigned_vehicles},
           {"assigned_mu", r.assigned_mu},
           {"policy_latency_s", r.policy_latency_s},
@@ -173,6 +174,7 @@ runtime::MergeRecord MergeRecordFromJson(const json& j, const std::string& path)
   r.Read("gain_status", m.gain_status);
   r.Read("gain_message", m.gain_message);
   r.Read("gain_decision", m.gain_decision);
+  m.gain_spread = NumberOrNone(r, "gain_spread");
   r.Read("assigned_vehicles", m.assigned_vehicles);
   if (const json* mu = r.Find("assigned_mu")) {
     if (!mu->is_array()) throw ConfigError(r.PathOf("assigned_mu"), Show(*mu), "an array");

@@ -190,6 +190,7 @@ void ControlLoop::ReassignGains(TrackedVehicle& merged) {
   r->gain_status = coordinator::ToString(d.status);
   r->gain_message = d.message;
   r->gain_decision = coordinator::ToString(d.source);
+  r->gain_spread = d.spread;
   r->policy_latency_s = d.compute_time_s;
   r->zone_vehicles = ZoneMemberIds(zone.indices);
   if (d.mu.size() != static_cast<Eigen::Index>(zone.indices.size())) return;

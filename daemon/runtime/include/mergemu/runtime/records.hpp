@@ -60,11 +60,14 @@ struct MergeRecord {
   std::string policy;
   std::string gain_status;
   std::string gain_message;
-  // How the gain was decided (coordinator::GainSource): "network", "refined", "optimiser" or
-  // "baseline" under the certified learned policy; "network" (learned-raw), "fixed", "optimiser"
-  // (optimal) otherwise; "none" when no gain was decided; empty without a zone. Its wall time is
-  // policy_latency_s.
+  // How the gain was decided (coordinator::GainSource): "closed_form", "network", "refined",
+  // "optimiser" or "baseline" under the certified learned policy; "network" (learned-raw),
+  // "fixed", "optimiser" (optimal) otherwise; "none" when no gain was decided; empty without a
+  // zone. Its wall time is policy_latency_s.
   std::string gain_decision;
+  // The proposer's doubt (coordinator::GainDecision::spread): an ensemble's max ln mu_k -
+  // min ln mu_k over its members; 0 for one network and for the other policies.
+  double gain_spread{0.0};
   std::vector<std::string> assigned_vehicles;  // The control zone, leader first.
   std::vector<double> assigned_mu;
   // The zone's state as the gain policy saw it, leader first (positions from the merge point,
