@@ -68,7 +68,7 @@ struct CertificateParams {
   // A proposal whose spread (max ln mu_k - min ln mu_k over an ensemble's members) exceeds
   // this is refined even when it certifies. 0 refines every proposal with a spread; a single
   // network's spread is 0, so it is never in doubt.
-  double doubt_spread{0.1};
+  double doubt_spread{0.2};
 
   template <class Archive>
   void Serialize(Archive* a) {
