@@ -103,21 +103,5 @@ TEST(MuEnsemble, MembersAtTheRangesEndsSpreadByItsWholeLogWidth) {
   EXPECT_NEAR(p.mu, std::sqrt(ensemble.mu_min() * ensemble.mu_max()), kRounding);
 }
 
-TEST(MuEnsemble, AMemberThatIsNotANumberMakesTheEnsembleNotANumber) {
-  // Finite weights that overflow: the first merge layer passes 1e308 through ReLU, the second
-  // multiplies it to +inf, and the output layer takes inf - inf.
-  MuNetworkWeights overflowing = Constant(0.5);
-  constexpr double kHuge = 1e308;
-  overflowing.merge[0].bias.setConstant(kHuge);
-  overflowing.merge[1].weight.setConstant(kHuge);
-  overflowing.merge[2].weight.setZero();
-  overflowing.merge[2].weight(0, 0) = 1.0;
-  overflowing.merge[2].weight(0, 1) = -1.0;
-  const MuEnsemble ensemble({Constant(0.5), overflowing});
-  const EnsemblePrediction p = ensemble.Predict(Zone(0));
-  EXPECT_TRUE(std::isnan(p.mu));
-  EXPECT_TRUE(std::isnan(p.spread));
-}
-
 }  // namespace
 }  // namespace mergemu::net

@@ -46,6 +46,16 @@ TEST(NetworkGainPolicy, OutputThatIsNotANumberLeavesTheZonesGainsAndSaysWhy) {
   EXPECT_NE(d.message.find("not a number"), std::string::npos) << d.message;
 }
 
+TEST(NetworkGainPolicy, AnEnsembleMemberThatIsNotANumberLeavesTheZonesGains) {
+  const net::MuEnsemble ensemble({net::ShapedWeights(net::Architecture{}), OverflowingWeights()});
+  const net::EnsemblePrediction p = ensemble.Predict(Zone());
+  EXPECT_TRUE(std::isnan(p.mu));  // One member's NaN is the ensemble's, spread included.
+  EXPECT_TRUE(std::isnan(p.spread));
+  const coordinator::GainDecision d = NetworkGainPolicy(ensemble).Assign(Zone());
+  EXPECT_EQ(d.status, coordinator::GainStatus::kInvalidInput);
+  EXPECT_EQ(d.mu.size(), 0);
+}
+
 TEST(NetworkGainPolicy, AssignsThePredictionToEveryZoneVehicle) {
   const net::MuEnsemble network({net::ShapedWeights(net::Architecture{})});
   const NetworkGainPolicy policy(network);
