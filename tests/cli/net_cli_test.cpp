@@ -168,6 +168,43 @@ TEST(PredictCommand, RefusesAConfigTheWeightsWereNotTrainedFor) {
   EXPECT_NE(o.err.find("acceleration_bounds.max_mps2 = 3"), std::string::npos) << o.err;
 }
 
+TEST(EnsembleCommand, RequiresItsFlagsAndWritesNothingForAMissingMember) {
+  Outcome o = RunWith({"ensemble", "--members", SmallWeights()});
+  EXPECT_EQ(o.code, kExitBadInput);
+  EXPECT_NE(o.err.find("--members and --out are required"), std::string::npos) << o.err;
+  const std::string out = Temp("refused_ensemble.json");
+  o = RunWith({"ensemble", "--members", SmallWeights() + "," + Temp("absent.json"), "--out", out});
+  EXPECT_EQ(o.code, kExitBadInput);
+  EXPECT_NE(o.err.find("members[1]: weights file = " + Temp("absent.json")), std::string::npos)
+      << o.err;
+  EXPECT_FALSE(std::filesystem::exists(out));
+}
+
+TEST(EnsembleCommand, WritesAFileThatPredictReadsWithTheMembersSpread) {
+  const std::string second = Temp("small_net_seed2.json");
+  Outcome o = RunWith({"train", "--data", SmallDataSet(), "--out", second, "--epochs", "3",
+                       "--width", "8", "--merge-widths", "8", "--seed", "2", "--plot",
+                       Temp("none.png")});
+  ASSERT_EQ(o.code, kExitOk) << o.err;
+  const std::string ensemble = Temp("small_ensemble.json");
+  o = RunWith({"ensemble", "--members", SmallWeights() + "," + second, "--out", ensemble});
+  ASSERT_EQ(o.code, kExitOk) << o.err;
+  const std::string zone =
+      "{\"positions\": [0, -20, -41, -60, -80, -99, -120], \"speeds\": [30, 31, 29, 28, 33, 30, "
+      "27]}\n";
+  const auto predict = [&](const std::string& weights) {
+    const Outcome p = RunWith({"predict", "--weights", weights}, zone);
+    EXPECT_EQ(p.code, kExitOk) << p.err;
+    return nlohmann::json::parse(p.out);
+  };
+  const nlohmann::json a = predict(SmallWeights()), b = predict(second), e = predict(ensemble);
+  EXPECT_FALSE(a.contains("spread"));  // A network file has none.
+  const double mu_a = a["mu"], mu_b = b["mu"];
+  constexpr double kRounding = 1e-12;
+  EXPECT_NEAR(e["mu"].get<double>(), std::sqrt(mu_a * mu_b), kRounding);
+  EXPECT_NEAR(e["spread"].get<double>(), std::abs(std::log(mu_a / mu_b)), kRounding);
+}
+
 TEST(PredictCommand, WritesAGainPerLineAndStopsAtABadLine) {
   const std::string input =
       "{\"positions\": [0, -20, -41, -60, -80, -99, -120], \"speeds\": [30, 31, 29, 28, 33, 30, "
