@@ -115,7 +115,11 @@ net::MuEnsemble NetworkSet::Ensemble() const {
 }
 
 NetworkSet LoadNetworkSet(const std::string& file) {
-  const json j = ParseWeightsText(ReadBoundedFile("weights file", file, kWeightsFileLimitBytes), file);
+  return ParseNetworkSet(ReadBoundedFile("weights file", file, kWeightsFileLimitBytes), file);
+}
+
+NetworkSet ParseNetworkSet(const std::string& text, const std::string& file) {
+  const json j = ParseWeightsText(text, file);
   const json* format = j.is_object() && j.contains("format") ? &j.at("format") : nullptr;
   if (format != nullptr && *format != kNetFormat && *format != kEnsembleFormat) {
     throw ConfigError(file + ": format", Show(*format),

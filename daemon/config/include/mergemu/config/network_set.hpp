@@ -35,6 +35,8 @@ struct NetworkSet {
 // Reads FILE, either kind (ConfigError naming the file and the field on any fault; a member's
 // errors name "members[k]" and the member's file).
 [[nodiscard]] NetworkSet LoadNetworkSet(const std::string& file);
+// As LoadNetworkSet, from the file's text; `file` names it in errors and places its members.
+[[nodiscard]] NetworkSet ParseNetworkSet(const std::string& text, const std::string& file);
 
 // Writes an ensemble file at `file` listing `member_files` as given (relative to `file`'s folder
 // unless absolute), each loaded to pin its hash; refuses what LoadNetworkSet would refuse.
