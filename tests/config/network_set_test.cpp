@@ -19,8 +19,8 @@ using nlohmann::json;
 class NetworkSetTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::path(::testing::TempDir()) /
-           ("network_set_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    const std::string test = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    dir_ = fs::path(::testing::TempDir()) / ("network_set_" + test);
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     SaveNetFile(Path("a.json"), Member(1));

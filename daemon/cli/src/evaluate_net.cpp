@@ -280,7 +280,8 @@ int RunEvaluateNet(const std::vector<std::string>& argv, Io io) {
   const auto jobs = static_cast<unsigned>(
       args.GetLong("jobs", 1, 1024).value_or(std::max(1u, std::thread::hardware_concurrency())));
 
-  const std::vector<config::DataRecord> records = LoadEvalRecords(*data_list, subset, set.members.front(), cfg);
+  const std::vector<config::DataRecord> records =
+      LoadEvalRecords(*data_list, subset, set.members.front(), cfg);
   std::vector<Outcome> outcomes(records.size());
   common::ParallelFor(records.size(), jobs, [&](std::size_t i) {
     outcomes[i].mu_net = network.PredictMu(records[i].state);

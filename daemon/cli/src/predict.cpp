@@ -36,9 +36,10 @@ constexpr const char* kHelp =
     "Zones of fewer than 7 vehicles are padded behind with neutral vehicles; of more, the 7\n"
     "around the tightest pair are used (docs/network.md).\n"
     "With --certified: the gain the learned policy assigns after its certificate,\n"
-    "{\"mu\", \"decision\" (closed_form, network, refined, optimiser or baseline), \"cost\" (J at mu),\n"
-    "\"cost_at_baseline\" (J at coordinator.gain.certificate.baseline_mu), \"micros\" (the\n"
-    "whole decision)}; a cost is null where the run left the state space.\n\nflags:\n";
+    "{\"mu\", \"decision\" (closed_form, network, refined, optimiser or baseline),\n"
+    "\"cost\" (J at mu), \"cost_at_baseline\" (J at coordinator.gain.certificate.baseline_mu),\n"
+    "\"micros\" (the whole decision)}; a cost is null where the run left the state space.\n\n"
+    "flags:\n";
 
 // JSON has no infinity or NaN.
 nlohmann::json Finite(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }

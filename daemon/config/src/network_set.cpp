@@ -98,14 +98,6 @@ NetworkSet EnsembleFromJson(const json& j, const std::string& file) {
   return set;
 }
 
-json ParseWeightsText(const std::string& text, const std::string& file) {
-  try {
-    return json::parse(text);
-  } catch (const json::exception& e) {
-    throw ConfigError("weights file", file, "valid JSON (" + LibraryMessage(e.what()) + ")");
-  }
-}
-
 }  // namespace
 
 net::MuEnsemble NetworkSet::Ensemble() const {
@@ -119,7 +111,7 @@ NetworkSet LoadNetworkSet(const std::string& file) {
 }
 
 NetworkSet ParseNetworkSet(const std::string& text, const std::string& file) {
-  const json j = ParseWeightsText(text, file);
+  const json j = ParseWeightsJson(text, file);
   const json* format = j.is_object() && j.contains("format") ? &j.at("format") : nullptr;
   if (format != nullptr && *format != kNetFormat && *format != kEnsembleFormat) {
     throw ConfigError(file + ": format", Show(*format),

@@ -175,7 +175,8 @@ runtime::MergeRecord MergeRecordFromJson(const json& j, const std::string& path)
   r.Read("gain_message", m.gain_message);
   r.Read("gain_decision", m.gain_decision);
   // Absent from the records of builds before ensembles: unknown, not 0.
-  m.gain_spread = r.Find("gain_spread") != nullptr ? NumberOrNone(r, "gain_spread") : runtime::kNone;
+  m.gain_spread =
+      r.Find("gain_spread") != nullptr ? NumberOrNone(r, "gain_spread") : runtime::kNone;
   r.Read("assigned_vehicles", m.assigned_vehicles);
   if (const json* mu = r.Find("assigned_mu")) {
     if (!mu->is_array()) throw ConfigError(r.PathOf("assigned_mu"), Show(*mu), "an array");

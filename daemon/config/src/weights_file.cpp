@@ -265,14 +265,17 @@ NetFile LoadNetFile(const std::string& file) {
   return ParseNetFile(ReadBoundedFile("weights file", file, kWeightsFileLimitBytes), file);
 }
 
-NetFile ParseNetFile(const std::string& text, const std::string& file) {
-  json j;
+json ParseWeightsJson(const std::string& text, const std::string& file) {
   try {
-    j = json::parse(text);
+    return json::parse(text);
   } catch (const json::exception& e) {
     // parse_error, and out_of_range for numbers beyond double (1e999).
     throw ConfigError("weights file", file, "valid JSON (" + LibraryMessage(e.what()) + ")");
   }
+}
+
+NetFile ParseNetFile(const std::string& text, const std::string& file) {
+  const json j = ParseWeightsJson(text, file);
   try {
     return NetFileFromJson(j);
   } catch (const ConfigError& e) {

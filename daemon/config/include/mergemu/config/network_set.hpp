@@ -1,5 +1,6 @@
-// What a weights path names: one network file (weights_file.hpp), or an ensemble file that lists
-// network files, each pinned by its content hash (net/mu_ensemble.hpp; docs/network.md, "Ensembles"):
+// What a weights path names: one network file (weights_file.hpp), or an ensemble file that
+// lists network files, each pinned by its content hash (net/mu_ensemble.hpp; docs/network.md,
+// "Ensembles"):
 //
 //   {"format": "mergemu-mu-ensemble", "version": 1, "combine": "geometric_mean",
 //    "members": [{"file": "mu_net.json", "content_hash": "fnv1a64:..."}, ...],

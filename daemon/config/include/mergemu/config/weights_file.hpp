@@ -49,6 +49,8 @@ struct NetFile {
 [[nodiscard]] NetFile NetFileFromJson(const nlohmann::json& j);
 // Reads FILE (ConfigError "weights file" when unreadable or malformed, errors prefixed by FILE).
 [[nodiscard]] NetFile LoadNetFile(const std::string& file);
+// The JSON of a weights file's text (ConfigError "weights file" = FILE when it is not JSON).
+[[nodiscard]] nlohmann::json ParseWeightsJson(const std::string& text, const std::string& file);
 // As LoadNetFile, from the file's text; `file` names it in errors.
 [[nodiscard]] NetFile ParseNetFile(const std::string& text, const std::string& file);
 void SaveNetFile(const std::string& file, const NetFile& net_file);

@@ -14,7 +14,8 @@
 // is tried, then the full search (model::OptimizeMu), and the baseline when the search finds
 // nothing better. A proposal in doubt (an ensemble whose members' gains spread by more than
 // doubt_spread, net/mu_ensemble.hpp) gets the bracketed search even when it certifies, and the
-// better of the two is kept: the spread marks the zones where the network is often far off. So the answer is never worse than mu_0 in the search's own order
+// better of the two is kept: the spread marks the zones where the network is often far off.
+// So the answer is never worse than mu_0 in the search's own order
 // (feasible before infeasible; J among feasible gains; the violation among infeasible ones), and
 // it breaks the bounds only where the full search found no mu in [mu_min, mu_max] meeting them.
 // Pure: plain structs and Eigen types.
