@@ -122,6 +122,9 @@ std::optional<common::FieldError> TrainingOptions::Validate() const {
   if (patience_epochs < 0 || patience_epochs > 1000000) {
     return common::Invalid("patience_epochs", patience_epochs, "an integer in [0, 1000000]");
   }
+  if (!(overshoot_weight >= 1e-3 && overshoot_weight <= 1e3)) {
+    return common::Invalid("overshoot_weight", overshoot_weight, "a value in [0.001, 1000]");
+  }
   return std::nullopt;
 }
 
@@ -158,7 +161,8 @@ Normalisation FitNormalisation(const Eigen::MatrixXd& inputs, const std::vector<
 }
 
 double LossAndGradient(const MuNetworkWeights& weights, const Eigen::MatrixXd& normalised_inputs,
-                       const Eigen::VectorXd& targets, MuNetworkWeights* gradient) {
+                       const Eigen::VectorXd& targets, MuNetworkWeights* gradient,
+                       double overshoot_weight) {
   const Eigen::MatrixXd speeds = normalised_inputs.topRows(kZoneVehicles);
   const Eigen::MatrixXd positions = normalised_inputs.bottomRows(kZoneVehicles);
   const StackPass speed_pass = Forward(weights.speed_branch, speeds, false);
@@ -169,12 +173,15 @@ double LossAndGradient(const MuNetworkWeights& weights, const Eigen::MatrixXd& n
   merged << s, p;
   const StackPass merge_pass = Forward(weights.merge, merged, true);
   const Eigen::RowVectorXd error = merge_pass.activations.back().row(0) - targets.transpose();
+  const Eigen::RowVectorXd weight =
+      (error.array() > 0.0).select(Eigen::RowVectorXd::Constant(error.size(), overshoot_weight),
+                                   Eigen::RowVectorXd::Ones(error.size()));
   const auto batch = static_cast<double>(targets.size());
-  const double loss = error.squaredNorm() / batch;
+  const double loss = (weight.array() * error.array().square()).sum() / batch;
   if (gradient == nullptr) return loss;
 
   *gradient = weights;
-  const Eigen::MatrixXd d_y = (2.0 / batch) * error;
+  const Eigen::MatrixXd d_y = (2.0 / batch) * (weight.array() * error.array()).matrix();
   const Eigen::MatrixXd d_merged = Backward(weights.merge, merge_pass, d_y, true, gradient->merge);
   Backward(weights.speed_branch, speed_pass, d_merged.topRows(s.rows()), false,
            gradient->speed_branch);
@@ -249,7 +256,8 @@ TrainingResult Train(const Architecture& architecture, const ZoneRule& zone_rule
           std::min(order.size(), begin + static_cast<std::size_t>(options.batch_size));
       const std::vector<int> batch(order.begin() + begin, order.begin() + end);
       static_cast<void>(
-          LossAndGradient(w, Columns(z_train, batch), Elements(y_train, batch), &gradient));
+          LossAndGradient(w, Columns(z_train, batch), Elements(y_train, batch), &gradient,
+                          options.overshoot_weight));
       ++step;
       const double c1 = 1.0 - std::pow(options.adam_beta1, static_cast<double>(step));
       const double c2 = 1.0 - std::pow(options.adam_beta2, static_cast<double>(step));
@@ -266,10 +274,12 @@ TrainingResult Train(const Architecture& architecture, const ZoneRule& zone_rule
     }
     EpochRecord record;
     record.epoch = epoch;
-    record.train_mse = LossAndGradient(w, z_train, y_train);
-    record.validation_mse = split.validation.empty()
-                                ? record.train_mse
-                                : LossAndGradient(w, z_validation, y_validation);
+    // The objective itself (weighted where overshoot_weight != 1) picks the kept epoch.
+    record.train_mse = LossAndGradient(w, z_train, y_train, nullptr, options.overshoot_weight);
+    record.validation_mse =
+        split.validation.empty()
+            ? record.train_mse
+            : LossAndGradient(w, z_validation, y_validation, nullptr, options.overshoot_weight);
     if (record.validation_mse < result.best_validation_mse) {
       result.best_validation_mse = record.validation_mse;
       result.best_epoch = epoch;

@@ -245,6 +245,34 @@ TEST(CertifyGain, InADecoupledZoneTakesMuMinWhateverTheProposal) {
   EXPECT_NE(CertifyGain(m, zone, 0.7).source, GainSource::kClosedForm);
 }
 
+// A zone coupled at mu_min whose decoupled range starts inside the gain range: a proposal above
+// its best decoupled gain is evaluated at that gain instead (model::ClosedFormGain), which never
+// costs more, and kept as the network's decision after two evaluations when it certifies.
+TEST(CertifyGain, AProposalAboveTheBestDecoupledGainIsMovedDownToIt) {
+  const CertificateModel m = DefaultModel();
+  model::PlatoonState zone;
+  zone.position_m.resize(3);
+  zone.position_m << 0.0, -32.0, -100.0;  // The first follower, 2 m/s faster, 32 m behind.
+  zone.speed_mps.resize(3);
+  zone.speed_mps << 28.0, 30.0, 29.0;
+  const double mu_c = model::SmallestDecoupledGain(m.controller, m.horizon.horizon_s,
+                                                   m.options.mu_min, m.options.mu_max, zone);
+  ASSERT_GT(mu_c, m.options.mu_min);
+  ASSERT_LT(mu_c, 1.0);
+  const model::GainInterval g = StartGains(m, zone);
+  const double best = std::max(mu_c, g.lo_mu);
+  ASSERT_LE(best, g.hi_mu);
+  const CertifiedGain c = CertifyGain(m, zone, 1.0);
+  EXPECT_EQ(c.source, GainSource::kNetwork);
+  EXPECT_EQ(c.proposed_mu, 1.0);
+  EXPECT_EQ(c.mu, best);
+  EXPECT_EQ(c.evaluations, 2);
+  EXPECT_LE(c.at_mu.cost, Evaluate(m, zone, 1.0).cost);
+  // Below the decoupled range the proposal is evaluated as it is.
+  const double below = 0.5 * (m.options.mu_min + mu_c);
+  EXPECT_EQ(CertifyGain(m, zone, below).at_mu.mu, g.Project(below));
+}
+
 // A proposal in doubt runs the bracketed search whatever it gives, so on every zone its answer
 // ranks at least as high as the same proposal's without doubt, for at most the search's runs.
 TEST(CertifyGain, AProposalInDoubtIsRefinedAndNeverRanksBelowTheSameProposalWithout) {

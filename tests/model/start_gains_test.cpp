@@ -205,5 +205,89 @@ TEST(DecoupledOverHorizon, KeepsEveryGapAboveLambdaAndJGrowingWithMu) {
   EXPECT_EQ(decoupled, 30);
 }
 
+// A pair already within lambda is coupled at every gain; one decoupled at mu_min needs no more.
+TEST(SmallestDecoupledGain, IsNaNWhenNoGainDecouplesAndMuMinWhenItDoes) {
+  const ControllerParams p;
+  EXPECT_TRUE(std::isnan(SmallestDecoupledGain(p, 20.0, 0.05, 2.0,
+                                               Pair(p.interaction_range_m - 1.0, 29.0, 30.0))));
+  EXPECT_EQ(SmallestDecoupledGain(p, 20.0, 0.05, 2.0, Single(12.0)), 0.05);
+  EXPECT_EQ(SmallestDecoupledGain(p, 20.0, 0.05, 2.0, Pair(60.0, 30.0, 30.0)), 0.05);
+}
+
+// For a pair the edge is closed form: the follower, c m/s faster, closes c (1 - exp(-k T)) / k
+// with k = mu + g(0), which must stay below s - lambda. Solved here by Newton's method on k.
+TEST(SmallestDecoupledGain, MatchesThePairsClosedFormEdge) {
+  const ControllerParams p;
+  const double gap_m = p.interaction_range_m + 12.0;
+  const double closing_mps = 2.0;
+  const double target_s = (gap_m - p.interaction_range_m) / closing_mps;  // 6 s
+  double k = 0.5;
+  for (int i = 0; i < 50; ++i) {
+    const double e = std::exp(-20.0 * k);
+    const double f = (1.0 - e) / k - target_s;
+    const double df = (20.0 * k * e - (1.0 - e)) / (k * k);
+    k -= f / df;
+  }
+  const double edge_mu = k - GainShape(p, 0.0);
+  ASSERT_GT(edge_mu, 0.05);
+  ASSERT_LT(edge_mu, 2.0);
+  const PlatoonState s = Pair(gap_m, 28.0, 28.0 + closing_mps);
+  const double mu_c = SmallestDecoupledGain(p, 20.0, 0.05, 2.0, s);
+  EXPECT_NEAR(mu_c, edge_mu, 2.0 * kDecoupledGainTolerance_mu);
+  EXPECT_TRUE(DecoupledOverHorizon(p, 20.0, mu_c, s));
+  EXPECT_FALSE(DecoupledOverHorizon(p, 20.0, mu_c - 2.0 * kDecoupledGainTolerance_mu, s));
+}
+
+TEST(ClosedFormGain, KeepsNaNAndOnlyProjectsAGainBelowTheDecoupledRange) {
+  const ControllerParams p;
+  const PlatoonState s = Pair(p.interaction_range_m + 12.0, 28.0, 30.0);
+  const GainInterval start = StartFeasibleGains(p, AccelBounds{}, 0.05, 2.0, s);
+  ASSERT_FALSE(start.Empty());
+  EXPECT_TRUE(std::isnan(ClosedFormGain(p, 20.0, 0.05, 2.0, start, s, std::nan(""))));
+  const double mu_c = SmallestDecoupledGain(p, 20.0, 0.05, 2.0, s);
+  const double below = 0.5 * (0.05 + mu_c);
+  EXPECT_EQ(ClosedFormGain(p, 20.0, 0.05, 2.0, start, s, below), start.Project(below));
+  EXPECT_EQ(ClosedFormGain(p, 20.0, 0.05, 2.0, start, s, 1.5), std::max(mu_c, start.lo_mu));
+}
+
+// On zones whose decoupled range starts inside (mu_min, mu_max): the closed forms' gain for a
+// proposal never costs more than the proposal, meets the bounds wherever the proposal does, and
+// the optimiser's mu* never lies above the best decoupled gain.
+TEST(ClosedFormGain, NeverCostsMoreThanTheProposalAndBoundsTheOptimum) {
+  constexpr double kCostSlack = 1e-9;  // Relative: the integrator's round-off between runs.
+  constexpr double kOptimumSlack_mu = 1e-3;  // Brent's resolution of the optimiser (14 bits).
+  const ControllerParams p;
+  const HorizonOptions h;
+  const AccelBounds b;
+  const OptimizerOptions o;
+  SplitMix64 rng(5151);
+  int zones = 0;
+  int moved_count = 0;
+  for (int k = 0; k < 2000 && zones < 25; ++k) {
+    const PlatoonState s = testing::RandomPlatoon(rng, 5, 22.0, 60.0, 24.0, 34.0);
+    const double mu_c = SmallestDecoupledGain(p, h.horizon_s, o.mu_min, o.mu_max, s);
+    if (!(mu_c > o.mu_min && mu_c < o.mu_max)) continue;
+    const GainInterval start = StartFeasibleGains(p, b, o.mu_min, o.mu_max, s);
+    ++zones;
+    for (const double mu : {mu_c + 0.01, 0.5 * (mu_c + o.mu_max), o.mu_max}) {
+      const double moved = ClosedFormGain(p, h.horizon_s, o.mu_min, o.mu_max, start, s, mu);
+      const CostEvaluation at_mu = EvaluateCost(p, h, b, s, mu);
+      const CostEvaluation at_moved = EvaluateCost(p, h, b, s, moved);
+      if (moved != mu) ++moved_count;
+      if (at_mu.feasible) {
+        EXPECT_TRUE(at_moved.feasible) << "zone " << k << ", mu " << mu;
+        EXPECT_LE(at_moved.cost, at_mu.cost * (1.0 + kCostSlack)) << "zone " << k << ", mu " << mu;
+      }
+    }
+    const MuSearchResult r = OptimizeMu(p, h, b, o, s);
+    if (r.status == MuStatus::kOptimal && !start.Empty() &&
+        std::max(mu_c, start.lo_mu) <= start.hi_mu) {
+      EXPECT_LE(r.best.mu, std::max(mu_c, start.lo_mu) + kOptimumSlack_mu) << "zone " << k;
+    }
+  }
+  EXPECT_EQ(zones, 25);
+  EXPECT_GT(moved_count, 25);
+}
+
 }  // namespace
 }  // namespace mergemu::model

@@ -187,6 +187,65 @@ TEST(TrainingOptions, RejectsBadRegularisers) {
   EXPECT_EQ(o.Validate()->field, "patience_epochs");
 }
 
+TEST(TrainingOptions, RejectsAnOvershootWeightOutsideItsRange) {
+  for (const double w : {0.0, -1.0, 1e-4, 2e3, std::nan("")}) {
+    TrainingOptions o;
+    o.overshoot_weight = w;
+    ASSERT_TRUE(o.Validate().has_value()) << w;
+    EXPECT_EQ(o.Validate()->field, "overshoot_weight");
+  }
+}
+
+// A network whose weights are all zero outputs its last bias b for every input, so the loss and
+// its gradient on b have closed forms: mean of w_i e_i^2 and 2 mean of w_i e_i, e_i = b - t_i,
+// w_i = overshoot_weight where e_i > 0 and 1 elsewhere.
+TEST(LossAndGradient, WeighsAnOvershootByTheOvershootWeight) {
+  constexpr double kTolerance = 1e-12;  // Round-off of a few sums.
+  MuNetworkWeights w = ShapedWeights(Small());
+  const double b = 0.4;
+  w.merge.back().bias(0) = b;
+  const Eigen::MatrixXd z = RandomInputs(2, 71);
+  const Eigen::VectorXd t = (Eigen::VectorXd(2) << b - 0.2, b + 0.1).finished();
+  for (const double weight : {1.0, 3.0, 0.5}) {
+    MuNetworkWeights g;
+    const double loss = LossAndGradient(w, z, t, &g, weight);
+    EXPECT_NEAR(loss, (weight * 0.04 + 0.01) / 2.0, kTolerance) << weight;
+    EXPECT_NEAR(g.merge.back().bias(0), weight * 0.2 - 0.1, kTolerance) << weight;
+  }
+  EXPECT_NEAR(LossAndGradient(w, z, t), LossAndGradient(w, z, t, nullptr, 1.0), kTolerance);
+}
+
+// Mean of a network's outputs over normalised inputs z, from two losses: with every target at c,
+// the loss is mean (y - c)^2, so loss(0) - loss(1) = 2 mean(y) - 1.
+double MeanOutput(const MuNetworkWeights& w, const Eigen::MatrixXd& z) {
+  const Eigen::VectorXd zeros = Eigen::VectorXd::Zero(z.cols());
+  const Eigen::VectorXd ones = Eigen::VectorXd::Ones(z.cols());
+  return (LossAndGradient(w, z, zeros) - LossAndGradient(w, z, ones) + 1.0) / 2.0;
+}
+
+// One input repeated, with targets 0 or 1 (encoded) at even odds: the network can only output a
+// constant, and the squared loss is least at the targets' mean p, the loss weighted by W above
+// the target at their expectile p / (p + (1 - p) W). The kept epoch is the validation split's
+// best, whose share of 1s differs from p by about 0.017 (900 samples): 0.0125 in the expectile.
+TEST(Train, AnOvershootWeightFitsTheExpectileOfTheTargets) {
+  constexpr double kTolerance = 0.04;  // Three standard deviations of that sampling error.
+  const Eigen::MatrixXd x = RandomInputs(1, 81).replicate(1, 12000);
+  model::SplitMix64 rng(82);
+  Eigen::VectorXd mu(x.cols());
+  for (Eigen::Index c = 0; c < mu.size(); ++c) mu(c) = rng.Uniform(0.0, 1.0) < 0.5 ? 0.05 : 2.0;
+  TrainingOptions o;
+  o.epochs = 10;
+  o.learning_rate = 3e-3;
+  const double p = (mu.array() > 1.0).cast<double>().mean();
+  for (const double weight : {1.0, 3.0}) {
+    o.overshoot_weight = weight;
+    const TrainingResult r = Train(Small(), ZoneRule{}, x, mu, 0.05, 2.0, o);
+    const Eigen::MatrixXd z = (x.colwise() - r.best.normalisation.input_mean).array().colwise() /
+                              r.best.normalisation.input_scale.array();
+    EXPECT_NEAR(MeanOutput(r.best, z), p / (p + (1.0 - p) * weight), kTolerance) << weight;
+  }
+}
+
 // Early stopping ends the run patience_epochs after the best validation epoch; without it every
 // epoch runs.
 TEST(Train, StopsPatienceEpochsAfterTheBestValidationEpoch) {

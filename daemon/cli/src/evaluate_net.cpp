@@ -42,16 +42,16 @@ constexpr const char* kHelp =
     "of mu (MSE and RMSE, normalised over [mu_min, mu_max] and in mu), the regret\n"
     "J(mu_net)/J(mu*) - 1 where mu* is optimal, J(mu_net)/J(0.5), how often mu_net breaks the\n"
     "acceleration bounds where mu* meets them (also with the closed forms the certified policy\n"
-    "applies first: mu_min in a zone that stays decoupled, else mu_net moved into the gains that\n"
-    "meet the bounds at t = 0), and the time of one prediction against the\n"
-    "optimiser's. Prints a Markdown table.\n\nflags:\n";
+    "applies first: mu_min in a zone that stays decoupled, else mu_net capped at the best gain\n"
+    "that decouples the zone and moved into the gains that meet the bounds at t = 0), and the\n"
+    "time of one prediction against the optimiser's. Prints a Markdown table.\n\nflags:\n";
 
 struct Outcome {
   double mu_net{0.0};
   model::CostEvaluation net;
   // The gain the certified policy evaluates first (model/start_gains.hpp): mu_min in a zone
-  // that stays decoupled (the optimum in closed form), else mu_net moved into the gains that
-  // meet the bounds at t = 0; the same evaluation where that is mu_net itself.
+  // that stays decoupled (the optimum in closed form), else mu_net after model::ClosedFormGain;
+  // the same evaluation where that is mu_net itself.
   model::CostEvaluation closed_forms;
 };
 
@@ -207,8 +207,9 @@ void PrintEvalTable(std::ostream& o, const EvalFigures& f) {
     << "| J(mu*)/J(0.5), median (mu* feasible) | " << Fixed(Q(f.ratio_star_05, 0.5), 4) << " |\n"
     << "| mu_net breaks the bounds where mu* meets them | " << Percent(f.net_breaks, f.feasible)
     << " (" << f.net_breaks << " of " << f.feasible << ") |\n"
-    << "| with the closed forms (mu_min where decoupled, else mu_net moved into the gains "
-       "meeting the bounds at t = 0): regret median / 90th pct | "
+    << "| with the closed forms (mu_min where decoupled, else mu_net capped at the best "
+       "decoupling gain and moved into the gains meeting the bounds at t = 0): regret median / "
+       "90th pct | "
     << Fixed(Q(f.regret_closed_forms, 0.5), 4) << " / " << Fixed(Q(f.regret_closed_forms, 0.9), 4)
     << " |\n"
     << "| the same gain breaks the bounds where mu* meets them | "
@@ -288,14 +289,18 @@ int RunEvaluateNet(const std::vector<std::string>& argv, Io io) {
     Outcome& o = outcomes[i];
     o.net = model::EvaluateCost(cfg.controller, cfg.horizon, cfg.acceleration_bounds,
                                 records[i].state, o.mu_net);
+    const model::PlatoonState& zone = records[i].state;
     const double moved =
         model::DecoupledOverHorizon(cfg.controller, cfg.horizon.horizon_s, cfg.optimizer.mu_min,
-                                    records[i].state)
+                                    zone)
             ? cfg.optimizer.mu_min
-            : model::StartFeasibleGains(cfg.controller, cfg.acceleration_bounds,
-                                        cfg.optimizer.mu_min, cfg.optimizer.mu_max,
-                                        records[i].state)
-                  .Project(o.mu_net);
+            : model::ClosedFormGain(cfg.controller, cfg.horizon.horizon_s, cfg.optimizer.mu_min,
+                                    cfg.optimizer.mu_max,
+                                    model::StartFeasibleGains(cfg.controller,
+                                                              cfg.acceleration_bounds,
+                                                              cfg.optimizer.mu_min,
+                                                              cfg.optimizer.mu_max, zone),
+                                    zone, o.mu_net);
     o.closed_forms = moved == o.mu_net
                       ? o.net
                       : model::EvaluateCost(cfg.controller, cfg.horizon,

@@ -36,6 +36,8 @@ const std::vector<FlagSpec> kFlags = {
     {"gain-target", "NAME", "linear (the seed's, default) or log"},
     {"weight-decay", "D", "decoupled weight decay per step, relative to the rate (default 0)"},
     {"patience", "N", "stop when validation MSE has not improved for N epochs (default 0: never)"},
+    {"overshoot-weight", "W",
+     "weight of the squared error where the gain predicted is above mu* (default 1: MSE)"},
     {"config", "FILE", "JSON config the data sets were made with (default: the defaults)"},
 };
 
@@ -139,6 +141,8 @@ net::TrainingOptions TrainingOptionsOf(const Args& args) {
   options.weight_decay = args.GetDouble("weight-decay", 0.0, 0.999999).value_or(0.0);
   options.patience_epochs =
       static_cast<int>(args.GetLong("patience", 0, 1000000).value_or(options.patience_epochs));
+  options.overshoot_weight =
+      args.GetDouble("overshoot-weight", 1e-3, 1e3).value_or(options.overshoot_weight);
   return options;
 }
 
@@ -248,6 +252,7 @@ int RunTrain(const std::vector<std::string>& argv, Io io) {
          << common::NameOf(architecture.gain_target);
   if (options.weight_decay > 0.0) io.out << ", weight decay " << options.weight_decay;
   if (options.patience_epochs > 0) io.out << ", patience " << options.patience_epochs;
+  if (options.overshoot_weight != 1.0) io.out << ", overshoot weight " << options.overshoot_weight;
   io.out << "\n\n  epoch   train MSE   validation MSE\n";
 
   const net::TrainingResult result = net::Train(

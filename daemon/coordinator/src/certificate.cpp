@@ -83,12 +83,21 @@ model::MuSearchResult Refine(const CertificateModel& m, const model::PlatoonStat
                                m.certificate.refine_half_width);
 }
 
+double ClosedForms(const CertificateModel& m, const model::PlatoonState& zone,
+                   const model::GainInterval& start_gains, double mu) {
+  return model::ClosedFormGain(m.controller, m.horizon.horizon_s, m.options.mu_min,
+                               m.options.mu_max, start_gains, zone, mu);
+}
+
 // One decision's inputs; each step below returns true once it has decided `out`.
 struct Decision {
   const CertificateModel& m;
   const model::PlatoonState& zone;
   double proposed_mu;
   model::GainInterval start_gains;
+  // The proposal after the closed forms (model::ClosedFormGain): capped at the best decoupled
+  // gain, then moved into the gains that meet the bounds at t = 0.
+  double moved_mu;
   CertifiedGain& out;
 
   model::CostEvaluation EvaluateAt(double mu) const {
@@ -109,12 +118,13 @@ struct Decision {
                                        zone) &&
            Keep(GainSource::kClosedForm, EvaluateAt(m.options.mu_min));
   }
-  // The proposal, moved into the gains that meet the bounds at t = 0 (any other gain breaks
-  // them at once, model/start_gains.hpp). One that is not a gain is never evaluated as it is.
-  // In doubt, the local search's answer is kept where it ranks above the proposal's.
+  // The proposal after the closed forms: no decoupled gain above the best one does better, and
+  // any gain outside the start's interval breaks the bounds at once (model/start_gains.hpp).
+  // One that is not a gain is never evaluated as it is. In doubt, the local search's answer is
+  // kept where it ranks above the proposal's.
   bool Proposal() const {
     if (!InRange()) return false;
-    const model::CostEvaluation at_proposal = EvaluateAt(start_gains.Project(proposed_mu));
+    const model::CostEvaluation at_proposal = EvaluateAt(moved_mu);
     if (out.in_doubt && !out.start_infeasible) {
       const std::optional<model::CostEvaluation> local = SearchLocally();
       if (local && Certifies(*local, out.at_baseline) &&
@@ -136,12 +146,14 @@ struct Decision {
     return std::isfinite(proposed_mu) && proposed_mu >= m.options.mu_min &&
            proposed_mu <= m.options.mu_max;
   }
-  // The bracketed search from the proposal (clamped, or mu_0 when it is not a number), moved
-  // into the start's gains; empty when the search refuses the zone.
+  double Clamped() const {
+    return std::isnan(proposed_mu) ? m.certificate.baseline_mu
+                                   : std::clamp(proposed_mu, m.options.mu_min, m.options.mu_max);
+  }
+  // The bracketed search from the proposal after the closed forms (clamped first, or mu_0
+  // when it is not a number); empty when the search refuses the zone.
   std::optional<model::CostEvaluation> SearchLocally() const {
-    const double start = start_gains.Project(
-        std::isnan(proposed_mu) ? m.certificate.baseline_mu
-                                : std::clamp(proposed_mu, m.options.mu_min, m.options.mu_max));
+    const double start = InRange() ? moved_mu : ClosedForms(m, zone, start_gains, Clamped());
     const model::MuSearchResult local = Refine(m, zone, start);
     out.evaluations += local.evaluations;
     if (local.status == model::MuStatus::kInvalidInput) return std::nullopt;
@@ -189,7 +201,8 @@ CertifiedGain CertifyGain(const CertificateModel& m, const model::PlatoonState& 
   const model::GainInterval start_gains = model::StartFeasibleGains(
       m.controller, m.bounds, m.options.mu_min, m.options.mu_max, zone);
   out.start_infeasible = start_gains.Empty();
-  const Decision d{m, zone, proposed_mu, start_gains, out};
+  const Decision d{m, zone, proposed_mu, start_gains,
+                   ClosedForms(m, zone, start_gains, proposed_mu), out};
   if (d.ClosedForm() || d.Proposal() || d.LocalSearch()) return out;
   d.FullSearch();
   return out;

@@ -111,4 +111,33 @@ bool DecoupledOverHorizon(const ControllerParams& p, double horizon_s, double mu
   return true;
 }
 
+double SmallestDecoupledGain(const ControllerParams& p, double horizon_s, double mu_min,
+                             double mu_max, const PlatoonState& state) {
+  if (DecoupledOverHorizon(p, horizon_s, mu_min, state)) return mu_min;
+  if (!DecoupledOverHorizon(p, horizon_s, mu_max, state)) {
+    return std::numeric_limits<double>::quiet_NaN();
+  }
+  // Invariant: coupled at lo, decoupled at hi.
+  double lo = mu_min;
+  double hi = mu_max;
+  while (hi - lo > kDecoupledGainTolerance_mu) {
+    const double mid = 0.5 * (lo + hi);
+    (DecoupledOverHorizon(p, horizon_s, mid, state) ? hi : lo) = mid;
+  }
+  return hi;
+}
+
+double ClosedFormGain(const ControllerParams& p, double horizon_s, double mu_min, double mu_max,
+                      const GainInterval& start, const PlatoonState& state, double mu) {
+  if (std::isnan(mu)) return mu;
+  const double mu_c = SmallestDecoupledGain(p, horizon_s, mu_min, mu_max, state);
+  // Of the decoupled gains only those of the start interval meet the bounds, and J grows with
+  // mu there: its lowest one is the best of them.
+  if (mu > mu_c && !start.Empty()) {
+    const double best = std::max(mu_c, start.lo_mu);
+    if (best <= start.hi_mu && best < mu) mu = best;
+  }
+  return start.Project(mu);
+}
+
 }  // namespace mergemu::model

@@ -30,6 +30,9 @@ struct TrainingOptions {
   std::uint64_t seed{1};              // Split, shuffles and initial weights.
   double weight_decay{0.0};           // Per step, relative to the learning rate; 0: none.
   int patience_epochs{0};             // Early stopping; 0: every epoch is run.
+  // Weight of a squared error where the prediction lies above its target (an expectile
+  // loss, Newey & Powell 1987); 1 is the plain mean squared error.
+  double overshoot_weight{1.0};
 
   template <class Archive>
   void Serialize(Archive* a) {
@@ -44,6 +47,7 @@ struct TrainingOptions {
     a->Visit(MERGEMU_NVP(seed));
     a->Visit(MERGEMU_NVP(weight_decay));
     a->Visit(MERGEMU_NVP(patience_epochs));
+    a->Visit(MERGEMU_NVP(overshoot_weight));
   }
   [[nodiscard]] std::optional<common::FieldError> Validate() const;
 };
@@ -62,13 +66,14 @@ struct Split {
                                              const std::vector<int>& rows, double mu_min,
                                              double mu_max);
 
-// Loss = mean over the columns of (y - target)^2, for normalised inputs (kInputs x batch) and
-// normalised targets. When `gradient` is given it receives dLoss/dparameter in the shapes of
+// Loss = mean over the columns of w (y - target)^2, w = overshoot_weight where y > target and 1
+// elsewhere, for normalised inputs (kInputs x batch) and normalised targets. When `gradient` is given it receives dLoss/dparameter in the shapes of
 // `weights` (by backpropagation).
 [[nodiscard]] double LossAndGradient(const MuNetworkWeights& weights,
                                      const Eigen::MatrixXd& normalised_inputs,
                                      const Eigen::VectorXd& targets,
-                                     MuNetworkWeights* gradient = nullptr);
+                                     MuNetworkWeights* gradient = nullptr,
+                                     double overshoot_weight = 1.0);
 
 // He-normal weights (std sqrt(2 / fan_in)) and zero biases, from a seeded stream.
 void InitialiseWeights(MuNetworkWeights& weights, std::uint64_t seed);

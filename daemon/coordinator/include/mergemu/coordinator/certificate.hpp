@@ -7,9 +7,11 @@
 // and the proposal is kept only when it meets the bounds and J(mu) <= J(mu_0) (or mu_0 breaks
 // the bounds). In a zone that stays decoupled over the horizon (model::DecoupledOverHorizon)
 // the optimum is mu_min in closed form, and mu_min is taken when it meets the bounds, whatever
-// the proposal. The proposal is first moved to the nearest gain that meets the bounds at t = 0
-// (model::StartFeasibleGains: F_i(0) is affine in mu, so those gains form an interval; any
-// other gain breaks the bounds at once). Otherwise a bracketed search around the proposal
+// the proposal. The proposal is first moved by the closed forms (model::ClosedFormGain): above
+// the best gain at which the zone stays decoupled it becomes that gain (J grows with mu over
+// the decoupled gains, so none of them does better), and then it is moved to the nearest gain
+// that meets the bounds at t = 0 (model::StartFeasibleGains: F_i(0) is affine in mu, so those
+// gains form an interval; any other gain breaks the bounds at once). Otherwise a bracketed search around the proposal
 // (model::OptimizeMuNear, a few Brent steps; skipped where no gain meets the bounds at t = 0)
 // is tried, then the full search (model::OptimizeMu), and the baseline when the search finds
 // nothing better. A proposal in doubt (an ensemble whose members' gains spread by more than
@@ -106,8 +108,8 @@ struct CertifiedGain {
   std::string message;
   GainSource source{GainSource::kNone};
   double mu{0.0};
-  double proposed_mu{0.0};  // The proposal as given (`mu` is moved into the gains admitted at
-                            // the start, model/start_gains.hpp, before it is evaluated).
+  double proposed_mu{0.0};  // The proposal as given (`mu` is moved by the closed forms,
+                            // model::ClosedFormGain, before it is evaluated).
   // No gain of [mu_min, mu_max] meets the bounds at t = 0 (model::StartFeasibleGains): the
   // local search was skipped.
   bool start_infeasible{false};

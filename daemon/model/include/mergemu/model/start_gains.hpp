@@ -68,4 +68,26 @@ inline constexpr double kStartViolationUniqueness_mu = 1e-6;
 [[nodiscard]] bool DecoupledOverHorizon(const ControllerParams& p, double horizon_s,
                                         double mu_min, const PlatoonState& state);
 
+// The smallest gain mu_c of [mu_min, mu_max] at which DecoupledOverHorizon holds, or NaN when
+// it fails even at mu_max. The test only gets easier as mu grows ((1 - exp(-k T)) / k falls
+// with k), so the gains that decouple the zone form the range [mu_c, mu_max]; mu_c is found by
+// bisection to within kDecoupledGainTolerance_mu, on the decoupled side. On that range J(mu)
+// grows with mu and a gain meets the bounds exactly when it does so at t = 0 (see above), so
+// the best of its gains is max(mu_c, lo) of StartFeasibleGains when that is at most hi: no gain
+// above it does better, and the optimum of seed eq. (8) lies in [mu_min, that gain].
+[[nodiscard]] double SmallestDecoupledGain(const ControllerParams& p, double horizon_s,
+                                           double mu_min, double mu_max,
+                                           const PlatoonState& state);
+inline constexpr double kDecoupledGainTolerance_mu = 1e-9;
+
+// The gain the closed forms give a proposal `mu` (the certified policy's first move, before
+// any closed-loop run; docs/network.md, "The certificate"): a proposal above the best decoupled
+// gain (SmallestDecoupledGain) becomes that gain, which costs no more than the proposal and
+// meets the bounds wherever the proposal does; the result is then moved into the gains that
+// meet the bounds at t = 0 (StartFeasibleGains). `start` is StartFeasibleGains of the zone.
+// NaN stays NaN.
+[[nodiscard]] double ClosedFormGain(const ControllerParams& p, double horizon_s, double mu_min,
+                                    double mu_max, const GainInterval& start,
+                                    const PlatoonState& state, double mu);
+
 }  // namespace mergemu::model
