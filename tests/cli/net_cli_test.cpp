@@ -138,6 +138,22 @@ TEST(TrainCommand, RefusesDataMadeForOtherParameters) {
   EXPECT_NE(o.err.find("recipe.controller"), std::string::npos) << o.err;
 }
 
+TEST(TrainCommand, RefusesAnOvershootWeightOutsideItsRangeAndRecordsOneWithin) {
+  const std::string out = Temp("overshoot.json");
+  Outcome o = RunWith({"train", "--data", SmallDataSet(), "--out", out, "--epochs", "1",
+                       "--overshoot-weight", "0"});
+  EXPECT_EQ(o.code, kExitBadInput);
+  EXPECT_NE(o.err.find("--overshoot-weight"), std::string::npos) << o.err;
+  EXPECT_FALSE(std::filesystem::exists(out));
+  o = RunWith({"train", "--data", SmallDataSet(), "--out", out, "--epochs", "2", "--width", "8",
+               "--merge-widths", "8", "--overshoot-weight", "2.5", "--plot",
+               Temp("none3.png")});
+  ASSERT_EQ(o.code, kExitOk) << o.err;
+  EXPECT_NE(o.out.find("overshoot weight 2.5"), std::string::npos) << o.out;
+  EXPECT_EQ(config::LoadNetFile(out).training["options"]["overshoot_weight"], 2.5);
+  EXPECT_EQ(config::LoadNetFile(SmallWeights()).training["options"]["overshoot_weight"], 1.0);
+}
+
 TEST(TrainCommand, WritesLoadableWeightsAndTheCurve) {
   const Outcome again =
       RunWith({"train", "--data", SmallDataSet(), "--out", Temp("again.json"), "--epochs", "3",
