@@ -140,6 +140,7 @@ TEST(TrainCommand, RefusesDataMadeForOtherParameters) {
 
 TEST(TrainCommand, RefusesAnOvershootWeightOutsideItsRangeAndRecordsOneWithin) {
   const std::string out = Temp("overshoot.json");
+  std::filesystem::remove(out);  // Left by an earlier run of this test.
   Outcome o = RunWith({"train", "--data", SmallDataSet(), "--out", out, "--epochs", "1",
                        "--overshoot-weight", "0"});
   EXPECT_EQ(o.code, kExitBadInput);
