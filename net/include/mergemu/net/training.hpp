@@ -4,7 +4,8 @@
 // validation epoch kept. Two regularisers, off by default (the seed's recipe): decoupled weight
 // decay (AdamW, Loshchilov & Hutter 2019: w <- w - lr * weight_decay * w after each Adam step,
 // weight matrices only, not biases) and early stopping (stop once the validation MSE has not
-// improved for patience_epochs). Plain Eigen, small on purpose.
+// improved for patience_epochs). An optional expectile loss (overshoot_weight) weights the
+// squared error where the prediction lies above its target. Plain Eigen, small on purpose.
 #pragma once
 
 #include <cstdint>
@@ -67,8 +68,8 @@ struct Split {
                                              double mu_max);
 
 // Loss = mean over the columns of w (y - target)^2, w = overshoot_weight where y > target and 1
-// elsewhere, for normalised inputs (kInputs x batch) and normalised targets. When `gradient` is given it receives dLoss/dparameter in the shapes of
-// `weights` (by backpropagation).
+// elsewhere, for normalised inputs (kInputs x batch) and normalised targets. When `gradient` is
+// given it receives dLoss/dparameter in the shapes of `weights` (by backpropagation).
 [[nodiscard]] double LossAndGradient(const MuNetworkWeights& weights,
                                      const Eigen::MatrixXd& normalised_inputs,
                                      const Eigen::VectorXd& targets,
