@@ -13,8 +13,8 @@
 // that meets the bounds at t = 0 (model::StartFeasibleGains: F_i(0) is affine in mu, so those
 // gains form an interval; any other gain breaks the bounds at once). Otherwise a bracketed
 // search around the proposal (model::OptimizeMuNear, a few Brent steps; skipped where no gain
-// meets the bounds at t = 0) is tried, then the full search (model::OptimizeMu), and the baseline when the search finds
-// nothing better. A proposal in doubt (an ensemble whose members' gains spread by more than
+// meets the bounds at t = 0) is tried, then the full search (model::OptimizeMu), and the
+// baseline when the search finds nothing better. A proposal in doubt (an ensemble whose members' gains spread by more than
 // doubt_spread, net/mu_ensemble.hpp) gets the bracketed search even when it certifies, and the
 // better of the two is kept: the spread marks the zones where the network is often far off.
 // So the answer is never worse than mu_0 in the search's own order
