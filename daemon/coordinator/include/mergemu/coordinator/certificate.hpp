@@ -5,21 +5,21 @@
 //   J(mu) = integral_0^T sum_i F_i(t)^2 dt  subject to  a_min <= F_i(t) <= a_max,
 //
 // and the proposal is kept only when it meets the bounds and J(mu) <= J(mu_0) (or mu_0 breaks
-// the bounds). In a zone that stays decoupled over the horizon (model::DecoupledOverHorizon)
-// the optimum is mu_min in closed form, and mu_min is taken when it meets the bounds, whatever
-// the proposal. The proposal is first moved by the closed forms (model::ClosedFormGain): above
-// the best gain at which the zone stays decoupled it becomes that gain (J grows with mu over
-// the decoupled gains, so none of them does better), and then it is moved to the nearest gain
-// that meets the bounds at t = 0 (model::StartFeasibleGains: F_i(0) is affine in mu, so those
-// gains form an interval; any other gain breaks the bounds at once). Otherwise a bracketed
-// search around the proposal (model::OptimizeMuNear, a few Brent steps; skipped where no gain
-// meets the bounds at t = 0) is tried, then the full search (model::OptimizeMu), and the
-// baseline when the search finds nothing better. A proposal in doubt (an ensemble whose members' gains spread by more than
+// the bounds). In a zone that stays decoupled over the horizon (model::DecoupledOverHorizon) the
+// optimum is mu_min in closed form, and mu_min is taken when it meets the bounds, whatever the
+// proposal. The proposal is first moved by the closed forms (model::ClosedFormGain): above the
+// best gain at which the zone stays decoupled it becomes that gain (J grows with mu over the
+// decoupled gains, so none of them does better), and then it is moved to the nearest gain that
+// meets the bounds at t = 0 (model::StartFeasibleGains: F_i(0) is affine in mu, so those gains
+// form an interval; any other gain breaks the bounds at once). Otherwise a bracketed search around
+// the proposal (model::OptimizeMuNear, a few Brent steps; skipped where no gain meets the bounds
+// at t = 0) is tried, then the full search (model::OptimizeMu), and the baseline when the search
+// finds nothing better. A proposal in doubt (an ensemble whose members' gains spread by more than
 // doubt_spread, net/mu_ensemble.hpp) gets the bracketed search even when it certifies, and the
-// better of the two is kept: the spread marks the zones where the network is often far off.
-// So the answer is never worse than mu_0 in the search's own order
-// (feasible before infeasible; J among feasible gains; the violation among infeasible ones), and
-// it breaks the bounds only where the full search found no mu in [mu_min, mu_max] meeting them.
+// better of the two is kept: the spread marks the zones where the network is often far off. So the
+// answer is never worse than mu_0 in the search's own order (feasible before infeasible; J among
+// feasible gains; the violation among infeasible ones), and it breaks the bounds only where the
+// full search found no mu in [mu_min, mu_max] meeting them.
 // Pure: plain structs and Eigen types.
 #pragma once
 
