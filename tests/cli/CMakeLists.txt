@@ -5,7 +5,7 @@
 set(cli_sumo_test_sources run_test.cpp batch_test.cpp report_test.cpp service_test.cpp
   hardening_test.cpp backends_test.cpp scenario_checks_test.cpp sumo_outputs_test.cpp
   plot_test.cpp mixed_traffic_test.cpp demand_run_test.cpp zones_run_test.cpp
-  trip_metrics_run_test.cpp)
+  trip_metrics_run_test.cpp comfort_run_test.cpp)
 file(GLOB cli_test_sources RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 list(REMOVE_ITEM cli_test_sources ${cli_sumo_test_sources})

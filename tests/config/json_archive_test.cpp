@@ -129,7 +129,8 @@ TEST(ConfigJson, KeysAreTheFieldNames) {
                             "weights": "net/weights/mu_net.json",
                             "certificate": {"baseline_mu": 0.5, "refine_half_width": 0.15,
                                             "refine_iterations": 6, "refine_bits": 10,
-                                            "doubt_spread": 0.2}})"));
+                                            "doubt_spread": 0.2},
+                            "comfort_mps2": 0.0})"));
   EXPECT_EQ(j.at("coordinator").at("terminal_speed").at("policy"), "uniform");
   EXPECT_EQ(j.at("sumo").at("binary"), "sumo");
   EXPECT_EQ(j.at("sumo").at("backend"), "libtraci");

@@ -123,6 +123,7 @@ runtime::MergeRecord AMerge() {
   r.gain_status = "assigned";
   r.gain_decision = "refined";
   r.gain_spread = 0.125;
+  r.gain_comfort = "met";
   r.assigned_vehicles = {"main.4", "ramp.2"};
   r.assigned_mu = {0.07, 0.07};
   r.policy_latency_s = 1.5e-5;
@@ -153,7 +154,8 @@ TEST(MergeRecordJson, KeysAreTheFieldNamesAndReadBackTheRecord) {
   const nlohmann::json j = ToJson(r);
   for (const char* key :
        {"actual_merge_time_s", "planned_merge_time_s", "plan_time_s", "planned_terminal_speed_mps",
-        "peak_abs_accel_after_mps2", "policy_latency_s", "gain_decision", "gain_spread"}) {
+        "peak_abs_accel_after_mps2", "policy_latency_s", "gain_decision", "gain_spread",
+        "gain_comfort"}) {
     EXPECT_TRUE(j.contains(key)) << key;
   }
   EXPECT_TRUE(j.at("gap_to_follower_s").is_null());  // None after it (yet).
@@ -174,6 +176,9 @@ TEST(MergeRecordJson, KeysAreTheFieldNamesAndReadBackTheRecord) {
   nlohmann::json earlier = j;  // A record of a build before the spread: unknown, not 0.
   earlier.erase("gain_spread");
   EXPECT_TRUE(std::isnan(MergeRecordFromJson(earlier, "x").gain_spread));
+  EXPECT_EQ(back.gain_comfort, "met");
+  earlier.erase("gain_comfort");  // Before the comfort bound: empty.
+  EXPECT_EQ(MergeRecordFromJson(earlier, "x").gain_comfort, "");
   EXPECT_DOUBLE_EQ(back.peak_abs_accel_after_mps2, r.peak_abs_accel_after_mps2);
   EXPECT_DOUBLE_EQ(back.window_s, r.window_s);
   // A merge made without a plan has no plan time: null on the wire, NaN in the record.

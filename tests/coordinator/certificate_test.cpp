@@ -366,5 +366,39 @@ TEST(CertifyGain, WithTheCutLoopRuleTakesTheFullSearchsAnswerWhereNoMuMeetsTheBo
   EXPECT_GE(checked, 3);
 }
 
+
+// The merged vehicle's comfort bound, certified against as the bounds are: where the certified
+// gain meets it, the merged vehicle stays within it on the dt grid; where no gain does, the
+// plain certificate decides, as Assign would.
+TEST(CertifiedGainPolicy, HoldsTheMergedVehicleToItsComfortBoundOrDecidesWithoutIt) {
+  constexpr double kComfort_mps2 = 0.6;
+  const CertificateModel m = DefaultModel();
+  const CertifiedGainPolicy plain(std::make_unique<FixedGainPolicy>(0.5), m);
+  const CertifiedGainPolicy held(std::make_unique<FixedGainPolicy>(0.5), m, kComfort_mps2);
+  int met = 0;
+  int moved = 0;
+  for (std::uint64_t i = 0; i < 10; ++i) {
+    const model::PlatoonState zone = model::SampleBox({5, 25.0, 45.0, 24.0, 34.0}, 1225, i);
+    const int merged = static_cast<int>(i % 5);
+    EXPECT_EQ(plain.AssignAfterMerge(zone, merged).comfort, ComfortOutcome::kOff);
+    const GainDecision d = held.AssignAfterMerge(zone, merged);
+    ASSERT_NE(d.status, GainStatus::kInvalidInput) << d.message;
+    if (d.comfort == ComfortOutcome::kRelaxed) {
+      EXPECT_EQ(d.mu, plain.Assign(zone).mu) << "zone " << i;
+      continue;
+    }
+    ASSERT_EQ(d.comfort, ComfortOutcome::kMet) << "zone " << i;
+    ++met;
+    const model::RunResult run =
+        model::SimulateClosedLoop(m.controller, m.horizon, zone, d.mu, /*record_trajectory=*/true);
+    ASSERT_TRUE(run.Completed());
+    EXPECT_LE(run.trajectory.accel_mps2.col(merged).cwiseAbs().maxCoeff(), kComfort_mps2)
+        << "zone " << i;
+    if (d.mu != plain.Assign(zone).mu) ++moved;
+  }
+  EXPECT_GT(met, 0);
+  EXPECT_GT(moved, 0) << "the comfort bound never changed a decision";
+}
+
 }  // namespace
 }  // namespace mergemu::coordinator

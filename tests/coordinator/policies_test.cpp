@@ -238,6 +238,62 @@ TEST(OptimizerGainPolicy, ReturnsTheOptimisersMuAndSaysWhenItIsTheLeastViolation
   }
 }
 
+// The merged vehicle's comfort bound (gain_policy.hpp, ComfortBounds): first the gain that also
+// keeps it within [-c, c], the plain problem's where none does. Error paths first.
+TEST(GainPolicyParams, RefusesANegativeOrNonFiniteComfortBound) {
+  CoordinatorParams p;
+  p.gain.comfort_mps2 = -1.0;
+  ASSERT_TRUE(p.Validate().has_value());
+  const std::string message = p.Validate()->Message();
+  EXPECT_EQ(message.rfind("gain.comfort_mps2 = -1: expected", 0), 0u) << message;
+  p.gain.comfort_mps2 = std::nan("");
+  EXPECT_TRUE(p.Validate().has_value());
+  p.gain.comfort_mps2 = 0.0;  // Off, the default.
+  EXPECT_FALSE(p.Validate().has_value());
+}
+
+TEST(OptimizerGainPolicy, HoldsTheMergedVehicleToItsComfortBoundOrSaysItRelaxedIt) {
+  const model::ControllerParams controller;
+  const model::HorizonOptions horizon;
+  const model::AccelBounds bounds;
+  model::OptimizerOptions options;
+  options.grid_points = 10;
+  // The third vehicle peaks at 1.13 m/s^2 under the plain optimum (mu 0.354) and at 0.94 under
+  // mu = 0.2.
+  constexpr double kComfort_mps2 = 1.0;
+  const OptimizerGainPolicy plain(controller, horizon, bounds, options);
+  const OptimizerGainPolicy held(controller, horizon, bounds, options, kComfort_mps2);
+  const auto calm = Road({0.0, -30.0, -60.0, -90.0}, {28.0, 33.0, 27.0, 31.0});
+  // No comfort bound configured, or no merged vehicle in the zone: the plain decision.
+  EXPECT_EQ(plain.AssignAfterMerge(calm, 2).comfort, ComfortOutcome::kOff);
+  const GainDecision outside = held.AssignAfterMerge(calm, -1);
+  EXPECT_EQ(outside.comfort, ComfortOutcome::kOff);
+  EXPECT_EQ(outside.mu, plain.Assign(calm).mu);
+  EXPECT_EQ(held.AssignAfterMerge(calm, 4).comfort, ComfortOutcome::kOff);
+
+  const GainDecision d = held.AssignAfterMerge(calm, 2);
+  ASSERT_EQ(d.comfort, ComfortOutcome::kMet);
+  EXPECT_EQ(d.status, GainStatus::kAssigned);
+  EXPECT_TRUE(d.within_bounds);
+  const model::RunResult run =
+      model::SimulateClosedLoop(controller, horizon, calm, d.mu, /*record_trajectory=*/true);
+  ASSERT_TRUE(run.Completed());
+  EXPECT_LE(run.trajectory.accel_mps2.col(2).cwiseAbs().maxCoeff(), kComfort_mps2);
+  // Without it the same zone's gain breaks the comfort bound (so the test can fail).
+  const GainDecision free = plain.AssignAfterMerge(calm, 2);
+  const model::RunResult free_run =
+      model::SimulateClosedLoop(controller, horizon, calm, free.mu, /*record_trajectory=*/true);
+  EXPECT_GT(free_run.trajectory.accel_mps2.col(2).cwiseAbs().maxCoeff(), kComfort_mps2);
+
+  // A merged vehicle far below v*: every gain of the range pushes it on harder than 0.05 m/s^2
+  // at t = 0, so the plain problem decides.
+  const OptimizerGainPolicy tight(controller, horizon, bounds, options, 0.05);
+  const auto slow = Road({0.0, -40.0, -80.0}, {30.0, 20.0, 30.0});
+  const GainDecision relaxed = tight.AssignAfterMerge(slow, 1);
+  EXPECT_EQ(relaxed.comfort, ComfortOutcome::kRelaxed);
+  EXPECT_EQ(relaxed.mu, plain.Assign(slow).mu);
+}
+
 TEST(MakeGainPolicy, BuildsTheConfiguredPolicy) {
   GainPolicyParams params;
   params.policy = GainPolicyKind::kFixed;

@@ -1,5 +1,7 @@
 #include "mergemu/model/optimizer.hpp"
 
+#include <cmath>
+
 #include <gtest/gtest.h>
 
 #include "mergemu/model/sampling.hpp"
@@ -272,6 +274,119 @@ TEST(OptimizeMu, InfeasibleRuleChangesNothingWhereSomeMuMeetsTheBounds) {
     EXPECT_FALSE(cut.cut_loop.has_value());
   }
   EXPECT_GE(feasible, 5);
+}
+
+
+// The comfort bound (AccelBounds::comfort_vehicle): one vehicle held to [-c, c] besides the
+// bounds. Error paths first.
+TEST(AccelBounds, RefusesAComfortBoundThatIsNotAVehicleOrNotPositive) {
+  AccelBounds b;
+  b.comfort_vehicle = -2;
+  ASSERT_TRUE(b.Validate().has_value());
+  EXPECT_EQ(b.Validate()->Message().rfind("comfort_vehicle = -2: expected", 0), 0u);
+  b.comfort_vehicle = 1;
+  b.comfort_mps2 = 0.0;
+  ASSERT_TRUE(b.Validate().has_value());
+  EXPECT_EQ(b.Validate()->Message().rfind("comfort_mps2 = 0: expected", 0), 0u);
+  b.comfort_mps2 = std::nan("");
+  EXPECT_TRUE(b.Validate().has_value());
+  b.comfort_mps2 = 1.0;
+  EXPECT_FALSE(b.Validate().has_value());
+  EXPECT_EQ(b.MaxFor(1), 1.0);
+  EXPECT_EQ(b.MinFor(1), -1.0);
+  EXPECT_EQ(b.MaxFor(0), b.max_mps2);
+  b.comfort_mps2 = 10.0;  // Looser than the bounds: the bounds hold.
+  EXPECT_EQ(b.MaxFor(1), b.max_mps2);
+  EXPECT_EQ(b.MinFor(1), b.min_mps2);
+}
+
+TEST(OptimizeMu, RefusesAComfortVehicleOutsideTheZone) {
+  AccelBounds b;
+  b.comfort_vehicle = 4;  // Sparse() holds 4 vehicles.
+  b.comfort_mps2 = 1.0;
+  const MuSearchResult r = OptimizeMu({}, {}, b, {}, Sparse(28.0));
+  EXPECT_EQ(r.status, MuStatus::kInvalidInput);
+  EXPECT_NE(r.message.find("comfort_vehicle = 4"), std::string::npos) << r.message;
+  EXPECT_EQ(r.evaluations, 0);
+}
+
+// The extremes of F over the recorded dt grid, vehicle by vehicle.
+struct GridExtremes {
+  Eigen::VectorXd max_mps2;
+  Eigen::VectorXd min_mps2;
+};
+GridExtremes Extremes(const ControllerParams& p, const HorizonOptions& h, const PlatoonState& s,
+                      double mu) {
+  const RunResult run = SimulateClosedLoop(
+      p, h, s, Eigen::VectorXd::Constant(s.position_m.size(), mu), /*record_trajectory=*/true);
+  EXPECT_TRUE(run.Completed()) << run.message;
+  return {run.trajectory.accel_mps2.colwise().maxCoeff().transpose(),
+          run.trajectory.accel_mps2.colwise().minCoeff().transpose()};
+}
+
+TEST(EvaluateCost, WithAComfortVehicleIsFeasibleExactlyWhenEveryVehicleMeetsItsOwnBounds) {
+  const ControllerParams p;
+  SplitMix64 rng(20261225);
+  AccelBounds comfort;
+  comfort.comfort_vehicle = 2;
+  comfort.comfort_mps2 = 0.8;
+  int differ = 0;
+  for (const IntegratorKind kind : {IntegratorKind::kRk4Fixed, IntegratorKind::kDopri5}) {
+    HorizonOptions h;
+    h.integrator = kind;
+    for (int k = 0; k < 20; ++k) {
+      const PlatoonState s = testing::RandomPlatoon(rng, 5, 22.0, 45.0, 24.0, 34.0);
+      const double mu = rng.Uniform(0.05, 1.5);
+      const CostEvaluation plain = EvaluateCost(p, h, AccelBounds{}, s, mu);
+      const CostEvaluation held = EvaluateCost(p, h, comfort, s, mu);
+      // The same run: J is the same, and the carried extremes only widen.
+      EXPECT_EQ(held.cost, plain.cost);
+      EXPECT_GE(held.max_accel_mps2, plain.max_accel_mps2);
+      EXPECT_LE(held.min_accel_mps2, plain.min_accel_mps2);
+      const GridExtremes e = Extremes(p, h, s, mu);
+      bool within = plain.feasible;
+      within = within && e.max_mps2(2) <= comfort.MaxFor(2) && e.min_mps2(2) >= comfort.MinFor(2);
+      EXPECT_EQ(held.feasible, within) << "zone " << k << " mu " << mu;
+      EXPECT_EQ(held.feasible, held.violation_mps2 == 0.0);
+      if (held.feasible != plain.feasible) ++differ;
+    }
+  }
+  EXPECT_GT(differ, 0) << "no zone tested the comfort bound apart from the bounds";
+}
+
+// Where the search finds a gain, the comfort vehicle stays within its bound on the dt grid and
+// everyone else within the bounds; the answer meets the bounds, so it can cost no less than
+// the search's answer without the comfort bound (up to the two searches' own tolerance).
+TEST(OptimizeMu, AComfortBoundKeepsItsVehicleWithinItOrNoGainIsFound) {
+  constexpr double kSearchTolerance = 1e-3;  // Relative: Brent's and the screen's (dopri5.hpp).
+  const ControllerParams p;
+  const HorizonOptions h;
+  const OptimizerOptions o;
+  SplitMix64 rng(1225);
+  int moved = 0;
+  int found = 0;
+  for (int k = 0; k < 24; ++k) {
+    const PlatoonState s = testing::RandomPlatoon(rng, 5, 22.0, 45.0, 24.0, 34.0);
+    AccelBounds comfort;
+    comfort.comfort_vehicle = static_cast<int>(k % 5);
+    comfort.comfort_mps2 = 0.6;
+    const MuSearchResult plain = OptimizeMu(p, h, AccelBounds{}, o, s);
+    const MuSearchResult held = OptimizeMu(p, h, comfort, o, s);
+    ASSERT_NE(held.status, MuStatus::kInvalidInput) << held.message;
+    if (held.status != MuStatus::kOptimal) continue;
+    ++found;
+    ASSERT_EQ(plain.status, MuStatus::kOptimal) << "zone " << k;
+    const GridExtremes e = Extremes(p, h, s, held.best.mu);
+    const Eigen::Index c = comfort.comfort_vehicle;
+    EXPECT_LE(e.max_mps2(c), comfort.comfort_mps2) << "zone " << k;
+    EXPECT_GE(e.min_mps2(c), -comfort.comfort_mps2) << "zone " << k;
+    EXPECT_LE(e.max_mps2.maxCoeff(), comfort.max_mps2);
+    EXPECT_GE(e.min_mps2.minCoeff(), comfort.min_mps2);
+    EXPECT_GE(held.best.cost, plain.best.cost * (1.0 - kSearchTolerance)) << "zone " << k;
+    if (held.best.mu != plain.best.mu) ++moved;
+  }
+  EXPECT_GT(found, 0);
+  EXPECT_GT(moved, 0) << "the comfort bound never bound";
 }
 
 }  // namespace

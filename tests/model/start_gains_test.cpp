@@ -30,7 +30,25 @@ bool MeetsBoundsAtStart(const ControllerParams& p, const AccelBounds& b, const P
   Eigen::VectorXd f(s.position_m.size());
   PlatoonAccelerations(p, s.position_m, s.speed_mps,
                        Eigen::VectorXd::Constant(s.position_m.size(), mu), f);
-  return f.minCoeff() >= b.min_mps2 && f.maxCoeff() <= b.max_mps2;
+  for (Eigen::Index i = 0; i < f.size(); ++i) {
+    if (f(i) < b.MinFor(i) || f(i) > b.MaxFor(i)) return false;
+  }
+  return true;
+}
+
+// v0(mu) with each vehicle measured from its own bounds: the largest excess above and below.
+double StartViolationAt(const ControllerParams& p, const AccelBounds& b, const PlatoonState& s,
+                        double mu) {
+  Eigen::VectorXd f(s.position_m.size());
+  PlatoonAccelerations(p, s.position_m, s.speed_mps,
+                       Eigen::VectorXd::Constant(s.position_m.size(), mu), f);
+  double above = 0.0;
+  double below = 0.0;
+  for (Eigen::Index i = 0; i < f.size(); ++i) {
+    above = std::max(above, f(i) - b.MaxFor(i));
+    below = std::max(below, b.MinFor(i) - f(i));
+  }
+  return above + below;
 }
 
 TEST(StartFeasibleGains, IsEmptyWhenAGapIsAtMostLAndProjectionThenKeepsTheGain) {
@@ -101,6 +119,50 @@ TEST(StartFeasibleGains, HoldsExactlyTheGainsWhoseStartForcesMeetTheBounds) {
   EXPECT_GT(empty, 0);
   EXPECT_GT(clipped, 0);
   EXPECT_GT(400 - empty - clipped, 0);
+}
+
+// A comfort vehicle (AccelBounds::comfort_vehicle) is held to its own, tighter bounds: the
+// interval is still exactly the gains at which every F_i(0) meets its vehicle's bounds, it lies
+// inside the interval without the comfort bound, and the least start violation is never above
+// a fine grid's.
+TEST(StartFeasibleGains, AComfortVehicleIsHeldToItsOwnBoundsAtTheStart) {
+  const ControllerParams p;
+  SplitMix64 rng(20261225);
+  int narrowed = 0;
+  for (int k = 0; k < 300; ++k) {
+    const PlatoonState s = testing::RandomPlatoon(rng, 5, 5.6, 25.0, 0.5, 34.5);
+    AccelBounds b;
+    b.comfort_vehicle = k % 5;
+    b.comfort_mps2 = 1.5;
+    const GainInterval g = StartFeasibleGains(p, b, 0.05, 2.0, s);
+    const GainInterval plain = StartFeasibleGains(p, AccelBounds{}, 0.05, 2.0, s);
+    if (!g.Empty()) {
+      EXPECT_FALSE(plain.Empty()) << "zone " << k;
+      EXPECT_GE(g.lo_mu, plain.lo_mu) << "zone " << k;
+      EXPECT_LE(g.hi_mu, plain.hi_mu) << "zone " << k;
+    }
+    if (!plain.Empty() && (g.Empty() || g.lo_mu > plain.lo_mu || g.hi_mu < plain.hi_mu)) {
+      ++narrowed;
+    }
+    const StartViolation v = LeastStartViolation(p, b, 0.05, 2.0, s);
+    EXPECT_EQ(v.violation_mps2 == 0.0, !g.Empty()) << "zone " << k;
+    EXPECT_NEAR(v.violation_mps2, StartViolationAt(p, b, s, v.mu),
+                kExact * std::max(1.0, v.violation_mps2))
+        << "zone " << k;
+    for (double mu = 0.05; mu <= 2.0; mu += 0.01) {
+      const bool inside = !g.Empty() && mu >= g.lo_mu + kEdge_mu && mu <= g.hi_mu - kEdge_mu;
+      const bool outside = g.Empty() || mu <= g.lo_mu - kEdge_mu || mu >= g.hi_mu + kEdge_mu;
+      if (inside) {
+        EXPECT_TRUE(MeetsBoundsAtStart(p, b, s, mu)) << "zone " << k << ", mu " << mu;
+      }
+      if (outside) {
+        EXPECT_FALSE(MeetsBoundsAtStart(p, b, s, mu)) << "zone " << k << ", mu " << mu;
+      }
+      EXPECT_LE(v.violation_mps2, StartViolationAt(p, b, s, mu) + kEdge_mu)
+          << "zone " << k << ", mu " << mu;
+    }
+  }
+  EXPECT_GT(narrowed, 0) << "the comfort bound never narrowed the interval";
 }
 
 TEST(StartFeasibleGains, AGainOutsideItMakesTheClosedLoopRunInfeasible) {

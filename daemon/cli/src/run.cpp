@@ -270,7 +270,8 @@ RunPolicies LoadPolicies(config::Config& cfg, const std::optional<fs::path>& con
       learned = std::make_unique<coordinator::CertifiedGainPolicy>(
           std::make_unique<runtime::NetworkGainPolicy>(*out.network),
           coordinator::CertificateModel{cfg.controller, cfg.horizon, cfg.acceleration_bounds,
-                                        cfg.optimizer, gain.certificate});
+                                        cfg.optimizer, gain.certificate},
+          gain.comfort_mps2);
       learned_raw = std::make_unique<runtime::NetworkGainPolicy>(*out.network);
     } catch (const config::ConfigError& e) {
       if (learned_first) throw;
@@ -281,7 +282,8 @@ RunPolicies LoadPolicies(config::Config& cfg, const std::optional<fs::path>& con
       gain.policy, gain.fixed_mu, cfg.optimizer.mu_min, cfg.optimizer.mu_max, std::move(learned),
       learned_unavailable,
       std::make_unique<coordinator::OptimizerGainPolicy>(cfg.controller, cfg.horizon,
-                                                         cfg.acceleration_bounds, cfg.optimizer),
+                                                         cfg.acceleration_bounds, cfg.optimizer,
+                                                         gain.comfort_mps2),
       std::move(learned_raw));
   return out;
 }

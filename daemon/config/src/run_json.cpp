@@ -122,6 +122,7 @@ json ToJson(const runtime::MergeRecord& r) {
           {"gain_message", r.gain_message},
           {"gain_decision", r.gain_decision},
           {"gain_spread", Finite(r.gain_spread)},
+          {"gain_comfort", r.gain_comfort},
           {"assigned_vehicles", r.assigned_vehicles},
           {"assigned_mu", r.assigned_mu},
           {"policy_latency_s", r.policy_latency_s},
@@ -177,6 +178,7 @@ runtime::MergeRecord MergeRecordFromJson(const json& j, const std::string& path)
   // Absent from the records of builds before ensembles: unknown, not 0.
   m.gain_spread =
       r.Find("gain_spread") != nullptr ? NumberOrNone(r, "gain_spread") : runtime::kNone;
+  r.Read("gain_comfort", m.gain_comfort);  // Absent from earlier builds' records: empty.
   r.Read("assigned_vehicles", m.assigned_vehicles);
   if (const json* mu = r.Find("assigned_mu")) {
     if (!mu->is_array()) throw ConfigError(r.PathOf("assigned_mu"), Show(*mu), "an array");

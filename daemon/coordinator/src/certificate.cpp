@@ -169,6 +169,7 @@ struct Decision {
     if (full.status != model::MuStatus::kInvalidInput &&
         (full.cut_loop || Better(full.best, out.at_baseline))) {
       Take(out, GainSource::kOptimiser, full.best);
+      out.cut_loop = full.cut_loop;
     } else {
       Take(out, GainSource::kBaseline, out.at_baseline);
     }

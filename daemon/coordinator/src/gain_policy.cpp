@@ -2,9 +2,11 @@
 
 #include <chrono>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 
 #include "mergemu/model/optimizer.hpp"
+#include "mergemu/model/start_gains.hpp"
 
 namespace mergemu::coordinator {
 namespace {
@@ -39,14 +41,82 @@ GainDecision FixedGainPolicy::Assign(const model::PlatoonState& zone) const {
   return decision;
 }
 
+const char* ToString(ComfortOutcome outcome) {
+  switch (outcome) {
+    case ComfortOutcome::kOff:
+      return "off";
+    case ComfortOutcome::kMet:
+      return "met";
+    case ComfortOutcome::kRelaxed:
+      return "relaxed";
+  }
+  return "unknown";
+}
+
+std::optional<model::AccelBounds> ComfortBounds(const model::ControllerParams& controller,
+                                                const model::AccelBounds& bounds,
+                                                const model::OptimizerOptions& options,
+                                                const model::PlatoonState& zone, int merged,
+                                                double comfort_mps2) {
+  if (!(comfort_mps2 > 0.0) || merged < 0 || merged >= zone.position_m.size()) {
+    return std::nullopt;
+  }
+  model::AccelBounds out = bounds;
+  out.comfort_vehicle = merged;
+  out.comfort_mps2 = comfort_mps2;
+  if (model::StartFeasibleGains(controller, out, options.mu_min, options.mu_max, zone).Empty()) {
+    return std::nullopt;
+  }
+  return out;
+}
+
+namespace {
+
+// The lexicographic choice of ComfortBounds: `decide` under the comfort bounds, kept when its
+// gain meets them; else under the bounds alone.
+template <class Decide>
+GainDecision WithComfort(const std::optional<model::AccelBounds>& comfort, bool configured,
+                         const Decide& decide) {
+  const auto start = std::chrono::steady_clock::now();
+  if (comfort) {
+    GainDecision met = decide(*comfort);
+    if (met.within_bounds) {
+      met.comfort = ComfortOutcome::kMet;
+      met.compute_time_s = SecondsSince(start);
+      return met;
+    }
+  }
+  GainDecision plain = decide(std::nullopt);
+  if (configured && plain.status != GainStatus::kInvalidInput) {
+    plain.comfort = ComfortOutcome::kRelaxed;
+  }
+  plain.compute_time_s = SecondsSince(start);
+  return plain;
+}
+
+}  // namespace
+
 GainDecision OptimizerGainPolicy::Assign(const model::PlatoonState& zone) const {
+  return Decide(zone, bounds_);
+}
+
+GainDecision OptimizerGainPolicy::AssignAfterMerge(const model::PlatoonState& zone,
+                                                   int merged) const {
+  const bool configured = comfort_mps2_ > 0.0 && merged >= 0 && merged < zone.position_m.size();
+  return WithComfort(
+      ComfortBounds(controller_, bounds_, options_, zone, merged, comfort_mps2_), configured,
+      [&](const std::optional<model::AccelBounds>& b) { return Decide(zone, b ? *b : bounds_); });
+}
+
+GainDecision OptimizerGainPolicy::Decide(const model::PlatoonState& zone,
+                                         const model::AccelBounds& bounds) const {
   const auto start = std::chrono::steady_clock::now();
   GainDecision decision;
   if (zone.position_m.size() == 0) {
     decision.message = "the control zone holds no vehicle";
     return decision;
   }
-  const model::MuSearchResult r = model::OptimizeMu(controller_, horizon_, bounds_, options_, zone);
+  const model::MuSearchResult r = model::OptimizeMu(controller_, horizon_, bounds, options_, zone);
   decision.compute_time_s = SecondsSince(start);
   decision.message = r.message;
   switch (r.status) {
@@ -64,27 +134,51 @@ GainDecision OptimizerGainPolicy::Assign(const model::PlatoonState& zone) const 
       return decision;
   }
   decision.source = GainSource::kOptimiser;
+  decision.within_bounds = r.status == model::MuStatus::kOptimal || r.cut_loop.has_value();
   decision.mu = Eigen::VectorXd::Constant(zone.position_m.size(), r.best.mu);
   return decision;
 }
 
 CertifiedGainPolicy::CertifiedGainPolicy(std::unique_ptr<GainPolicy> proposer,
-                                         const CertificateModel& model)
-    : proposer_(std::move(proposer)), model_(model) {
+                                         const CertificateModel& model, double comfort_mps2)
+    : proposer_(std::move(proposer)), model_(model), comfort_mps2_(comfort_mps2) {
   if (!proposer_) throw std::invalid_argument("CertifiedGainPolicy: no proposer");
 }
 
 CertifiedGain CertifiedGainPolicy::Certify(const model::PlatoonState& zone) const {
+  return Certify(zone, model_);
+}
+
+CertifiedGain CertifiedGainPolicy::Certify(const model::PlatoonState& zone,
+                                           const CertificateModel& model) const {
   const GainDecision proposal = proposer_->Assign(zone);
   const bool proposed = proposal.status == GainStatus::kAssigned && proposal.mu.size() > 0;
-  return CertifyGain(model_, zone,
+  return CertifyGain(model, zone,
                      proposed ? proposal.mu(0) : std::numeric_limits<double>::quiet_NaN(),
                      proposed ? proposal.spread : 0.0);
 }
 
 GainDecision CertifiedGainPolicy::Assign(const model::PlatoonState& zone) const {
+  return Decide(zone, model_);
+}
+
+GainDecision CertifiedGainPolicy::AssignAfterMerge(const model::PlatoonState& zone,
+                                                   int merged) const {
+  const bool configured = comfort_mps2_ > 0.0 && merged >= 0 && merged < zone.position_m.size();
+  return WithComfort(ComfortBounds(model_.controller, model_.bounds, model_.options, zone, merged,
+                                   comfort_mps2_),
+                     configured, [&](const std::optional<model::AccelBounds>& b) {
+                       if (!b) return Decide(zone, model_);
+                       CertificateModel with = model_;
+                       with.bounds = *b;
+                       return Decide(zone, with);
+                     });
+}
+
+GainDecision CertifiedGainPolicy::Decide(const model::PlatoonState& zone,
+                                         const CertificateModel& model) const {
   const auto start = std::chrono::steady_clock::now();
-  const CertifiedGain c = Certify(zone);
+  const CertifiedGain c = Certify(zone, model);
   GainDecision decision;
   decision.message = c.message;
   decision.source = c.source;
@@ -101,6 +195,8 @@ GainDecision CertifiedGainPolicy::Assign(const model::PlatoonState& zone) const 
       decision.compute_time_s = SecondsSince(start);
       return decision;
   }
+  decision.within_bounds =
+      c.status == CertificateStatus::kCertified || c.cut_loop.has_value();
   decision.mu = Eigen::VectorXd::Constant(zone.position_m.size(), c.mu);
   decision.compute_time_s = SecondsSince(start);
   return decision;
@@ -115,7 +211,8 @@ std::unique_ptr<GainPolicy> MakeGainPolicy(const GainPolicyParams& params,
     case GainPolicyKind::kFixed:
       return std::make_unique<FixedGainPolicy>(params.fixed_mu);
     case GainPolicyKind::kOptimal:
-      return std::make_unique<OptimizerGainPolicy>(controller, horizon, bounds, options);
+      return std::make_unique<OptimizerGainPolicy>(controller, horizon, bounds, options,
+                                                   params.comfort_mps2);
     case GainPolicyKind::kLearned:
     case GainPolicyKind::kLearnedRaw:
       break;  // Needs the network's weights, which this layer does not read.

@@ -74,6 +74,9 @@ std::optional<common::FieldError> GainPolicyParams::Validate() const {
       weights.empty()) {
     return common::Invalid("weights", weights, "the network's weights file (policy learned)");
   }
+  if (!Finite(comfort_mps2) || comfort_mps2 < 0.0) {
+    return common::Invalid("comfort_mps2", comfort_mps2, "a finite value >= 0 (0: none)");
+  }
   return common::Within("certificate", certificate.Validate());
 }
 

@@ -69,6 +69,12 @@ std::optional<common::FieldError> AccelBounds::Validate() const {
   if (!std::isfinite(max_mps2) || max_mps2 <= 0.0) {
     return common::Invalid("max_mps2", max_mps2, "a finite value > 0");
   }
+  if (comfort_vehicle < -1) {
+    return common::Invalid("comfort_vehicle", comfort_vehicle, "-1 (none) or a vehicle index");
+  }
+  if (HasComfort() && !(comfort_mps2 > 0.0)) {
+    return common::Invalid("comfort_mps2", comfort_mps2, "a value > 0");
+  }
   return std::nullopt;
 }
 

@@ -24,12 +24,14 @@ bool StartForces(const ControllerParams& p, const PlatoonState& state, Eigen::Ve
 
 double ViolationAt(const Eigen::VectorXd& c, const Eigen::VectorXd& d, const AccelBounds& b,
                    double mu) {
+  // Each vehicle's F_i(0) is moved by its own bounds' distance from the common ones, as the
+  // optimiser's evaluations carry a comfort vehicle's F (optimizer.cpp).
   double max_f = -std::numeric_limits<double>::infinity();
   double min_f = std::numeric_limits<double>::infinity();
   for (Eigen::Index i = 0; i < c.size(); ++i) {
     const double f = c(i) - mu * d(i);
-    max_f = std::max(max_f, f);
-    min_f = std::min(min_f, f);
+    max_f = std::max(max_f, f + b.max_mps2 - b.MaxFor(i));
+    min_f = std::min(min_f, f + b.min_mps2 - b.MinFor(i));
   }
   return std::max(0.0, max_f - b.max_mps2) + std::max(0.0, b.min_mps2 - min_f);
 }
@@ -49,13 +51,13 @@ GainInterval StartFeasibleGains(const ControllerParams& p, const AccelBounds& bo
   GainInterval out{mu_min, mu_max};
   for (Eigen::Index i = 0; i < c.size(); ++i) {
     if (d(i) == 0.0) {
-      if (c(i) < bounds.min_mps2 || c(i) > bounds.max_mps2) return {1.0, 0.0};
+      if (c(i) < bounds.MinFor(i) || c(i) > bounds.MaxFor(i)) return {1.0, 0.0};
       continue;
     }
-    // a_min <= c - mu d <= a_max: for d > 0, (c - a_max) / d <= mu <= (c - a_min) / d; the
-    // inequalities turn over for d < 0.
-    const double at_max = (c(i) - bounds.max_mps2) / d(i);
-    const double at_min = (c(i) - bounds.min_mps2) / d(i);
+    // a_min <= c - mu d <= a_max (vehicle i's own bounds): for d > 0,
+    // (c - a_max) / d <= mu <= (c - a_min) / d; the inequalities turn over for d < 0.
+    const double at_max = (c(i) - bounds.MaxFor(i)) / d(i);
+    const double at_min = (c(i) - bounds.MinFor(i)) / d(i);
     out.lo_mu = std::max(out.lo_mu, std::min(at_max, at_min));
     out.hi_mu = std::min(out.hi_mu, std::max(at_max, at_min));
   }
@@ -76,10 +78,16 @@ StartViolation LeastStartViolation(const ControllerParams& p, const AccelBounds&
   const Eigen::Index n = c.size();
   for (Eigen::Index i = 0; i < n; ++i) {
     if (d(i) == 0.0) continue;
-    kinks.push_back((c(i) - bounds.max_mps2) / d(i));
-    kinks.push_back((c(i) - bounds.min_mps2) / d(i));
+    kinks.push_back((c(i) - bounds.MaxFor(i)) / d(i));
+    kinks.push_back((c(i) - bounds.MinFor(i)) / d(i));
     for (Eigen::Index j = i + 1; j < n; ++j) {
-      if (d(i) != d(j)) kinks.push_back((c(i) - c(j)) / (d(i) - d(j)));
+      if (d(i) == d(j)) continue;
+      kinks.push_back((c(i) - c(j)) / (d(i) - d(j)));
+      // Where the carried values of a comfort vehicle and another meet (ViolationAt).
+      for (const double shift : {bounds.MaxFor(j) - bounds.MaxFor(i),
+                                 bounds.MinFor(j) - bounds.MinFor(i)}) {
+        if (shift != 0.0) kinks.push_back((c(i) - c(j) + shift) / (d(i) - d(j)));
+      }
     }
   }
   out.mu = mu_min;

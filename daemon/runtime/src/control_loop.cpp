@@ -175,6 +175,19 @@ std::vector<std::string> ControlLoop::ZoneMemberIds(const std::vector<int>& indi
   return ids;
 }
 
+// The merged vehicle's place in a zone (coordinator::ZoneSelection::indices), -1 when it is not
+// one of the zone's road vehicles.
+int ControlLoop::MergedIndexInZone(const std::vector<int>& indices,
+                                   const TrackedVehicle& merged) const {
+  for (std::size_t k = 0; k < indices.size(); ++k) {
+    const int i = indices[k];
+    if (i >= 0 && view_.main[static_cast<std::size_t>(i)].vehicle == &merged) {
+      return static_cast<int>(k);
+    }
+  }
+  return -1;
+}
+
 void ControlLoop::ReassignGains(TrackedVehicle& merged) {
   const coordinator::ZoneSelection zone = GainZone();
   MergeRecord* r = ledger_.Find(merged.merge);
@@ -183,7 +196,8 @@ void ControlLoop::ReassignGains(TrackedVehicle& merged) {
     r->gain_status = "empty_zone";
     return;
   }
-  const coordinator::GainDecision d = policy_.Assign(zone.state);
+  const coordinator::GainDecision d =
+      policy_.AssignAfterMerge(zone.state, MergedIndexInZone(zone.indices, merged));
   r->zone_position_m.assign(zone.state.position_m.begin(), zone.state.position_m.end());
   r->zone_speed_mps.assign(zone.state.speed_mps.begin(), zone.state.speed_mps.end());
   r->gain_time_s = time_s_;
@@ -191,6 +205,7 @@ void ControlLoop::ReassignGains(TrackedVehicle& merged) {
   r->gain_message = d.message;
   r->gain_decision = coordinator::ToString(d.source);
   r->gain_spread = d.spread;
+  r->gain_comfort = coordinator::ToString(d.comfort);
   r->policy_latency_s = d.compute_time_s;
   r->zone_vehicles = ZoneMemberIds(zone.indices);
   if (d.mu.size() != static_cast<Eigen::Index>(zone.indices.size())) return;

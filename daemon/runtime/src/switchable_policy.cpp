@@ -40,6 +40,11 @@ coordinator::GainDecision SwitchableGainPolicy::Assign(const model::PlatoonState
   return current_->Assign(zone);
 }
 
+coordinator::GainDecision SwitchableGainPolicy::AssignAfterMerge(const model::PlatoonState& zone,
+                                                                 int merged) const {
+  return current_->AssignAfterMerge(zone, merged);
+}
+
 // The kind's name, not the policy's: the uncertified network is "learned-raw".
 const char* SwitchableGainPolicy::Name() const { return coordinator::ToString(kind_); }
 

@@ -117,6 +117,9 @@ struct CertifiedGain {
   bool in_doubt{false};   // spread > doubt_spread: the bracketed search ran whatever the proposal.
   model::CostEvaluation at_mu;
   model::CostEvaluation at_baseline;
+  // The full search's answer under the cut-loop rule (model::MuSearchResult::cut_loop), when
+  // it was taken: the cut loop at mu, within the bounds by construction.
+  std::optional<model::CostEvaluation> cut_loop;
   int evaluations{0};  // Closed-loop runs spent, both first ones included.
 };
 

@@ -128,6 +128,11 @@ struct GainPolicyParams {
   std::string weights{"net/weights/mu_net.json"};
   // The learned policy's check of the network's mu at every merge.
   CertificateParams certificate;
+  // The merged vehicle's comfort bound (m/s^2; 0: none): the learned and optimal policies seek
+  // the gain that also keeps the merged vehicle within [-comfort_mps2, comfort_mps2] over the
+  // horizon, and fall back to seed eq. (8) alone where no gain does (gain_policy.hpp,
+  // ComfortBounds). Not the seed's problem; off by default.
+  double comfort_mps2{0.0};
 
   template <class Archive>
   void Serialize(Archive* a) {
@@ -135,6 +140,7 @@ struct GainPolicyParams {
     a->Visit(MERGEMU_NVP(fixed_mu));
     a->Visit(MERGEMU_NVP(weights));
     a->Visit(MERGEMU_NVP(certificate));
+    a->Visit(MERGEMU_NVP(comfort_mps2));
   }
   [[nodiscard]] std::optional<common::FieldError> Validate() const;
 };

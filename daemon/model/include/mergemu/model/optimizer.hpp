@@ -3,7 +3,8 @@
 //   min over mu in [mu_min, mu_max] of J(mu) = integral_0^T sum_i F_i(t)^2 dt
 //   subject to a_min <= F_i(t) <= a_max for every vehicle i and every t in [0, T],
 //
-// the closed loop run with the same mu for every vehicle. J is not convex in general and the
+// the closed loop run with the same mu for every vehicle (one of them, with a comfort bound,
+// within its tighter one: AccelBounds::comfort_vehicle). J is not convex in general and the
 // feasible set may be an interval, several pieces or empty, so the search scans a grid first and
 // then refines with Brent's method around the best grid point. When no mu meets the bounds
 // (seed Remark 2) the result is marked infeasible and carries the mu that minimises the violation
@@ -25,6 +26,9 @@ struct CostEvaluation {
   bool completed{false};  // False when the run left the state space: then infeasible.
   double mu{0.0};
   double cost{0.0};
+  // The run's extremes of F. With a comfort vehicle c (AccelBounds::comfort_vehicle) its F_c,
+  // on the dt grid, counts as F_c + max_mps2 - MaxFor(c) here (and F_c + min_mps2 - MinFor(c)
+  // below), so these say against the common bounds whether every vehicle met its own.
   double max_accel_mps2{0.0};
   double min_accel_mps2{0.0};
   double violation_mps2{0.0};  // 0 when feasible; +inf when the run did not complete.

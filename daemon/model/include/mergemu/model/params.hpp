@@ -5,6 +5,8 @@
 // v_max = 35 m/s, eps = 0.2, acceleration bounds [-4, 3.5] m/s^2, mu in (0, 2].
 #pragma once
 
+#include <algorithm>
+#include <limits>
 #include <optional>
 #include <span>
 #include <string>
@@ -97,10 +99,16 @@ struct HorizonOptions {
   [[nodiscard]] std::optional<common::FieldError> Validate() const;
 };
 
-// Constraint of seed eq. (8) on every F_i(t) in the horizon.
+// Constraint of seed eq. (8) on every F_i(t) in the horizon: min_mps2 <= F_i(t) <= max_mps2.
+// One vehicle of a zone may be held to a tighter comfort bound besides,
+// max(min_mps2, -comfort_mps2) <= F_c(t) <= min(max_mps2, comfort_mps2) for c = comfort_vehicle
+// (the merged vehicle; coordinator.gain.comfort_mps2). The two comfort fields are set per zone
+// by the gain policy, not read from the config section: Serialize lists only the bounds.
 struct AccelBounds {
   double min_mps2{-4.0};
   double max_mps2{3.5};
+  int comfort_vehicle{-1};  // Index into the zone, leader first; -1: no comfort bound.
+  double comfort_mps2{std::numeric_limits<double>::infinity()};
 
   template <class Archive>
   void Serialize(Archive* a) {
@@ -108,6 +116,14 @@ struct AccelBounds {
     a->Visit(MERGEMU_NVP(max_mps2));
   }
   [[nodiscard]] std::optional<common::FieldError> Validate() const;
+  [[nodiscard]] bool HasComfort() const { return comfort_vehicle >= 0; }
+  // Vehicle i's own bounds (m/s^2).
+  [[nodiscard]] double MinFor(long i) const {
+    return i == comfort_vehicle ? std::max(min_mps2, -comfort_mps2) : min_mps2;
+  }
+  [[nodiscard]] double MaxFor(long i) const {
+    return i == comfort_vehicle ? std::min(max_mps2, comfort_mps2) : max_mps2;
+  }
 };
 
 // What the search returns where no mu in [mu_min, mu_max] meets the acceleration bounds.

@@ -10,7 +10,10 @@
 // that meet the bounds at t = 0 form the intersection of those intervals with [mu_min, mu_max].
 // A gain outside it breaks the bounds at t = 0, so the closed loop run with it is infeasible
 // (model::EvaluateCost counts t = 0); when the intersection is empty, no gain in
-// [mu_min, mu_max] meets the bounds, which is a proof, not a search. Units: mu in 1/s.
+// [mu_min, mu_max] meets the bounds, which is a proof, not a search. A comfort vehicle
+// (AccelBounds::comfort_vehicle) is held to its own bounds, MinFor / MaxFor, here and in the
+// violation below, whose F_i(0) it carries onto the common bounds as the optimiser does
+// (optimizer.hpp, CostEvaluation). Units: mu in 1/s.
 // Pure: plain structs and Eigen types.
 #pragma once
 

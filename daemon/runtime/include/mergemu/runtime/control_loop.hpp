@@ -110,6 +110,8 @@ class ControlLoop {
   [[nodiscard]] coordinator::ZoneSelection GainZone() const;
   [[nodiscard]] std::vector<std::size_t> PlannedRampIndices() const;
   [[nodiscard]] std::vector<std::string> ZoneMemberIds(const std::vector<int>& indices) const;
+  [[nodiscard]] int MergedIndexInZone(const std::vector<int>& indices,
+                                      const TrackedVehicle& merged) const;
   void RefreshGains();
   [[nodiscard]] bool Cooperating() const;
   void MainRoadControl();

@@ -68,6 +68,9 @@ struct MergeRecord {
   // The proposer's doubt (coordinator::GainDecision::spread): an ensemble's max ln mu_k -
   // min ln mu_k over its members; 0 for one network and for the other policies.
   double gain_spread{0.0};
+  // The merged vehicle's comfort bound at the decision (coordinator::ComfortOutcome): "off",
+  // "met" or "relaxed"; empty without a zone.
+  std::string gain_comfort;
   std::vector<std::string> assigned_vehicles;  // The control zone, leader first.
   std::vector<double> assigned_mu;
   // The zone's state as the gain policy saw it, leader first (positions from the merge point,

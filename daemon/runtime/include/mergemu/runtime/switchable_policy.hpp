@@ -39,6 +39,8 @@ class SwitchableGainPolicy final : public coordinator::GainPolicy {
                        std::unique_ptr<coordinator::GainPolicy> learned_raw = nullptr);
 
   [[nodiscard]] coordinator::GainDecision Assign(const model::PlatoonState& zone) const override;
+  [[nodiscard]] coordinator::GainDecision AssignAfterMerge(const model::PlatoonState& zone,
+                                                           int merged) const override;
   // The kind in use: "fixed", "learned", "learned-raw" or "optimal".
   [[nodiscard]] const char* Name() const override;
 
