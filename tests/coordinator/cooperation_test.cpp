@@ -71,6 +71,10 @@ TEST(CooperationParams, NamesTheBadField) {
   ASSERT_TRUE(p.Validate().has_value());
   EXPECT_EQ(p.Validate()->Message(), "max_predictions_per_step = 0: expected an integer in [1, 1000]");
   p = {};
+  p.merge_comfort_mps2 = -1.0;
+  ASSERT_TRUE(p.Validate().has_value());
+  EXPECT_EQ(p.Validate()->Message(), "merge_comfort_mps2 = -1: expected a finite value >= 0 (0: off)");
+  p = {};
   p.max_push_mps2 = std::nan("");
   ASSERT_TRUE(p.Validate().has_value());
   EXPECT_EQ(p.Validate()->field, "max_push_mps2");
@@ -396,6 +400,84 @@ TEST(PlanCooperativeMerge, NoMergeFasterThanTheBrakingGuardAllowsBehindItsLeader
                                      plan.terminal_speed_mps, plan.prediction.probe_speed_mps(0),
                                      std::min(plan.prediction.probe_accel_mps2(0), 0.0)),
             planner.min_accel_mps2 - kExact);
+}
+
+// The merge's comfort (merge_comfort_mps2): a ramp vehicle drawn to merge at 34 m/s about 2 s
+// behind a leader that stays near 27 m/s (no push, no lead guard) is braked hard by the guard
+// at once. Without the comfort that plan is taken; with 1 m/s^2 the plan merges slower (or later), so that the
+// braking guard's cap behind the leader predicted at t_f stays within -1 m/s^2.
+TEST(PlanCooperativeMerge, WithTheMergesComfortNoMergeIsBrakedBeyondItBehindItsLeader) {
+  constexpr double kComfort_mps2 = 1.0;
+  const PlannerParams planner;
+  const model::ControllerParams c;
+  // A leader that stays slow: its gain is mu_min's, so it returns to v* at about 0.2 m/s^2.
+  CooperativeRequest r = RampAt(0.0, Road({-50.0}, {27.0}));
+  r.mu = Eigen::VectorXd::Constant(1, 0.05);
+  r.merge.position_m = -140.0;
+  r.merge.speed_mps = 33.0;
+  r.merge.terminal_speed_mps = 34.0;
+  r.terminal_speeds_mps = {33, 35, 32, 31, 30, 29, 28, 27, 26, 25, 24, 23};
+  const auto cap_of = [&](const CooperationParams& p, const CooperativePlan& plan) {
+    return BrakingGuardAcceleration(c, p, plan.prediction.probe_position_m(0),
+                                    plan.terminal_speed_mps, plan.prediction.probe_speed_mps(0),
+                                    std::min(plan.prediction.probe_accel_mps2(0), 0.0));
+  };
+  // Neither the push nor the lead guard: the leader is not sped up to make room, so it is
+  // still slow at t_f.
+  CooperationParams unpushed = On();
+  unpushed.max_push_mps2 = 0.0;
+  unpushed.yield_decel_mps2 = 0.0;
+  const CooperativePlan free = PlanCooperativeMerge(planner, unpushed, c, Horizon(60), r);
+  ASSERT_TRUE(free.plan.Planned()) << free.plan.message;
+  ASSERT_EQ(free.prediction.probe_position_m.size(), 1);
+  EXPECT_LT(cap_of(unpushed, free), -kComfort_mps2);  // The case the comfort is for.
+  CooperationParams p = unpushed;
+  p.merge_comfort_mps2 = kComfort_mps2;
+  const CooperativePlan held = PlanCooperativeMerge(planner, p, c, Horizon(60), r);
+  ASSERT_TRUE(held.plan.Planned()) << held.plan.message;
+  ASSERT_EQ(held.prediction.probe_position_m.size(), 1);
+  EXPECT_GE(cap_of(p, held), -kComfort_mps2 - kExact);
+  EXPECT_TRUE(held.terminal_speed_mps < free.terminal_speed_mps ||
+              held.plan.merge_time_s() > free.plan.merge_time_s() + kTimeTolerance);
+}
+
+// With the merge's comfort the leader can be the ramp vehicle scheduled into the same slot just
+// before: a second ramp vehicle 2 s behind one merging at 24 m/s may not arrive at 34 m/s.
+TEST(PlanCooperativeMerge, WithTheMergesComfortTheRampVehicleAheadIsALeaderToo) {
+  constexpr double kComfort_mps2 = 1.0;
+  const PlannerParams planner;
+  const model::ControllerParams c;
+  CooperationParams p = On();
+  p.merge_comfort_mps2 = kComfort_mps2;
+  CooperativeRequest first = RampAt(0.0, Road({}, {}));
+  first.merge.position_m = -60.0;
+  first.merge.speed_mps = 24.0;
+  first.merge.terminal_speed_mps = 24.0;
+  const CooperativePlan ahead = PlanCooperativeMerge(planner, p, c, Horizon(60), first);
+  ASSERT_TRUE(ahead.plan.Planned()) << ahead.plan.message;
+  CooperativeRequest r = RampAt(0.0, Road({}, {}));
+  r.merge.position_m = -154.0;
+  r.merge.speed_mps = 33.0;
+  r.merge.terminal_speed_mps = 34.0;
+  r.terminal_speeds_mps = {33, 35, 32, 31, 30, 29, 28, 27, 26, 25, 24, 23};
+  r.merge.ramp_plans = {ahead.plan.trajectory};
+  r.scheduled = {ahead.vehicle};
+  const CooperativePlan held = PlanCooperativeMerge(planner, p, c, Horizon(60), r);
+  ASSERT_TRUE(held.plan.Planned()) << held.plan.message;
+  const double tf = held.plan.merge_time_s();
+  const VirtualState leader = StateAt(p, ahead.vehicle, tf, MergedAccelerationCut(p, planner));
+  EXPECT_GE(BrakingGuardAcceleration(c, p, leader.position_m, held.terminal_speed_mps,
+                                     leader.speed_mps, 0.0),
+            -kComfort_mps2 - kExact);
+  // Without the comfort the faster merge is taken, and the guard would brake it harder.
+  r.scheduled = {ahead.vehicle};
+  const CooperativePlan free = PlanCooperativeMerge(planner, On(), c, Horizon(60), r);
+  ASSERT_TRUE(free.plan.Planned()) << free.plan.message;
+  const VirtualState at_free =
+      StateAt(On(), ahead.vehicle, free.plan.merge_time_s(), MergedAccelerationCut(On(), planner));
+  EXPECT_LT(BrakingGuardAcceleration(c, On(), at_free.position_m, free.terminal_speed_mps,
+                                     at_free.speed_mps, 0.0),
+            -kComfort_mps2);
 }
 
 // max_predictions_per_step splits a search over calls, each resumed after the last candidate

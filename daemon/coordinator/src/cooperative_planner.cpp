@@ -29,8 +29,14 @@ bool Accept(const PlannerParams& planner, const CooperationParams& p,
             const model::PlatoonState& road, const CooperativePrediction& base,
             const CooperativePrediction& pred, const std::vector<VirtualVehicle>& vehicles) {
   if (pred.status != PredictionStatus::kPredicted) return false;
-  const double lowest = std::min(planner.min_accel_mps2, base.min_accel_mps2 - kAccelSlackMps2);
-  const double highest = std::max(planner.max_accel_mps2, base.max_accel_mps2 + kAccelSlackMps2);
+  // With the merge's comfort, its bound in place of the planner's (never wider than those).
+  const bool comfort = p.merge_comfort_mps2 > 0.0;
+  const double floor_mps2 =
+      comfort ? std::max(planner.min_accel_mps2, -p.merge_comfort_mps2) : planner.min_accel_mps2;
+  const double ceiling_mps2 =
+      comfort ? std::min(planner.max_accel_mps2, p.merge_comfort_mps2) : planner.max_accel_mps2;
+  const double lowest = std::min(floor_mps2, base.min_accel_mps2 - kAccelSlackMps2);
+  const double highest = std::max(ceiling_mps2, base.max_accel_mps2 + kAccelSlackMps2);
   if (pred.min_accel_mps2 < lowest - kRoundOff || pred.max_accel_mps2 > highest + kRoundOff) {
     return false;
   }
@@ -56,20 +62,53 @@ struct Candidate {
   int slot;
 };
 
-// The merged vehicle at t_f, at v_f on the merge point, against the slot's leader predicted
-// then (position, speed, and its braking: not its push, which ends at t_f): the braking guard's
-// cap there is within u_min (a merge at 34 m/s 47 m behind a leader
-// at 25 m/s asks -7 m/s^2 of it). With the braking guard off, nothing to check.
-bool CanBrakeBehindItsLeader(const model::ControllerParams& controller, const PlannerParams& planner,
-                             const CooperationParams& p, const CooperativePrediction& pred,
-                             const Candidate& c) {
+// The vehicle a merge at c lands behind, at t_f: the slot's real leader as predicted then
+// (position, speed, and its braking: not its push, which ends at t_f), or with the merge's
+// comfort set the ramp vehicle scheduled to merge into the same slot just before, when it is
+// nearer (on its free-road response from its own t_f, StateAt). Empty when there is none.
+struct LeaderAtMerge {
+  double ahead_m;
+  double speed_mps;
+  double accel_mps2;
+};
+std::optional<LeaderAtMerge> LeaderOf(const PlannerParams& planner, const CooperationParams& p,
+                                      const CooperativePrediction& pred,
+                                      const std::vector<VirtualVehicle>& scheduled,
+                                      const Candidate& c) {
+  std::optional<LeaderAtMerge> out;
   const Eigen::Index leader = c.slot - 1;
-  if (leader < 0 || leader >= pred.probe_position_m.size()) return true;
-  const double cap =
-      BrakingGuardAcceleration(controller, p, pred.probe_position_m(leader), c.terminal_speed_mps,
-                               pred.probe_speed_mps(leader),
-                               std::min(pred.probe_accel_mps2(leader), 0.0));
-  return cap >= planner.min_accel_mps2 - kRoundOff;
+  if (leader >= 0 && leader < pred.probe_position_m.size()) {
+    out = LeaderAtMerge{pred.probe_position_m(leader), pred.probe_speed_mps(leader),
+                        std::min(pred.probe_accel_mps2(leader), 0.0)};
+  }
+  if (!(p.merge_comfort_mps2 > 0.0)) return out;
+  const VirtualVehicle* before = nullptr;
+  for (const VirtualVehicle& v : scheduled) {
+    const double tf = v.plan.end_time_s();
+    if (v.on_road || v.slot != c.slot || !(tf < c.tf_s)) continue;
+    if (before == nullptr || tf > before->plan.end_time_s()) before = &v;
+  }
+  if (before != nullptr) {
+    const VirtualState s = StateAt(p, *before, c.tf_s, MergedAccelerationCut(p, planner));
+    if (!out || s.position_m < out->ahead_m) out = LeaderAtMerge{s.position_m, s.speed_mps, 0.0};
+  }
+  return out;
+}
+
+// The merged vehicle at t_f, at v_f on the merge point, behind its leader (LeaderOf): the
+// braking guard's cap there is within u_min (a merge at 34 m/s 47 m behind a leader at 25 m/s
+// asks -7 m/s^2 of it), or within -merge_comfort_mps2 when that is set (a merge 2 s behind a
+// slower ramp vehicle is braked at once). With the braking guard off, nothing to check.
+bool CanBrakeBehindItsLeader(const model::ControllerParams& controller, const PlannerParams& planner,
+                             const CooperationParams& p, const std::optional<LeaderAtMerge>& l,
+                             double terminal_speed_mps) {
+  if (!l) return true;
+  const double cap = BrakingGuardAcceleration(controller, p, l->ahead_m, terminal_speed_mps,
+                                              l->speed_mps, l->accel_mps2);
+  const double limit = p.merge_comfort_mps2 > 0.0
+                           ? std::max(planner.min_accel_mps2, -p.merge_comfort_mps2)
+                           : planner.min_accel_mps2;
+  return cap >= limit - kRoundOff;
 }
 
 // The request's terminal speed, then the alternatives (the caller's order).
@@ -227,7 +266,39 @@ MergeStarts StartsOf(const PlannerParams& planner, const CooperativeRequest& req
 bool TryCandidate(const PlannerParams& planner, const CooperationParams& p,
                   const model::ControllerParams& controller, const model::HorizonOptions& horizon,
                   const CooperativeRequest& request, const CooperativePrediction& base,
-                  const Candidate& c, double latest_scheduled_s, CooperativePlan& out) {
+                  const Candidate& c, double latest_scheduled_s, CooperativePlan& out,
+                  bool may_slow = true);
+
+// With the merge's comfort set, a candidate refused by it is tried once more at the same t_f
+// with the fastest terminal speed below its own that the braking guard's cap admits behind the
+// leader the refused prediction found, and that meets the planner's checks (one closed-loop
+// prediction more): a merge 2 s behind a slower leader is better made slower than later, or
+// from the hold line.
+bool TrySlower(const PlannerParams& planner, const CooperationParams& p,
+               const model::ControllerParams& controller, const model::HorizonOptions& horizon,
+               const CooperativeRequest& request, const CooperativePrediction& base,
+               const Candidate& c, const std::optional<LeaderAtMerge>& leader,
+               double latest_scheduled_s, CooperativePlan& out) {
+  if (!(p.merge_comfort_mps2 > 0.0) || !leader) return false;
+  MergeRequest merge = request.merge;
+  std::optional<double> best;
+  for (const double v_f : TerminalSpeeds(request)) {
+    if (!(v_f < c.terminal_speed_mps) || (best && v_f <= *best)) continue;
+    if (!CanBrakeBehindItsLeader(controller, planner, p, leader, v_f)) continue;
+    merge.terminal_speed_mps = v_f;
+    if (CheckMergeTime(planner, merge, c.tf_s).Feasible()) best = v_f;
+  }
+  if (!best) return false;
+  ++out.closed_loop_runs;
+  return TryCandidate(planner, p, controller, horizon, request, base, {c.tf_s, *best, c.slot},
+                      latest_scheduled_s, out, /*may_slow=*/false);
+}
+
+bool TryCandidate(const PlannerParams& planner, const CooperationParams& p,
+                  const model::ControllerParams& controller, const model::HorizonOptions& horizon,
+                  const CooperativeRequest& request, const CooperativePrediction& base,
+                  const Candidate& c, double latest_scheduled_s, CooperativePlan& out,
+                  bool may_slow) {
   const MergeRequest& merge = request.merge;
   const double now = merge.time_s;
   const double tf = c.tf_s;
@@ -242,8 +313,12 @@ bool TryCandidate(const PlannerParams& planner, const CooperationParams& p,
       std::max(tf, latest_scheduled_s) + planner.min_time_gap_s + p.check_margin_s + 1.0;
   CooperativePrediction pred = PredictCooperativeArrivals(
       controller, p, planner, horizon, request.road, request.mu, vehicles, now, stop, tf);
-  if (!Accept(planner, p, request.road, base, pred, vehicles)) return false;
-  if (!CanBrakeBehindItsLeader(controller, planner, p, pred, c)) return false;
+  const std::optional<LeaderAtMerge> leader = LeaderOf(planner, p, pred, request.scheduled, c);
+  if (!Accept(planner, p, request.road, base, pred, vehicles) ||
+      !CanBrakeBehindItsLeader(controller, planner, p, leader, c.terminal_speed_mps)) {
+    return may_slow && TrySlower(planner, p, controller, horizon, request, base, c, leader,
+                                 latest_scheduled_s, out);
+  }
   MergeRequest checked = merge;
   checked.terminal_speed_mps = c.terminal_speed_mps;
   for (double t : pred.KnownTimes()) checked.main_arrival_times_s.push_back(t);

@@ -53,6 +53,11 @@ struct CooperationParams {
   double safety_decel_mps2{3.0};
   double safety_margin_m{2.0};
   double safety_rate_per_s{1.0};
+  // The merge's comfort (m/s^2; 0: off): a candidate is accepted only when the braking guard
+  // asks the merged vehicle for at most this much braking behind its leader at t_f, and its
+  // prediction keeps the main road within [-merge_comfort_mps2, merge_comfort_mps2] wherever the
+  // prediction without it already does. Off, the planner's bounds stand in for both.
+  double merge_comfort_mps2{0.0};
 
   template <class Archive>
   void Serialize(Archive* a) {
@@ -74,6 +79,7 @@ struct CooperationParams {
     a->Visit(MERGEMU_NVP(safety_decel_mps2));
     a->Visit(MERGEMU_NVP(safety_margin_m));
     a->Visit(MERGEMU_NVP(safety_rate_per_s));
+    a->Visit(MERGEMU_NVP(merge_comfort_mps2));
   }
   [[nodiscard]] std::optional<common::FieldError> Validate() const;
 };
