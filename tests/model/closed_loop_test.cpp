@@ -286,5 +286,43 @@ TEST(SimulateClosedLoop, CutLoopsOfBothIntegratorsAgree) {
   EXPECT_GE(compared, 5);
 }
 
+
+// A carried vehicle (CarriedVehicle, the comfort bound's) outside the platoon, or moved the
+// wrong way, is refused; inside it, the extremes are F's own widened by the carried vehicle's
+// moved F, with both integrators, and J is untouched.
+TEST(SimulateClosedLoop, CarriesOneVehiclesBoundsOntoTheExtremesOrRefusesABadOne) {
+  const ControllerParams p;
+  PlatoonState s;
+  s.position_m.resize(3);
+  s.position_m << 0.0, -30.0, -60.0;
+  s.speed_mps.resize(3);
+  s.speed_mps << 28.0, 33.0, 27.0;
+  const Eigen::VectorXd mu = Eigen::VectorXd::Constant(3, 0.4);
+  for (const CarriedVehicle bad : {CarriedVehicle{3, 1.0, -1.0}, CarriedVehicle{1, -1.0, -1.0},
+                                   CarriedVehicle{1, 1.0, 1.0}}) {
+    const RunResult r = SimulateClosedLoop(p, {}, s, mu, false, {}, bad);
+    EXPECT_EQ(r.status, RunStatus::kInvalidInput);
+    EXPECT_NE(r.message.find("carried"), std::string::npos) << r.message;
+  }
+  for (const IntegratorKind kind : {IntegratorKind::kRk4Fixed, IntegratorKind::kDopri5}) {
+    HorizonOptions h;
+    h.integrator = kind;
+    const RunResult plain = SimulateClosedLoop(p, h, s, mu, /*record_trajectory=*/true);
+    const CarriedVehicle c{1, 1.5, -2.0};
+    const RunResult carried = SimulateClosedLoop(p, h, s, mu, false, {}, c);
+    ASSERT_TRUE(plain.Completed() && carried.Completed());
+    EXPECT_EQ(carried.summary.cost, plain.summary.cost);
+    const auto& a = plain.trajectory.accel_mps2;
+    // The trajectory holds the dt grid; the extremes every observed point (kExtremeTolerance).
+    constexpr double kExtremeTolerance = 1e-6;
+    EXPECT_NEAR(carried.summary.max_accel_mps2,
+                std::max(plain.summary.max_accel_mps2, a.col(1).maxCoeff() + c.up_mps2),
+                kExtremeTolerance);
+    EXPECT_NEAR(carried.summary.min_accel_mps2,
+                std::min(plain.summary.min_accel_mps2, a.col(1).minCoeff() + c.down_mps2),
+                kExtremeTolerance);
+  }
+}
+
 }  // namespace
 }  // namespace mergemu::model

@@ -55,10 +55,11 @@ class Integrator {
  public:
   Integrator(const ControllerParams& p, const Eigen::VectorXd& mu, int max_halvings,
              CostRule cost_rule, const PlatoonState& initial,
-             const std::optional<AccelBounds>& cut)
+             const std::optional<AccelBounds>& cut, const CarriedVehicle& carried)
       : p_(p),
         mu_(mu),
         cut_(cut),
+        carried_(carried),
         max_halvings_(max_halvings),
         cost_rule_(cost_rule),
         x_(initial.position_m),
@@ -150,6 +151,10 @@ class Integrator {
   void Observe(const Eigen::VectorXd& x, const Eigen::VectorXd& v, const Eigen::VectorXd& a) {
     max_a_ = std::max(max_a_, a.maxCoeff());
     min_a_ = std::min(min_a_, a.minCoeff());
+    if (carried_.index >= 0) {  // up >= 0 >= down: the carried value is the one that can win.
+      max_a_ = std::max(max_a_, a(carried_.index) + carried_.up_mps2);
+      min_a_ = std::min(min_a_, a(carried_.index) + carried_.down_mps2);
+    }
     max_v_ = std::max(max_v_, v.maxCoeff());
     min_v_ = std::min(min_v_, v.minCoeff());
     for (Eigen::Index i = 1; i < x.size(); ++i) min_s_ = std::min(min_s_, x(i - 1) - x(i));
@@ -158,6 +163,7 @@ class Integrator {
   const ControllerParams& p_;
   const Eigen::VectorXd& mu_;
   std::optional<AccelBounds> cut_;
+  CarriedVehicle carried_;
   int max_halvings_;
   CostRule cost_rule_;
   Eigen::VectorXd x_, v_, a_;
@@ -180,10 +186,18 @@ void Record(Trajectory& t, long row, double time_s, const Integrator& in) {
 
 }  // namespace
 
+CarriedVehicle CarriedOf(const AccelBounds& bounds) {
+  if (!bounds.HasComfort()) return {};
+  const long c = bounds.comfort_vehicle;
+  return {bounds.comfort_vehicle, bounds.max_mps2 - bounds.MaxFor(c),
+          bounds.min_mps2 - bounds.MinFor(c)};
+}
+
 RunResult SimulateClosedLoop(const ControllerParams& p, const HorizonOptions& horizon,
                              const PlatoonState& initial, const Eigen::VectorXd& mu,
                              bool record_trajectory,
-                             const std::optional<AccelBounds>& command_cut) {
+                             const std::optional<AccelBounds>& command_cut,
+                             const CarriedVehicle& carried) {
   RunResult result;
   if (const StateProblem problem = CheckState(p, initial); !problem.Ok()) {
     std::ostringstream out;
@@ -198,17 +212,23 @@ RunResult SimulateClosedLoop(const ControllerParams& p, const HorizonOptions& ho
     result.message = "mu: expected " + std::to_string(n) + " finite gains > 0";
     return result;
   }
+  if (carried.index >= n || carried.index < -1 || !(carried.up_mps2 >= 0.0) ||
+      !(carried.down_mps2 <= 0.0)) {
+    result.message = "carried: expected a vehicle index below " + std::to_string(n) +
+                     " (or -1) with up_mps2 >= 0 >= down_mps2";
+    return result;
+  }
 
   if (horizon.integrator == IntegratorKind::kDopri5) {
     detail::SimulateDopri5(p, horizon, initial, mu, record_trajectory, result, {}, {},
-                           command_cut);
+                           command_cut, carried);
     return result;
   }
   // The last step is shortened when T is not a multiple of dt, so the run ends at T exactly.
   const double dt = horizon.time_step_s;
   const long steps = std::max(1L, static_cast<long>(std::ceil(horizon.horizon_s / dt - 1e-9)));
   Integrator integrator(p, mu, horizon.max_step_halvings, horizon.cost_rule, initial,
-                        command_cut);
+                        command_cut, carried);
   if (record_trajectory) {
     Trajectory& t = result.trajectory;
     t.time_s.resize(static_cast<std::size_t>(steps + 1));

@@ -63,10 +63,11 @@ class Dopri5 {
   Dopri5(const ControllerParams& p, const HorizonOptions& horizon, const PlatoonState& initial,
          const Eigen::VectorXd& mu, bool record, RunResult& result,
          const Dopri5Tolerance& tolerance, const Dopri5Cutoff& cutoff,
-         const std::optional<AccelBounds>& cut)
+         const std::optional<AccelBounds>& cut, const CarriedVehicle& carried)
       : p_(p),
         terms_(p),
         cut_(cut),
+        carried_(carried),
         horizon_(horizon),
         mu_(mu),
         record_(record),
@@ -127,11 +128,19 @@ class Dopri5 {
   void RecordRow(double time_s, const double* y, const double* a);
   bool TrySettle(double t);
   [[nodiscard]] bool PastCutoff() const;
+  // F_i as the extremes count it: moved for the carried vehicle (CarriedVehicle).
+  [[nodiscard]] double Up(int i, double f) const {
+    return i == carried_.index ? f + carried_.up_mps2 : f;
+  }
+  [[nodiscard]] double Down(int i, double f) const {
+    return i == carried_.index ? f + carried_.down_mps2 : f;
+  }
   void Finish(double t);
 
   const ControllerParams& p_;
   ForceTerms terms_;
   std::optional<AccelBounds> cut_;
+  CarriedVehicle carried_;
   const HorizonOptions& horizon_;
   const Eigen::VectorXd& mu_;
   bool record_;
@@ -240,8 +249,8 @@ void Dopri5::Observe(const double* y) {
 
 void Dopri5::ObserveAccel(const double* a) {
   for (int i = 0; i < n_; ++i) {
-    max_a_ = std::max(max_a_, a[i]);
-    min_a_ = std::min(min_a_, a[i]);
+    max_a_ = std::max(max_a_, Up(i, a[i]));
+    min_a_ = std::min(min_a_, Down(i, a[i]));
   }
 }
 
@@ -364,6 +373,8 @@ void Dopri5::CheckInteriorPeaks(double t0, double h) {
       const double extreme = sign > 0.0 ? max_a_ : min_a_;
       double best = -std::numeric_limits<double>::infinity();
       for (int j = 0; j <= kPeakSamples; ++j) best = std::max(best, sign * samples[j * n_ + i]);
+      // The carried vehicle's samples, moved as its extremes are (CarriedVehicle).
+      best += sign * (sign > 0.0 ? Up(i, 0.0) : Down(i, 0.0));
       if (best < sign * extreme - kPeakMargin_mps2) continue;
       const double theta = PeakTheta(samples.data() + i, sign);
       const auto centre = static_cast<long>(std::floor((t0 + theta * h) / dt));
@@ -381,7 +392,7 @@ bool Dopri5::NearExtremes() const {
       lo = std::min(lo, k[n_ + i]);
     }
     const double margin = kPeakMargin_mps2 + (hi - lo);
-    if (hi > max_a_ - margin || lo < min_a_ + margin) return true;
+    if (Up(i, hi) > max_a_ - margin || Down(i, lo) < min_a_ + margin) return true;
   }
   return false;
 }
@@ -525,8 +536,10 @@ void Dopri5::Finish(double t) {
 void SimulateDopri5(const ControllerParams& p, const HorizonOptions& horizon,
                     const PlatoonState& initial, const Eigen::VectorXd& mu, bool record_trajectory,
                     RunResult& result, const Dopri5Tolerance& tolerance,
-                    const Dopri5Cutoff& cutoff, const std::optional<AccelBounds>& command_cut) {
-  Dopri5 run(p, horizon, initial, mu, record_trajectory, result, tolerance, cutoff, command_cut);
+                    const Dopri5Cutoff& cutoff, const std::optional<AccelBounds>& command_cut,
+                    const CarriedVehicle& carried) {
+  Dopri5 run(p, horizon, initial, mu, record_trajectory, result, tolerance, cutoff, command_cut,
+             carried);
   run.Run();
 }
 

@@ -41,11 +41,13 @@ struct Dopri5Cutoff {
   double cost{std::numeric_limits<double>::infinity()};
 };
 
-// `initial` and `mu` already checked (SimulateClosedLoop's checks); `command_cut` as there.
+// `initial`, `mu` and `carried` already checked (SimulateClosedLoop's checks); `command_cut` and
+// `carried` as there.
 void SimulateDopri5(const ControllerParams& p, const HorizonOptions& horizon,
                     const PlatoonState& initial, const Eigen::VectorXd& mu, bool record_trajectory,
                     RunResult& result, const Dopri5Tolerance& tolerance = {},
                     const Dopri5Cutoff& cutoff = {},
-                    const std::optional<AccelBounds>& command_cut = {});
+                    const std::optional<AccelBounds>& command_cut = {},
+                    const CarriedVehicle& carried = {});
 
 }  // namespace mergemu::model::detail

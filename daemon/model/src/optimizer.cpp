@@ -16,20 +16,6 @@ namespace mergemu::model {
 
 namespace {
 
-// The comfort vehicle's excess over its own bounds, carried onto the common ones: its F_c
-// moved by max_mps2 - MaxFor(c) >= 0 (and min_mps2 - MinFor(c) <= 0) is compared with the
-// common bounds, so one pair of extremes says whether every vehicle met its own. Its F_c is
-// read on the run's dt grid (the trajectory), where the bounds are checked.
-void CarryComfort(const RunResult& run, const AccelBounds& bounds, CostEvaluation& e) {
-  const Eigen::MatrixXd& a = run.trajectory.accel_mps2;
-  const long c = bounds.comfort_vehicle;
-  if (c >= a.cols() || a.rows() == 0) return;
-  e.max_accel_mps2 =
-      std::max(e.max_accel_mps2, a.col(c).maxCoeff() + bounds.max_mps2 - bounds.MaxFor(c));
-  e.min_accel_mps2 =
-      std::min(e.min_accel_mps2, a.col(c).minCoeff() + bounds.min_mps2 - bounds.MinFor(c));
-}
-
 CostEvaluation FromRun(const RunResult& run, const AccelBounds& bounds, double mu) {
   CostEvaluation e;
   e.mu = mu;
@@ -37,7 +23,6 @@ CostEvaluation FromRun(const RunResult& run, const AccelBounds& bounds, double m
   e.cost = run.summary.cost;
   e.max_accel_mps2 = run.summary.max_accel_mps2;
   e.min_accel_mps2 = run.summary.min_accel_mps2;
-  if (bounds.HasComfort()) CarryComfort(run, bounds, e);
   if (!e.completed) {
     e.violation_mps2 = std::numeric_limits<double>::infinity();
     e.feasible = false;
@@ -54,12 +39,11 @@ CostEvaluation FromRun(const RunResult& run, const AccelBounds& bounds, double m
 CostEvaluation ScreenCost(const ControllerParams& p, const HorizonOptions& horizon,
                           const AccelBounds& bounds, const PlatoonState& initial, double mu,
                           double stop_violation_mps2) {
-  // A comfort bound is checked on the recorded trajectory, which the screen does not keep.
-  if (bounds.HasComfort()) return EvaluateCost(p, horizon, bounds, initial, mu);
   const Eigen::VectorXd gains = Eigen::VectorXd::Constant(initial.position_m.size(), mu);
   RunResult run;
   detail::SimulateDopri5(p, horizon, initial, gains, false, run, detail::kScreenTolerance,
-                         {bounds.max_mps2, bounds.min_mps2, stop_violation_mps2});
+                         {bounds.max_mps2, bounds.min_mps2, stop_violation_mps2}, {},
+                         CarriedOf(bounds));
   return FromRun(run, bounds, mu);
 }
 
@@ -68,7 +52,8 @@ CostEvaluation ScreenCost(const ControllerParams& p, const HorizonOptions& horiz
 CostEvaluation EvaluateCost(const ControllerParams& p, const HorizonOptions& horizon,
                             const AccelBounds& bounds, const PlatoonState& initial, double mu) {
   const Eigen::VectorXd gains = Eigen::VectorXd::Constant(initial.position_m.size(), mu);
-  return FromRun(SimulateClosedLoop(p, horizon, initial, gains, bounds.HasComfort()), bounds, mu);
+  return FromRun(SimulateClosedLoop(p, horizon, initial, gains, false, {}, CarriedOf(bounds)),
+                 bounds, mu);
 }
 
 const char* ToString(MuStatus status) {
@@ -118,16 +103,13 @@ struct Search {
     ++result.evaluations;
     const Eigen::VectorXd gains = Eigen::VectorXd::Constant(initial.position_m.size(), mu);
     RunResult run;
-    if (bounds.HasComfort()) {
-      // The comfort vehicle's F is read on the recorded trajectory, run to its end.
-      run = SimulateClosedLoop(p, horizon, initial, gains, true, bounds);
-    } else if (screen && horizon.integrator == IntegratorKind::kDopri5) {
+    if (screen && horizon.integrator == IntegratorKind::kDopri5) {
       detail::Dopri5Cutoff cutoff;
       cutoff.cost = stop_cost;
       detail::SimulateDopri5(p, horizon, initial, gains, false, run, detail::kScreenTolerance,
-                             cutoff, bounds);
+                             cutoff, bounds, CarriedOf(bounds));
     } else {
-      run = SimulateClosedLoop(p, horizon, initial, gains, false, bounds);
+      run = SimulateClosedLoop(p, horizon, initial, gains, false, bounds, CarriedOf(bounds));
     }
     return FromRun(run, bounds, mu);
   }

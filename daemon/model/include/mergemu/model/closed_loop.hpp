@@ -42,9 +42,21 @@ enum class RunStatus {
   kInvalidInput,    // The initial state or the gains were unusable; see the message.
 };
 
+// One vehicle held to tighter bounds than the others (AccelBounds::comfort_vehicle): a run's
+// extremes of F then count its F_c moved by up_mps2 = max_mps2 - MaxFor(c) >= 0 on the upper
+// side and by down_mps2 = min_mps2 - MinFor(c) <= 0 on the lower, so that comparing them with
+// the common bounds says whether every vehicle met its own (optimizer.hpp, CostEvaluation).
+struct CarriedVehicle {
+  int index{-1};  // -1: none; the extremes are F's own.
+  double up_mps2{0.0};
+  double down_mps2{0.0};
+};
+[[nodiscard]] CarriedVehicle CarriedOf(const AccelBounds& bounds);
+
 // Figures over every accepted (sub)step point of the run, t = 0 included.
 struct RunSummary {
   double cost{0.0};  // J = integral of sum_i F_i^2 dt, in (m/s^2)^2 s.
+  // F's extremes, with the carried vehicle's F moved as CarriedVehicle says.
   double max_accel_mps2{0.0};
   double min_accel_mps2{0.0};
   double min_spacing_m{0.0};  // +inf for a single vehicle.
@@ -74,10 +86,12 @@ struct RunResult {
 // Integrates the platoon from `initial` with one gain per vehicle (mu.size() == n, all > 0).
 // With `command_cut`, the loop as the daemon runs it with cooperation on: every F_i is cut to
 // [min_mps2, max_mps2] before it acts (v_i' = clamp(F_i)) and J integrates clamp(F_i)^2, so
-// the run's extremes never leave the cut; without it, seed eq. (1)-(2) as printed.
+// the run's extremes never leave the cut; without it, seed eq. (1)-(2) as printed. `carried`:
+// the vehicle whose own bounds the extremes carry (its index below n, or -1).
 [[nodiscard]] RunResult SimulateClosedLoop(const ControllerParams& p, const HorizonOptions& horizon,
                                            const PlatoonState& initial, const Eigen::VectorXd& mu,
                                            bool record_trajectory = false,
-                                           const std::optional<AccelBounds>& command_cut = {});
+                                           const std::optional<AccelBounds>& command_cut = {},
+                                           const CarriedVehicle& carried = {});
 
 }  // namespace mergemu::model

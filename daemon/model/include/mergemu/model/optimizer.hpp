@@ -26,9 +26,10 @@ struct CostEvaluation {
   bool completed{false};  // False when the run left the state space: then infeasible.
   double mu{0.0};
   double cost{0.0};
-  // The run's extremes of F. With a comfort vehicle c (AccelBounds::comfort_vehicle) its F_c,
-  // on the dt grid, counts as F_c + max_mps2 - MaxFor(c) here (and F_c + min_mps2 - MinFor(c)
-  // below), so these say against the common bounds whether every vehicle met its own.
+  // The run's extremes of F. With a comfort vehicle c (AccelBounds::comfort_vehicle) its F_c
+  // counts as F_c + max_mps2 - MaxFor(c) here (and F_c + min_mps2 - MinFor(c) below;
+  // closed_loop.hpp, CarriedVehicle), so these say against the common bounds whether every
+  // vehicle met its own.
   double max_accel_mps2{0.0};
   double min_accel_mps2{0.0};
   double violation_mps2{0.0};  // 0 when feasible; +inf when the run did not complete.
