@@ -2,6 +2,8 @@
 // JSON-lines output and a run's summary.
 #pragma once
 
+#include <unistd.h>
+
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -9,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 #include "mergemu/cli/cli.hpp"
@@ -44,6 +47,25 @@ inline nlohmann::json ReadSummary(const std::filesystem::path& file) {
   std::optional<nlohmann::json> summary = config::ReadRunSummary(file.string());
   if (!summary) throw std::runtime_error(file.string() + ": no summary, or not a JSON object");
   return *summary;
+}
+
+// A file's whole text ("" when it cannot be read).
+inline std::string ReadText(const std::filesystem::path& file) {
+  std::ostringstream text;
+  text << std::ifstream(file).rdbuf();
+  return text.str();
+}
+
+// A fresh folder under the temporary directory for the running test: `prefix`, the test's name
+// and this process's id, so that tests run in parallel never share one.
+inline std::filesystem::path FreshTestDir(const std::string& prefix) {
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() /
+      (prefix + "-" + ::testing::UnitTest::GetInstance()->current_test_info()->name() + "-" +
+       std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
 }
 
 }  // namespace mergemu::cli::testing

@@ -1,8 +1,6 @@
 // `coordinator.gain.comfort_mps2` against a real sumo: every merge's record says whether its gain
 // held the merged vehicle to the comfort bound ("met"), could not ("relaxed") or had none
 // ("off"), and a run without the bound says "off" throughout.
-#include <unistd.h>
-
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -23,21 +21,11 @@ using testing::Lines;
 using testing::RunWith;
 namespace fs = std::filesystem;
 
-std::string Text(const fs::path& file) {
-  std::ostringstream text;
-  text << std::ifstream(file).rdbuf();
-  return text.str();
-}
-
 class ComfortRunTest : public ::testing::Test {
  protected:
   void SetUp() override {
     ::setenv("MERGEMU_SCENARIO_DIR", MERGEMU_SCENARIO_DIR, 1);
-    dir_ = fs::temp_directory_path() /
-           ("mergemu-comfortrun-" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "-" +
-            std::to_string(::getpid()));
-    fs::create_directories(dir_);
+    dir_ = testing::FreshTestDir("mergemu-comfortrun");
   }
   void TearDown() override { fs::remove_all(dir_); }
   // A shipped config, the gain's comfort bound set to comfort_mps2 (NaN: as shipped); the
@@ -55,10 +43,10 @@ class ComfortRunTest : public ::testing::Test {
                             "--duration", "150", "--seed", "5", "--out", (dir_ / name).string(),
                             "--quiet", "--no-trajectories"});
     EXPECT_EQ(r.code, 0) << r.err;
-    const json summary = json::parse(Text(dir_ / name / "summary.json"));
+    const json summary = json::parse(testing::ReadText(dir_ / name / "summary.json"));
     EXPECT_EQ(summary["metrics"]["collisions"], 0) << name;
     std::map<std::string, int> outcomes;
-    for (const json& m : Lines(Text(dir_ / name / "merges.jsonl"))) {
+    for (const json& m : Lines(testing::ReadText(dir_ / name / "merges.jsonl"))) {
       if (!m["assigned_vehicles"].empty()) ++outcomes[m["gain_comfort"].get<std::string>()];
     }
     return outcomes;

@@ -25,23 +25,18 @@ PlatoonState Single(double v_mps) {
   return s;
 }
 
-bool MeetsBoundsAtStart(const ControllerParams& p, const AccelBounds& b, const PlatoonState& s,
-                        double mu) {
+// F_i(0; mu) for every vehicle.
+Eigen::VectorXd StartForces(const ControllerParams& p, const PlatoonState& s, double mu) {
   Eigen::VectorXd f(s.position_m.size());
   PlatoonAccelerations(p, s.position_m, s.speed_mps,
                        Eigen::VectorXd::Constant(s.position_m.size(), mu), f);
-  for (Eigen::Index i = 0; i < f.size(); ++i) {
-    if (f(i) < b.MinFor(i) || f(i) > b.MaxFor(i)) return false;
-  }
-  return true;
+  return f;
 }
 
 // v0(mu) with each vehicle measured from its own bounds: the largest excess above and below.
 double StartViolationAt(const ControllerParams& p, const AccelBounds& b, const PlatoonState& s,
                         double mu) {
-  Eigen::VectorXd f(s.position_m.size());
-  PlatoonAccelerations(p, s.position_m, s.speed_mps,
-                       Eigen::VectorXd::Constant(s.position_m.size(), mu), f);
+  const Eigen::VectorXd f = StartForces(p, s, mu);
   double above = 0.0;
   double below = 0.0;
   for (Eigen::Index i = 0; i < f.size(); ++i) {
@@ -49,6 +44,25 @@ double StartViolationAt(const ControllerParams& p, const AccelBounds& b, const P
     below = std::max(below, b.MinFor(i) - f(i));
   }
   return above + below;
+}
+
+bool MeetsBoundsAtStart(const ControllerParams& p, const AccelBounds& b, const PlatoonState& s,
+                        double mu) {
+  return StartViolationAt(p, b, s, mu) == 0.0;
+}
+
+// A gain kEdge_mu inside the interval meets the bounds at the start; one as far outside it
+// does not (zone k).
+void ExpectInIntervalExactly(const ControllerParams& p, const AccelBounds& b,
+                             const PlatoonState& s, const GainInterval& g, double mu, int k) {
+  const bool inside = !g.Empty() && mu >= g.lo_mu + kEdge_mu && mu <= g.hi_mu - kEdge_mu;
+  const bool outside = g.Empty() || mu <= g.lo_mu - kEdge_mu || mu >= g.hi_mu + kEdge_mu;
+  if (inside) {
+    EXPECT_TRUE(MeetsBoundsAtStart(p, b, s, mu)) << "zone " << k << ", mu " << mu;
+  }
+  if (outside) {
+    EXPECT_FALSE(MeetsBoundsAtStart(p, b, s, mu)) << "zone " << k << ", mu " << mu;
+  }
 }
 
 TEST(StartFeasibleGains, IsEmptyWhenAGapIsAtMostLAndProjectionThenKeepsTheGain) {
@@ -104,16 +118,7 @@ TEST(StartFeasibleGains, HoldsExactlyTheGainsWhoseStartForcesMeetTheBounds) {
     const GainInterval g = StartFeasibleGains(p, b, 0.05, 2.0, s);
     empty += g.Empty() ? 1 : 0;
     clipped += !g.Empty() && (g.lo_mu > 0.05 || g.hi_mu < 2.0) ? 1 : 0;
-    for (double mu = 0.05; mu <= 2.0; mu += 0.0125) {
-      const bool inside = !g.Empty() && mu >= g.lo_mu + kEdge_mu && mu <= g.hi_mu - kEdge_mu;
-      const bool outside = g.Empty() || mu <= g.lo_mu - kEdge_mu || mu >= g.hi_mu + kEdge_mu;
-      if (inside) {
-        EXPECT_TRUE(MeetsBoundsAtStart(p, b, s, mu)) << "zone " << k << ", mu " << mu;
-      }
-      if (outside) {
-        EXPECT_FALSE(MeetsBoundsAtStart(p, b, s, mu)) << "zone " << k << ", mu " << mu;
-      }
-    }
+    for (double mu = 0.05; mu <= 2.0; mu += 0.0125) ExpectInIntervalExactly(p, b, s, g, mu, k);
   }
   // The draws cover all three cases.
   EXPECT_GT(empty, 0);
@@ -150,14 +155,7 @@ TEST(StartFeasibleGains, AComfortVehicleIsHeldToItsOwnBoundsAtTheStart) {
                 kExact * std::max(1.0, v.violation_mps2))
         << "zone " << k;
     for (double mu = 0.05; mu <= 2.0; mu += 0.01) {
-      const bool inside = !g.Empty() && mu >= g.lo_mu + kEdge_mu && mu <= g.hi_mu - kEdge_mu;
-      const bool outside = g.Empty() || mu <= g.lo_mu - kEdge_mu || mu >= g.hi_mu + kEdge_mu;
-      if (inside) {
-        EXPECT_TRUE(MeetsBoundsAtStart(p, b, s, mu)) << "zone " << k << ", mu " << mu;
-      }
-      if (outside) {
-        EXPECT_FALSE(MeetsBoundsAtStart(p, b, s, mu)) << "zone " << k << ", mu " << mu;
-      }
+      ExpectInIntervalExactly(p, b, s, g, mu, k);
       EXPECT_LE(v.violation_mps2, StartViolationAt(p, b, s, mu) + kEdge_mu)
           << "zone " << k << ", mu " << mu;
     }
