@@ -73,7 +73,8 @@ TEST(CooperationParams, NamesTheBadField) {
   p = {};
   p.merge_comfort_mps2 = -1.0;
   ASSERT_TRUE(p.Validate().has_value());
-  EXPECT_EQ(p.Validate()->Message(), "merge_comfort_mps2 = -1: expected a finite value >= 0 (0: off)");
+  EXPECT_EQ(p.Validate()->Message(),
+            "merge_comfort_mps2 = -1: expected a finite value >= 0 (0: off)");
   p = {};
   p.max_push_mps2 = std::nan("");
   ASSERT_TRUE(p.Validate().has_value());
@@ -404,8 +405,9 @@ TEST(PlanCooperativeMerge, NoMergeFasterThanTheBrakingGuardAllowsBehindItsLeader
 
 // The merge's comfort (merge_comfort_mps2): a ramp vehicle drawn to merge at 34 m/s about 2 s
 // behind a leader that stays near 27 m/s (no push, no lead guard) is braked hard by the guard
-// at once. Without the comfort that plan is taken; with 1 m/s^2 the plan merges slower (or later), so that the
-// braking guard's cap behind the leader predicted at t_f stays within -1 m/s^2.
+// at once. Without the comfort that plan is taken; with 1 m/s^2 the plan merges slower (or
+// later), so that the braking guard's cap behind the leader predicted at t_f stays within
+// -1 m/s^2.
 TEST(PlanCooperativeMerge, WithTheMergesComfortNoMergeIsBrakedBeyondItBehindItsLeader) {
   constexpr double kComfort_mps2 = 1.0;
   const PlannerParams planner;

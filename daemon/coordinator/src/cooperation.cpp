@@ -83,7 +83,8 @@ std::optional<common::FieldError> CooperationParams::Validate() const {
     return common::Invalid("safety_rate_per_s", safety_rate_per_s, "a value in (0, 10] 1/s");
   }
   if (!Finite(merge_comfort_mps2) || merge_comfort_mps2 < 0.0) {
-    return common::Invalid("merge_comfort_mps2", merge_comfort_mps2, "a finite value >= 0 (0: off)");
+    return common::Invalid("merge_comfort_mps2", merge_comfort_mps2,
+                           "a finite value >= 0 (0: off)");
   }
   if (max_candidates < 1 || max_candidates > 1000) {
     return common::Invalid("max_candidates", max_candidates, "an integer in [1, 1000]");
