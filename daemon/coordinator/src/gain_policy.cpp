@@ -53,14 +53,21 @@ const char* ToString(ComfortOutcome outcome) {
   return "unknown";
 }
 
+namespace {
+
+// A comfort bound is asked for this zone: one is configured and the merged vehicle is in it.
+bool ComfortAsked(double comfort_mps2, const model::PlatoonState& zone, int merged) {
+  return comfort_mps2 > 0.0 && merged >= 0 && merged < zone.position_m.size();
+}
+
+}  // namespace
+
 std::optional<model::AccelBounds> ComfortBounds(const model::ControllerParams& controller,
                                                 const model::AccelBounds& bounds,
                                                 const model::OptimizerOptions& options,
                                                 const model::PlatoonState& zone, int merged,
                                                 double comfort_mps2) {
-  if (!(comfort_mps2 > 0.0) || merged < 0 || merged >= zone.position_m.size()) {
-    return std::nullopt;
-  }
+  if (!ComfortAsked(comfort_mps2, zone, merged)) return std::nullopt;
   model::AccelBounds out = bounds;
   out.comfort_vehicle = merged;
   out.comfort_mps2 = comfort_mps2;
@@ -75,7 +82,7 @@ namespace {
 // The lexicographic choice of ComfortBounds: `decide` under the comfort bounds, kept when its
 // gain meets them; else under the bounds alone.
 template <class Decide>
-GainDecision WithComfort(const std::optional<model::AccelBounds>& comfort, bool configured,
+GainDecision WithComfort(const std::optional<model::AccelBounds>& comfort, bool asked,
                          const Decide& decide) {
   const auto start = std::chrono::steady_clock::now();
   if (comfort) {
@@ -87,7 +94,7 @@ GainDecision WithComfort(const std::optional<model::AccelBounds>& comfort, bool 
     }
   }
   GainDecision plain = decide(std::nullopt);
-  if (configured && plain.status != GainStatus::kInvalidInput) {
+  if (asked && plain.status != GainStatus::kInvalidInput) {
     plain.comfort = ComfortOutcome::kRelaxed;
   }
   plain.compute_time_s = SecondsSince(start);
@@ -102,9 +109,9 @@ GainDecision OptimizerGainPolicy::Assign(const model::PlatoonState& zone) const 
 
 GainDecision OptimizerGainPolicy::AssignAfterMerge(const model::PlatoonState& zone,
                                                    int merged) const {
-  const bool configured = comfort_mps2_ > 0.0 && merged >= 0 && merged < zone.position_m.size();
   return WithComfort(
-      ComfortBounds(controller_, bounds_, options_, zone, merged, comfort_mps2_), configured,
+      ComfortBounds(controller_, bounds_, options_, zone, merged, comfort_mps2_),
+      ComfortAsked(comfort_mps2_, zone, merged),
       [&](const std::optional<model::AccelBounds>& b) { return Decide(zone, b ? *b : bounds_); });
 }
 
@@ -164,10 +171,10 @@ GainDecision CertifiedGainPolicy::Assign(const model::PlatoonState& zone) const 
 
 GainDecision CertifiedGainPolicy::AssignAfterMerge(const model::PlatoonState& zone,
                                                    int merged) const {
-  const bool configured = comfort_mps2_ > 0.0 && merged >= 0 && merged < zone.position_m.size();
   return WithComfort(ComfortBounds(model_.controller, model_.bounds, model_.options, zone, merged,
                                    comfort_mps2_),
-                     configured, [&](const std::optional<model::AccelBounds>& b) {
+                     ComfortAsked(comfort_mps2_, zone, merged),
+                     [&](const std::optional<model::AccelBounds>& b) {
                        if (!b) return Decide(zone, model_);
                        CertificateModel with = model_;
                        with.bounds = *b;
