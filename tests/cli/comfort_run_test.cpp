@@ -1,12 +1,15 @@
 // `coordinator.gain.comfort_mps2` against a real sumo: every merge's record says whether its gain
 // held the merged vehicle to the comfort bound ("met"), could not ("relaxed") or had none
-// ("off"), and a run without the bound says "off" throughout.
+// ("off"), and a run without the bound says "off" throughout. And
+// `coordinator.cooperation.merge_comfort_mps2`: no merged vehicle accelerates above it.
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -81,6 +84,36 @@ TEST_F(ComfortRunTest, TheComfortPresetRunsAndEveryGainSaysHowItMetTheBound) {
   }
   EXPECT_GE(total, 2);
   EXPECT_GE(held.count("met"), 1u);
+}
+
+// The peak preset under fixed 0.5 at busy demand: ramp vehicles merge at the seed's drawn
+// terminal speeds, many below v*, and the return to v* at k (v* - v_f) asks more than 2 m/s^2
+// of them. With the merge's comfort at 2 m/s^2 none accelerates above it after its merge (SUMO's
+// reported accelerations).
+TEST_F(ComfortRunTest, WithTheMergesComfortNoMergedVehicleAcceleratesAboveIt) {
+  constexpr double kSumoArithmetic = 1e-6;  // SUMO's (v' - v) / dt of a speed it was sent (m/s^2).
+  const auto max_accels = [&](double comfort_mps2, const std::string& name) {
+    json cfg = json::parse(std::ifstream(std::string(MERGEMU_SOURCE_DIR) +
+                                         "/config/bronx_river_parkway_peak.json"));
+    cfg["coordinator"]["cooperation"]["merge_comfort_mps2"] = comfort_mps2;
+    const fs::path file = dir_ / (name + ".json");
+    std::ofstream(file) << cfg.dump();
+    const auto r = RunWith({"run", "--config", file.string(), "--policy", "fixed", "--mu", "0.5",
+                            "--main-flow", "0.4", "--duration", "200", "--seed", "5", "--out",
+                            (dir_ / name).string(), "--quiet", "--no-trajectories"});
+    EXPECT_EQ(r.code, 0) << r.err;
+    std::vector<double> out;
+    for (const json& m : Lines(testing::ReadText(dir_ / name / "merges.jsonl"))) {
+      if (m["max_accel_after_mps2"].is_number()) out.push_back(m["max_accel_after_mps2"]);
+    }
+    return out;
+  };
+  const std::vector<double> uncut = max_accels(0.0, "uncut");
+  ASSERT_GE(uncut.size(), 3u);
+  EXPECT_GT(*std::max_element(uncut.begin(), uncut.end()), 2.0 + 0.1);
+  const std::vector<double> cut = max_accels(2.0, "cut");
+  ASSERT_GE(cut.size(), 3u);
+  for (double a : cut) EXPECT_LE(a, 2.0 + kSumoArithmetic);
 }
 
 }  // namespace

@@ -551,6 +551,28 @@ TEST(StateAt, AfterTfTheFreeRoadResponseIsCutAtUMax) {
   EXPECT_NEAR(StateAt(p, w, tf + 3.0, u).speed_mps, At(p, w, tf + 3.0).speed_mps, kExact);
 }
 
+// With the merge's comfort the loop cuts a merged vehicle's return at min(u_max, c), and the
+// virtual vehicle's free-road response after t_f with it; off, u_max; without cooperation
+// nothing is cut.
+TEST(MergedAccelerationCut, IsTheMergesComfortBelowUMaxAndNoneWithoutCooperation) {
+  const PlannerParams planner;  // u_max = 3.5 m/s^2.
+  CooperationParams p = On();
+  EXPECT_EQ(MergedAccelerationCut(p, planner), planner.max_accel_mps2);
+  p.merge_comfort_mps2 = 2.0;
+  EXPECT_EQ(MergedAccelerationCut(p, planner), 2.0);
+  p.merge_comfort_mps2 = 5.0;
+  EXPECT_EQ(MergedAccelerationCut(p, planner), planner.max_accel_mps2);
+  p.enabled = false;
+  EXPECT_EQ(MergedAccelerationCut(p, planner), std::numeric_limits<double>::infinity());
+  p = On();
+  p.merge_comfort_mps2 = 2.0;
+  const VirtualVehicle v = MakeVirtualVehicle(
+      model::ControllerParams{}, CubicTrajectory::Through(0.0, -10.0, 2.0, 4.0, 0.0, 3.0), 1, 0.0);
+  const VirtualState one = StateAt(p, v, 5.0, MergedAccelerationCut(p, planner));
+  EXPECT_NEAR(one.speed_mps, 3.0 + 2.0, kExact);  // A second at c from v_f = 3 m/s.
+  EXPECT_NEAR(one.position_m, 3.0 + 0.5 * 2.0, kExact);
+}
+
 TEST(GuardAcceleration, ActsOnlyWithAPlanBeforeTfPlusHAndBeforeTheMergePoint) {
   const CooperationParams p = On();
   const VirtualVehicle v =

@@ -150,6 +150,63 @@ TEST(MainRoadAccelerations, AMergedRampVehicleLastOnTheRoadHasAnEntryThatGuardsN
   EXPECT_TRUE(scratch.empty());
 }
 
+// The merge's comfort on the accelerating side: a vehicle merged from the ramp far below v*
+// returns to it at no more than merge_comfort_mps2, where a main-road vehicle beside it in the
+// same state is cut at u_max only; braking is not cut, and without the comfort (or without
+// cooperation) the merged vehicle is cut as any other.
+TEST(MainRoadAccelerations, WithTheMergesComfortAMergedVehicleAcceleratesAtMostIt) {
+  CoordinatorParams params;
+  params.cooperation.enabled = true;
+  params.cooperation.merge_comfort_mps2 = 2.0;
+  const model::ControllerParams controller;
+  // 200 m apart (beyond lambda): each relaxes alone. The first two far below v*, the last
+  // above it.
+  const model::PlatoonState road = Road({400.0, 200.0, 0.0}, {10.0, 10.0, 34.0});
+  const Eigen::VectorXd mu = Eigen::VectorXd::Constant(3, 0.5);
+  const std::vector<std::uint64_t> keys{3, 4, 5};
+  RampPlanState merged;
+  merged.plan = CubicTrajectory::Through(-40.0, -100.0, 10.0, -30.0, 0.0, 10.0);
+  const std::vector<const RampPlanState*> plans{&merged, nullptr, &merged};
+  std::vector<VirtualState> scratch;
+  Eigen::VectorXd with;
+  MainRoadAccelerations(params, controller, {&road, &mu, keys, {}, 0.0, plans}, scratch, with);
+  ASSERT_EQ(with.size(), 3);
+  EXPECT_NEAR(with(0), 2.0, kExact);                           // Merged: the comfort.
+  EXPECT_NEAR(with(1), params.planner.max_accel_mps2, kExact);  // Not merged: u_max.
+  const double braking = model::CruiseAcceleration(controller, 34.0, 0.5, 200.0,
+                                                   model::kNoNeighbour);
+  ASSERT_LT(braking, 0.0);
+  EXPECT_NEAR(with(2), braking, kExact);  // Braking is the law's.
+  for (const bool cooperating : {true, false}) {
+    params.cooperation.enabled = cooperating;
+    params.cooperation.merge_comfort_mps2 = cooperating ? 0.0 : 2.0;
+    Eigen::VectorXd without;
+    MainRoadAccelerations(params, controller, {&road, &mu, keys, {}, 0.0, plans}, scratch,
+                          without);
+    EXPECT_NEAR(without(0), without(1), kExact) << cooperating;
+    EXPECT_GT(without(0), 2.0) << cooperating;
+  }
+}
+
+// A merged vehicle overlapping the one ahead keeps its non-finite force: the comfort's cut does
+// not hide what the caller must refuse.
+TEST(MainRoadAccelerations, TheMergesComfortLeavesANonFiniteForceToTheCaller) {
+  CoordinatorParams params;
+  params.cooperation.enabled = true;
+  params.cooperation.merge_comfort_mps2 = 2.0;
+  const model::ControllerParams controller;  // L = 5 m.
+  const model::PlatoonState road = Road({-10.0, -14.0}, {20.0, 20.0});
+  const Eigen::VectorXd mu = Eigen::VectorXd::Constant(2, 0.5);
+  const std::vector<std::uint64_t> keys{3, 4};
+  RampPlanState merged;
+  merged.plan = CubicTrajectory::Through(-40.0, -200.0, 20.0, -30.0, 0.0, 20.0);
+  const std::vector<const RampPlanState*> plans{&merged, &merged};
+  std::vector<VirtualState> scratch;
+  Eigen::VectorXd accel;
+  MainRoadAccelerations(params, controller, {&road, &mu, keys, {}, 0.0, plans}, scratch, accel);
+  EXPECT_FALSE(std::isfinite(accel(0)) && std::isfinite(accel(1)));
+}
+
 TEST(RampAcceleration, BeforeTheZoneWithoutAPlanSumoDrivesIt) {
   const PlannerParams p;  // Zone 250 m.
   const RampCommand c = RampAcceleration(p, kLine, RampPlanState{}, -251.0, 20.0, kInf, 0.0, 0.1);

@@ -107,7 +107,9 @@ VirtualVehicle MakeVirtualVehicle(const model::ControllerParams& controller,
 }
 
 double MergedAccelerationCut(const CooperationParams& p, const PlannerParams& planner) {
-  return p.enabled ? planner.max_accel_mps2 : kInf;
+  if (!p.enabled) return kInf;
+  return p.merge_comfort_mps2 > 0.0 ? std::min(planner.max_accel_mps2, p.merge_comfort_mps2)
+                                    : planner.max_accel_mps2;
 }
 
 double MergedPushWeight(const CooperationParams& p, const VirtualState* own_merge) {

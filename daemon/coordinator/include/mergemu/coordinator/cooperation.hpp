@@ -139,8 +139,9 @@ struct VirtualState {
 // merging at 3 m/s would be predicted at 15 m/s a second later instead of 6.5.
 [[nodiscard]] VirtualState StateAt(const CooperationParams& p, const VirtualVehicle& v, double t_s,
                                    double max_accel_mps2);
-// StateAt's max_accel_mps2 for the loop these parameters drive: u_max with cooperation on (its
-// commands are cut there), +inf without.
+// StateAt's max_accel_mps2 for the loop these parameters drive: with cooperation on, u_max (its
+// commands are cut there), or min(u_max, merge_comfort_mps2) when that is set (a merged
+// vehicle's are cut there); +inf without cooperation.
 [[nodiscard]] double MergedAccelerationCut(const CooperationParams& p, const PlannerParams& planner);
 
 // F_i of every real vehicle with the virtual ones in the interaction terms (above). `virtuals`

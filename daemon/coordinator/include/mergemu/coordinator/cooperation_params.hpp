@@ -56,7 +56,9 @@ struct CooperationParams {
   // The merge's comfort (m/s^2; 0: off): a candidate is accepted only when the braking guard
   // asks the merged vehicle for at most this much braking behind its leader at t_f, and its
   // prediction keeps the main road within [-merge_comfort_mps2, merge_comfort_mps2] wherever the
-  // prediction without it already does. Off, the planner's bounds stand in for both.
+  // prediction without it already does; and every vehicle merged from the ramp accelerates at
+  // most min(merge_comfort_mps2, u_max) on the main road (road_control.hpp). Off, the planner's
+  // bounds stand in for all three.
   double merge_comfort_mps2{0.0};
 
   template <class Archive>

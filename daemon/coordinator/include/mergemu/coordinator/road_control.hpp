@@ -3,7 +3,9 @@
 //   main road: F_i of seed eq. (2) for every vehicle with its own gain mu_i, its leader and
 //     follower (V' = 0 beyond lambda) and, with cooperation, the planned ramp vehicles as virtual
 //     vehicles in its interaction term (cooperation.hpp); speeds enter the law capped at v_max,
-//     the controller's state space;
+//     the controller's state space; with the merge's comfort (cooperation.merge_comfort_mps2)
+//     a vehicle merged from the ramp (its plan in main_plans) accelerates at most
+//     MergedAccelerationCut;
 //   ramp: a planned vehicle its cubic's speed one step ahead, a = (v(t + dt) - v) / dt, with
 //     v(t_f) held past t_f (its front not yet on the merge edge); an unplanned one in the control
 //     zone the hold law (hold.hpp); one before the zone nothing (SUMO drives it).
