@@ -31,17 +31,26 @@ class ComfortRunTest : public ::testing::Test {
     dir_ = testing::FreshTestDir("mergemu-comfortrun");
   }
   void TearDown() override { fs::remove_all(dir_); }
+  // A shipped config, as JSON.
+  static json Shipped(const std::string& config) {
+    return json::parse(std::ifstream(std::string(MERGEMU_SOURCE_DIR) + "/config/" + config));
+  }
+  // cfg written into the test folder as name.json; its path.
+  fs::path Write(const json& cfg, const std::string& name) const {
+    const fs::path file = dir_ / (name + ".json");
+    std::ofstream(file) << cfg.dump();
+    return file;
+  }
   // A shipped config, the gain's comfort bound set to comfort_mps2 (NaN: as shipped); the
   // outcome counts of merges.jsonl.
   std::map<std::string, int> Run(const std::string& config, double comfort_mps2,
                                  const std::string& name) {
-    json cfg = json::parse(std::ifstream(std::string(MERGEMU_SOURCE_DIR) + "/config/" + config));
+    json cfg = Shipped(config);
     if (!std::isnan(comfort_mps2)) cfg["coordinator"]["gain"]["comfort_mps2"] = comfort_mps2;
     // The network file is named relative to the shipped config's folder.
     cfg["coordinator"]["gain"]["weights"] =
         std::string(MERGEMU_SOURCE_DIR) + "/net/weights/mu_net.json";
-    const fs::path file = dir_ / (name + ".json");
-    std::ofstream(file) << cfg.dump();
+    const fs::path file = Write(cfg, name);
     const auto r = RunWith({"run", "--config", file.string(), "--policy", "optimal",
                             "--duration", "150", "--seed", "5", "--out", (dir_ / name).string(),
                             "--quiet", "--no-trajectories"});
@@ -93,11 +102,9 @@ TEST_F(ComfortRunTest, TheComfortPresetRunsAndEveryGainSaysHowItMetTheBound) {
 TEST_F(ComfortRunTest, WithTheMergesComfortNoMergedVehicleAcceleratesAboveIt) {
   constexpr double kSumoArithmetic = 1e-6;  // SUMO's (v' - v) / dt of a speed it was sent (m/s^2).
   const auto max_accels = [&](double comfort_mps2, const std::string& name) {
-    json cfg = json::parse(std::ifstream(std::string(MERGEMU_SOURCE_DIR) +
-                                         "/config/bronx_river_parkway_peak.json"));
+    json cfg = Shipped("bronx_river_parkway_peak.json");
     cfg["coordinator"]["cooperation"]["merge_comfort_mps2"] = comfort_mps2;
-    const fs::path file = dir_ / (name + ".json");
-    std::ofstream(file) << cfg.dump();
+    const fs::path file = Write(cfg, name);
     const auto r = RunWith({"run", "--config", file.string(), "--policy", "fixed", "--mu", "0.5",
                             "--main-flow", "0.4", "--duration", "200", "--seed", "5", "--out",
                             (dir_ / name).string(), "--quiet", "--no-trajectories"});
